@@ -1,0 +1,3 @@
+# A three-room apartment with the default furniture distributions.
+layout: apartment
+num_rooms: 3

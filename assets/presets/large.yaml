@@ -1,0 +1,3 @@
+# The largest apartments: six rooms.
+layout: apartment
+num_rooms: 6

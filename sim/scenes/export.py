@@ -1,0 +1,106 @@
+"""Exports of a scene's ground truth: labelled PLY mesh and top-down class map."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from PIL import Image, ImageDraw
+
+from sim.classes import CLASS_NAMES, IGNORE, PALETTE, colorize
+from sim.scenes.scene import Scene
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write to a temporary file beside ``path`` then rename: never a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def labelled_mesh(scene: Scene, max_edge: float = 0.1) -> trimesh.Trimesh:
+    """The ground-truth mesh with per-vertex ``label`` (0..19, 255) and ``instance``.
+
+    Faces are subdivided to at most ``max_edge`` so that metrics over vertices
+    (ScanNet's 3D protocol) weigh surfaces by area. The ceiling is left out, as
+    ScanNet's meshes have none to speak of.
+    """
+    verts, faces, labels, insts = [], [], [], []
+    offset = 0
+    for o, p in scene.parts:
+        if o.category is None:
+            continue
+        v, f = trimesh.remesh.subdivide_to_size(p.vertices, p.faces, max_edge=max_edge)
+        verts.append(v)
+        faces.append(f + offset)
+        labels.append(np.full(len(v), o.class_id, dtype=np.uint8))
+        insts.append(np.full(len(v), o.instance_id, dtype=np.int32))
+        offset += len(v)
+    label = np.concatenate(labels)
+    mesh = trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), process=False)
+    colors = np.concatenate([colorize(label), np.full((len(label), 1), 255, np.uint8)], axis=1)
+    mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=colors)
+    mesh.vertex_attributes["label"] = label.astype(np.uint16)
+    mesh.vertex_attributes["instance"] = np.concatenate(insts)
+    return mesh
+
+
+def write_ply(scene: Scene, path: Path, max_edge: float = 0.1) -> None:
+    """Labelled ground-truth mesh as binary PLY (x, y, z, red, green, blue, alpha, label, instance)."""
+    data = labelled_mesh(scene, max_edge).export(file_type="ply", include_attributes=True)
+    atomic_write_bytes(path, data)
+
+
+def topdown_labels(scene: Scene, resolution: float = 0.02) -> tuple[np.ndarray, tuple[float, float]]:
+    """Top-down class map: each cell shows the class of the highest surface under
+    the ceiling (floor, furniture, walls); returns (labels[rows, cols], origin xy)."""
+    spec = scene.grid(resolution)
+    labels = np.full(spec.shape, IGNORE, dtype=np.uint8)
+    # painter's algorithm: floors, then objects by top height, then walls on top
+    order = sorted((o for o in scene.objects if o.category is not None),
+                   key=lambda o: (o.kind != "floor", o.kind == "wall" or o.kind == "door_frame", o.z_range[1]))
+    for o in order:
+        if o.kind == "wall":
+            polys = []
+            for c, half, yaw in o.colliders():
+                from shapely.affinity import rotate
+                from shapely.geometry import box as sbox
+
+                polys.append(rotate(sbox(c[0] - half[0], c[1] - half[1], c[0] + half[0], c[1] + half[1]),
+                                    yaw, use_radians=True))
+            # doorway lintels do not reach the floor: keep the gap visible
+            polys = [p for p, (c, half, _) in zip(polys, o.colliders(), strict=True) if c[2] - half[2] < 0.5]
+        else:
+            polys = [o.footprint()]
+        labels[spec.rasterize(polys)] = o.class_id
+    return labels[::-1], (spec.origin[0], spec.origin[1])
+
+
+def topdown_png(scene: Scene, path: Path, resolution: float = 0.02) -> None:
+    """Top-down ground-truth map in ScanNet colours with a legend of the classes present."""
+    labels, _ = topdown_labels(scene, resolution)
+    img = Image.fromarray(colorize(labels))
+    present = [c for c in range(len(CLASS_NAMES)) if (labels == c).any()]
+    legend_w = 150
+    canvas = Image.new("RGB", (img.width + legend_w, max(img.height, 16 * len(present) + 10)), (255, 255, 255))
+    canvas.paste(img, (0, 0))
+    draw = ImageDraw.Draw(canvas)
+    for i, c in enumerate(present):
+        y = 5 + 16 * i
+        draw.rectangle([img.width + 6, y, img.width + 18, y + 12], fill=tuple(int(v) for v in PALETTE[c]))
+        draw.text((img.width + 24, y), CLASS_NAMES[c], fill=(0, 0, 0))
+    from io import BytesIO
+
+    buf = BytesIO()
+    canvas.save(buf, format="PNG")
+    atomic_write_bytes(path, buf.getvalue())
