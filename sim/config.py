@@ -29,9 +29,7 @@ def from_dict(cls: type[T], data: Mapping[str, Any], *, where: str = "") -> T:
     for key, value in data.items():
         path = f"{where}.{key}" if where else key
         if key not in fields:
-            raise ValueError(
-                f"unknown key {path!r} for {cls.__name__}; known: {', '.join(sorted(fields))}"
-            )
+            raise ValueError(f"unknown key {path!r} for {cls.__name__}; known: {', '.join(sorted(fields))}")
         kwargs[key] = _coerce(hints[key], value, path)
     return cls(**kwargs)
 

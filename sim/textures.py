@@ -48,9 +48,7 @@ class Material:
     tile: float = 0.5
 
     def __post_init__(self) -> None:
-        require(
-            self.kind in TEXTURE_KINDS, "material.kind", f"{self.kind!r} not in {TEXTURE_KINDS}"
-        )
+        require(self.kind in TEXTURE_KINDS, "material.kind", f"{self.kind!r} not in {TEXTURE_KINDS}")
         require(
             len(self.color) == 3 and all(0.0 <= c <= 1.0 for c in self.color),
             "material.color",
@@ -64,6 +62,11 @@ class Material:
     @classmethod
     def from_json(cls, d: dict) -> Material:
         return cls(d["kind"], tuple(d["color"]), int(d["seed"]), float(d["tile"]))
+
+
+def emission(material: Material) -> float:
+    """Self-illumination of a surface: glass shows the bright outdoors, the rest reflects only."""
+    return 0.6 if material.kind == "glass" else 0.0
 
 
 def texture_image(material: Material) -> np.ndarray:
@@ -95,9 +98,7 @@ def _noise(rng: np.random.Generator, n: int, octaves: int = 4) -> np.ndarray:
         rep = np.kron(grid, np.ones((n // cells, n // cells)))
         # cheap periodic smoothing: average with rolled copies
         k = max(1, n // cells // 2)
-        rep = (
-            rep + np.roll(rep, k, 0) + np.roll(rep, k, 1) + np.roll(np.roll(rep, k, 0), k, 1)
-        ) / 4
+        rep = (rep + np.roll(rep, k, 0) + np.roll(rep, k, 1) + np.roll(np.roll(rep, k, 0), k, 1)) / 4
         out += amp * rep
         total += amp
         amp *= 0.5

@@ -7,6 +7,16 @@ from sim.scenes.presets import PRESETS, preset
 from sim.scenes.scene import Doorway, Lighting, Room, Scene, SceneValidationError
 
 __all__ = [
-    "PRESETS", "Doorway", "Lighting", "Room", "Scene", "SceneConfig", "SceneGenerationError",
-    "SceneObject", "SceneValidationError", "generate", "generate_from_seed", "preset",
+    "PRESETS",
+    "Doorway",
+    "Lighting",
+    "Room",
+    "Scene",
+    "SceneConfig",
+    "SceneGenerationError",
+    "SceneObject",
+    "SceneValidationError",
+    "generate",
+    "generate_from_seed",
+    "preset",
 ]

@@ -35,7 +35,9 @@ def hsv_color(rng: np.random.Generator, h: Range, s: Range, v: Range) -> tuple[f
     return tuple(round(c, 4) for c in rgb)
 
 
-def material(rng: np.random.Generator, kind: str, h: Range, s: Range, v: Range, tile: float = 0.5) -> Material:
+def material(
+    rng: np.random.Generator, kind: str, h: Range, s: Range, v: Range, tile: float = 0.5
+) -> Material:
     return Material(kind, hsv_color(rng, h, s, v), _seed(rng), tile)
 
 
@@ -63,8 +65,12 @@ def chair(rng):
     h = seat_h + _u(rng, (0.35, 0.55))
     frame = _wood(rng) if rng.random() < 0.5 else material(rng, "metal", *GREYS)
     seat = material(rng, rng.choice(["fabric", "plastic", "wood"]), *ANY, 0.4)
-    params = {"seat_height": round(seat_h, 4), "leg": round(_u(rng, (0.03, 0.05)), 4),
-              "round_legs": bool(rng.random() < 0.5), "arms": bool(rng.random() < 0.3)}
+    params = {
+        "seat_height": round(seat_h, 4),
+        "leg": round(_u(rng, (0.03, 0.05)), 4),
+        "round_legs": bool(rng.random() < 0.5),
+        "arms": bool(rng.random() < 0.3),
+    }
     return _obj("chair", "chair", (w, d, h), "floor", params, {"frame": frame, "seat": seat})
 
 
@@ -72,10 +78,20 @@ def sofa(rng):
     w, d, h = _u(rng, (1.5, 2.4)), _u(rng, (0.8, 1.0)), _u(rng, (0.75, 0.95))
     fabric = material(rng, "fabric", (0.0, 1.0), (0.2, 0.7), (0.2, 0.7), 0.3)
     cushion = Material("fabric", tuple(min(1.0, c * 1.1) for c in fabric.color), _seed(rng), 0.3)
-    params = {"seat_height": round(_u(rng, (0.38, 0.46)), 4), "arm": round(_u(rng, (0.12, 0.25)), 4),
-              "arm_height": round(_u(rng, (0.55, 0.68)), 4), "cushions": int(rng.integers(2, 4))}
-    return _obj("sofa", "sofa", (w, d, h), "floor", params,
-                {"fabric": fabric, "cushion": cushion, "legs": material(rng, "wood", *DARK)})
+    params = {
+        "seat_height": round(_u(rng, (0.38, 0.46)), 4),
+        "arm": round(_u(rng, (0.12, 0.25)), 4),
+        "arm_height": round(_u(rng, (0.55, 0.68)), 4),
+        "cushions": int(rng.integers(2, 4)),
+    }
+    return _obj(
+        "sofa",
+        "sofa",
+        (w, d, h),
+        "floor",
+        params,
+        {"fabric": fabric, "cushion": cushion, "legs": material(rng, "wood", *DARK)},
+    )
 
 
 def table(rng, coffee: bool = False):
@@ -86,20 +102,39 @@ def table(rng, coffee: bool = False):
         w, d, h = _u(rng, (0.9, 1.8)), _u(rng, (0.7, 1.0)), _u(rng, (0.72, 0.78))
     if is_round:
         d = w = min(w, 1.2)
-    params = {"round": is_round, "top": round(_u(rng, (0.03, 0.06)), 4),
-              "leg": round(_u(rng, (0.04, 0.07)), 4), "round_legs": bool(rng.random() < 0.4),
-              "apron": bool(rng.random() < 0.5)}
-    return _obj("table", "table", (w, d, h), "floor", params,
-                {"top": _wood(rng), "legs": _wood(rng) if rng.random() < 0.7 else material(rng, "metal", *DARK)})
+    params = {
+        "round": is_round,
+        "top": round(_u(rng, (0.03, 0.06)), 4),
+        "leg": round(_u(rng, (0.04, 0.07)), 4),
+        "round_legs": bool(rng.random() < 0.4),
+        "apron": bool(rng.random() < 0.5),
+    }
+    return _obj(
+        "table",
+        "table",
+        (w, d, h),
+        "floor",
+        params,
+        {
+            "top": _wood(rng),
+            "legs": _wood(rng) if rng.random() < 0.7 else material(rng, "metal", *DARK),
+        },
+    )
 
 
 def desk(rng):
     w, d, h = _u(rng, (1.0, 1.6)), _u(rng, (0.55, 0.75)), _u(rng, (0.72, 0.78))
     family = (WHITE, GREYS, DARK)[int(rng.integers(3))]
-    params = {"pedestal": round(_u(rng, (0.35, 0.45)), 4) if rng.random() < 0.6 else 0.0,
-              "monitor": bool(rng.random() < 0.6)}
-    mats = {"top": material(rng, "plastic", *family), "body": material(rng, "plastic", *family),
-            "handle": material(rng, "metal", *METAL), "screen": material(rng, "plastic", *DARK)}
+    params = {
+        "pedestal": round(_u(rng, (0.35, 0.45)), 4) if rng.random() < 0.6 else 0.0,
+        "monitor": bool(rng.random() < 0.6),
+    }
+    mats = {
+        "top": material(rng, "plastic", *family),
+        "body": material(rng, "plastic", *family),
+        "handle": material(rng, "metal", *METAL),
+        "screen": material(rng, "plastic", *DARK),
+    }
     return _obj("desk", "desk", (w, d, h), "floor", params, mats)
 
 
@@ -107,10 +142,12 @@ def bed(rng):
     w = _u(rng, (0.95, 1.8))
     d, h = _u(rng, (1.95, 2.15)), _u(rng, (0.8, 1.15))
     params = {"mattress": round(_u(rng, (0.18, 0.28)), 4)}
-    mats = {"frame": _wood(rng) if rng.random() < 0.6 else material(rng, "fabric", *GREYS),
-            "sheet": material(rng, "fabric", *WHITE, 0.3),
-            "pillow": material(rng, "fabric", (0.0, 1.0), (0.0, 0.3), (0.75, 0.95), 0.3),
-            "blanket": material(rng, "fabric", *ANY, 0.3)}
+    mats = {
+        "frame": _wood(rng) if rng.random() < 0.6 else material(rng, "fabric", *GREYS),
+        "sheet": material(rng, "fabric", *WHITE, 0.3),
+        "pillow": material(rng, "fabric", (0.0, 1.0), (0.0, 0.3), (0.75, 0.95), 0.3),
+        "blanket": material(rng, "fabric", *ANY, 0.3),
+    }
     return _obj("bed", "bed", (w, d, h), "floor", params, mats)
 
 
@@ -122,17 +159,31 @@ def cabinet(rng):
     family = WOOD if rng.random() < 0.5 else (WHITE if rng.random() < 0.5 else GREYS)
     body = material(rng, "wood" if family is WOOD else "plastic", *family)
     params = {"doors": int(np.clip(round(w / 0.45), 1, 3))}
-    return _obj("cabinet", "cabinet", (w, d, h), "floor", params,
-                {"body": body, "door": body, "handle": material(rng, "metal", *METAL)})
+    return _obj(
+        "cabinet",
+        "cabinet",
+        (w, d, h),
+        "floor",
+        params,
+        {"body": body, "door": body, "handle": material(rng, "metal", *METAL)},
+    )
 
 
 def bookshelf(rng):
     w, d, h = _u(rng, (0.6, 1.4)), _u(rng, (0.28, 0.4)), _u(rng, (1.2, 2.1))
     n = int(np.clip(round(h / 0.35), 3, 6))
     params = {"shelves": n, "filled": [bool(rng.random() < 0.85) for _ in range(n)]}
-    return _obj("bookshelf", "bookshelf", (w, d, h), "floor", params,
-                {"frame": _wood(rng) if rng.random() < 0.7 else material(rng, "plastic", *WHITE),
-                 "books": Material("books", (1.0, 1.0, 1.0), _seed(rng), round(_u(rng, (0.5, 0.8)), 3))})
+    return _obj(
+        "bookshelf",
+        "bookshelf",
+        (w, d, h),
+        "floor",
+        params,
+        {
+            "frame": _wood(rng) if rng.random() < 0.7 else material(rng, "plastic", *WHITE),
+            "books": Material("books", (1.0, 1.0, 1.0), _seed(rng), round(_u(rng, (0.5, 0.8)), 3)),
+        },
+    )
 
 
 def counter(rng, width: float | None = None):
@@ -140,68 +191,126 @@ def counter(rng, width: float | None = None):
     d, h = _u(rng, (0.58, 0.65)), _u(rng, (0.88, 0.93))
     body_family = WOOD if rng.random() < 0.4 else WHITE
     body = material(rng, "wood" if body_family is WOOD else "plastic", *body_family)
-    mats = {"top": material(rng, "stone", (0.0, 1.0), (0.0, 0.15), (0.15, 0.9), 0.6),
-            "body": body, "door": body, "handle": material(rng, "metal", *METAL)}
+    mats = {
+        "top": material(rng, "stone", (0.0, 1.0), (0.0, 0.15), (0.15, 0.9), 0.6),
+        "body": body,
+        "door": body,
+        "handle": material(rng, "metal", *METAL),
+    }
     return _obj("counter", "counter", (w, d, h), "floor", {}, mats)
 
 
 def refrigerator(rng):
     w, d, h = _u(rng, (0.6, 0.85)), _u(rng, (0.62, 0.75)), _u(rng, (1.6, 1.95))
     family = (WHITE, METAL, DARK)[int(rng.integers(3))]
-    return _obj("refrigerator", "refrigerator", (w, d, h), "floor", {"split": round(_u(rng, (0.55, 0.7)), 4)},
-                {"body": material(rng, "metal", *family), "handle": material(rng, "metal", *METAL)})
+    return _obj(
+        "refrigerator",
+        "refrigerator",
+        (w, d, h),
+        "floor",
+        {"split": round(_u(rng, (0.55, 0.7)), 4)},
+        {"body": material(rng, "metal", *family), "handle": material(rng, "metal", *METAL)},
+    )
 
 
 def toilet(rng):
     w, d, h = _u(rng, (0.36, 0.45)), _u(rng, (0.6, 0.72)), _u(rng, (0.7, 0.85))
-    return _obj("toilet", "toilet", (w, d, h), "floor", {},
-                {"ceramic": material(rng, "ceramic", *WHITE), "seat": material(rng, "plastic", *WHITE)})
+    return _obj(
+        "toilet",
+        "toilet",
+        (w, d, h),
+        "floor",
+        {},
+        {"ceramic": material(rng, "ceramic", *WHITE), "seat": material(rng, "plastic", *WHITE)},
+    )
 
 
 def sink(rng):
     w, d, h = _u(rng, (0.5, 0.9)), _u(rng, (0.42, 0.55)), _u(rng, (0.8, 0.9))
-    return _obj("sink", "sink", (w, d, h), "floor", {},
-                {"body": material(rng, "wood" if rng.random() < 0.5 else "plastic", *ANY),
-                 "ceramic": material(rng, "ceramic", *WHITE), "basin": material(rng, "ceramic", *GREYS),
-                 "tap": material(rng, "metal", *METAL)})
+    return _obj(
+        "sink",
+        "sink",
+        (w, d, h),
+        "floor",
+        {},
+        {
+            "body": material(rng, "wood" if rng.random() < 0.5 else "plastic", *ANY),
+            "ceramic": material(rng, "ceramic", *WHITE),
+            "basin": material(rng, "ceramic", *GREYS),
+            "tap": material(rng, "metal", *METAL),
+        },
+    )
 
 
 def bathtub(rng):
     w, d, h = _u(rng, (1.5, 1.8)), _u(rng, (0.7, 0.85)), _u(rng, (0.5, 0.6))
-    return _obj("bathtub", "bathtub", (w, d, h), "floor", {},
-                {"ceramic": material(rng, "ceramic", *WHITE), "inner": material(rng, "ceramic", *WHITE)})
+    return _obj(
+        "bathtub",
+        "bathtub",
+        (w, d, h),
+        "floor",
+        {},
+        {"ceramic": material(rng, "ceramic", *WHITE), "inner": material(rng, "ceramic", *WHITE)},
+    )
 
 
 def curtain(rng, width: float, height: float, shower: bool = False):
-    fabric = (material(rng, "pattern", (0.45, 0.65), (0.1, 0.4), (0.8, 1.0), 0.5) if shower
-              else material(rng, "fabric", *ANY, 0.25))
-    return _obj("curtain", "shower curtain" if shower else "curtain",
-                (width, _u(rng, (0.08, 0.14)), height), "object" if shower else "wall",
-                {"folds": int(max(2, round(width / 0.15)))},
-                {"fabric": fabric, "rod": material(rng, "metal", *METAL)})
+    fabric = (
+        material(rng, "pattern", (0.45, 0.65), (0.1, 0.4), (0.8, 1.0), 0.5)
+        if shower
+        else material(rng, "fabric", *ANY, 0.25)
+    )
+    return _obj(
+        "curtain",
+        "shower curtain" if shower else "curtain",
+        (width, _u(rng, (0.08, 0.14)), height),
+        "object" if shower else "wall",
+        {"folds": int(max(2, round(width / 0.15)))},
+        {"fabric": fabric, "rod": material(rng, "metal", *METAL)},
+    )
 
 
 def picture(rng):
     w, h = _u(rng, (0.3, 1.2)), _u(rng, (0.3, 0.9))
     frame = material(rng, "wood", *WOOD) if rng.random() < 0.5 else material(rng, "plastic", *DARK)
     face = Material("pattern", (1.0, 1.0, 1.0), _seed(rng), round(max(w, h), 4))
-    return _obj("picture", "picture", (w, _u(rng, (0.02, 0.05)), h), "wall",
-                {"frame": round(_u(rng, (0.02, 0.06)), 4)}, {"frame": frame, "face": face})
+    return _obj(
+        "picture",
+        "picture",
+        (w, _u(rng, (0.02, 0.05)), h),
+        "wall",
+        {"frame": round(_u(rng, (0.02, 0.06)), 4)},
+        {"frame": frame, "face": face},
+    )
 
 
 def window(rng):
     w, h = _u(rng, (0.7, 1.6)), _u(rng, (0.9, 1.4))
-    params = {"frame": round(_u(rng, (0.05, 0.08)), 4), "mullions_x": int(rng.integers(0, 3)),
-              "mullions_z": int(rng.integers(0, 2)), "sill": True}
-    mats = {"frame": material(rng, "plastic", *WHITE) if rng.random() < 0.7 else _wood(rng),
-            "face": material(rng, "glass", (0.52, 0.6), (0.15, 0.4), (0.85, 1.0), round(max(w, h), 4))}
+    params = {
+        "frame": round(_u(rng, (0.05, 0.08)), 4),
+        "mullions_x": int(rng.integers(0, 3)),
+        "mullions_z": int(rng.integers(0, 2)),
+        "sill": True,
+    }
+    mats = {
+        "frame": material(rng, "plastic", *WHITE) if rng.random() < 0.7 else _wood(rng),
+        "face": material(rng, "glass", (0.52, 0.6), (0.15, 0.4), (0.85, 1.0), round(max(w, h), 4)),
+    }
     return _obj("window", "window", (w, 0.06, h), "wall", params, mats)
 
 
 def door(rng, width: float, height: float):
-    panel = _wood(rng, 1.0) if rng.random() < 0.5 else material(rng, "paint", (0.0, 1.0), (0.3, 0.8), (0.25, 0.7))
-    return _obj("door", "door", (width, 0.045, height), "wall", {},
-                {"panel": panel, "handle": material(rng, "metal", *METAL)})
+    panel = (
+        _wood(rng, 1.0) if rng.random() < 0.5 else material(rng, "paint", (0.0, 1.0), (0.3, 0.8), (0.25, 0.7))
+    )
+    return _obj(
+        "door",
+        "door",
+        (width, 0.045, height),
+        "wall",
+        {},
+        {"panel": panel, "handle": material(rng, "metal", *METAL)},
+    )
 
 
 def door_frame(rng, width: float, depth: float, height: float):
@@ -214,18 +323,39 @@ def other(rng):
     k = int(rng.integers(4))
     if k == 0:
         s = _u(rng, (0.3, 0.55))
-        return _obj("plant", "otherfurniture", (s, s, _u(rng, (0.6, 1.4))), "floor", {},
-                    {"pot": material(rng, "ceramic", *ANY), "leaves": material(rng, "fabric", (0.22, 0.4), (0.5, 0.9), (0.2, 0.6), 0.2)})
+        return _obj(
+            "plant",
+            "otherfurniture",
+            (s, s, _u(rng, (0.6, 1.4))),
+            "floor",
+            {},
+            {
+                "pot": material(rng, "ceramic", *ANY),
+                "leaves": material(rng, "fabric", (0.22, 0.4), (0.5, 0.9), (0.2, 0.6), 0.2),
+            },
+        )
     if k == 1:
         s = _u(rng, (0.3, 0.45))
-        return _obj("lamp", "otherfurniture", (s, s, _u(rng, (1.3, 1.8))), "floor", {},
-                    {"base": material(rng, "metal", *GREYS), "shade": material(rng, "fabric", *WHITE, 0.2)})
+        return _obj(
+            "lamp",
+            "otherfurniture",
+            (s, s, _u(rng, (1.3, 1.8))),
+            "floor",
+            {},
+            {"base": material(rng, "metal", *GREYS), "shade": material(rng, "fabric", *WHITE, 0.2)},
+        )
     is_round = k == 2
     w = _u(rng, (0.3, 0.7))
     d = w if is_round else _u(rng, (0.3, 0.7))
     body = material(rng, rng.choice(["plastic", "wood", "fabric"]), *ANY)
-    return _obj("block", "otherfurniture", (w, d, _u(rng, (0.3, 0.8))), "floor", {"round": is_round},
-                {"body": body, "lid": material(rng, "plastic", *GREYS)})
+    return _obj(
+        "block",
+        "otherfurniture",
+        (w, d, _u(rng, (0.3, 0.8))),
+        "floor",
+        {"round": is_round},
+        {"body": body, "lid": material(rng, "plastic", *GREYS)},
+    )
 
 
 def wall_paint(rng) -> Material:

@@ -44,30 +44,65 @@ class SceneConfig:
 
     def __post_init__(self) -> None:
         require(self.layout in LAYOUTS, "layout", f"{self.layout!r} not in {LAYOUTS}")
-        require(isinstance(self.num_rooms, int) and 1 <= self.num_rooms <= 6,
-                "num_rooms", f"must be an integer in 1..6, got {self.num_rooms!r}")
+        require(
+            isinstance(self.num_rooms, int) and 1 <= self.num_rooms <= 6,
+            "num_rooms",
+            f"must be an integer in 1..6, got {self.num_rooms!r}",
+        )
         _check_range(self.room_area, "room_area", 4.0)
-        require(self.min_room_side >= 2.0, "min_room_side", f"must be >= 2.0 m, got {self.min_room_side}")
-        require(self.room_area[0] >= self.min_room_side**2, "room_area",
-                f"lower bound {self.room_area[0]} is below min_room_side^2 = {self.min_room_side**2:.2f}")
+        require(
+            self.min_room_side >= 2.0,
+            "min_room_side",
+            f"must be >= 2.0 m, got {self.min_room_side}",
+        )
+        require(
+            self.room_area[0] >= self.min_room_side**2,
+            "room_area",
+            f"lower bound {self.room_area[0]} is below min_room_side^2 = {self.min_room_side**2:.2f}",
+        )
         _check_range(self.wall_height, "wall_height", 2.2)
-        require(0.05 <= self.wall_thickness <= 0.4, "wall_thickness",
-                f"must be in [0.05, 0.4] m, got {self.wall_thickness}")
+        require(
+            0.05 <= self.wall_thickness <= 0.4,
+            "wall_thickness",
+            f"must be in [0.05, 0.4] m, got {self.wall_thickness}",
+        )
         _check_range(self.door_width, "door_width", 0.6)
-        require(self.door_width[0] > 2 * self.robot_radius + 0.1, "door_width",
-                f"doors narrower than the robot ({2 * self.robot_radius:.2f} m + 0.1 m) block it")
-        require(1.8 <= self.door_height < self.wall_height[0], "door_height",
-                f"must be in [1.8, wall_height[0]), got {self.door_height}")
-        require(0.05 <= self.robot_radius <= 0.5, "robot_radius", f"must be in [0.05, 0.5] m, got {self.robot_radius}")
+        require(
+            self.door_width[0] > 2 * self.robot_radius + 0.1,
+            "door_width",
+            f"doors narrower than the robot ({2 * self.robot_radius:.2f} m + 0.1 m) block it",
+        )
+        require(
+            1.8 <= self.door_height < self.wall_height[0],
+            "door_height",
+            f"must be in [1.8, wall_height[0]), got {self.door_height}",
+        )
+        require(
+            0.05 <= self.robot_radius <= 0.5,
+            "robot_radius",
+            f"must be in [0.05, 0.5] m, got {self.robot_radius}",
+        )
         require(self.reach_distance > 0, "reach_distance", f"must be > 0, got {self.reach_distance}")
-        require(isinstance(self.clutter, int) and 0 <= self.clutter <= 10, "clutter",
-                f"must be an integer in 0..10, got {self.clutter!r}")
-        require(0.01 <= self.grid_resolution <= 0.2, "grid_resolution",
-                f"must be in [0.01, 0.2] m, got {self.grid_resolution}")
-        require(isinstance(self.max_attempts, int) and self.max_attempts >= 1, "max_attempts",
-                f"must be a positive integer, got {self.max_attempts!r}")
+        require(
+            isinstance(self.clutter, int) and 0 <= self.clutter <= 10,
+            "clutter",
+            f"must be an integer in 0..10, got {self.clutter!r}",
+        )
+        require(
+            0.01 <= self.grid_resolution <= 0.2,
+            "grid_resolution",
+            f"must be in [0.01, 0.2] m, got {self.grid_resolution}",
+        )
+        require(
+            isinstance(self.max_attempts, int) and self.max_attempts >= 1,
+            "max_attempts",
+            f"must be a positive integer, got {self.max_attempts!r}",
+        )
 
 
 def _check_range(r: tuple[float, float], name: str, minimum: float) -> None:
-    require(len(r) == 2 and minimum <= r[0] <= r[1], name,
-            f"must be (low, high) with {minimum} <= low <= high, got {r}")
+    require(
+        len(r) == 2 and minimum <= r[0] <= r[1],
+        name,
+        f"must be (low, high) with {minimum} <= low <= high, got {r}",
+    )

@@ -67,8 +67,10 @@ def topdown_labels(scene: Scene, resolution: float = 0.02) -> tuple[np.ndarray, 
     spec = scene.grid(resolution)
     labels = np.full(spec.shape, IGNORE, dtype=np.uint8)
     # painter's algorithm: floors, then objects by top height, then walls on top
-    order = sorted((o for o in scene.objects if o.category is not None),
-                   key=lambda o: (o.kind != "floor", o.kind == "wall" or o.kind == "door_frame", o.z_range[1]))
+    order = sorted(
+        (o for o in scene.objects if o.category is not None),
+        key=lambda o: (o.kind != "floor", o.kind == "wall" or o.kind == "door_frame", o.z_range[1]),
+    )
     for o in order:
         if o.kind == "wall":
             polys = []
@@ -76,8 +78,13 @@ def topdown_labels(scene: Scene, resolution: float = 0.02) -> tuple[np.ndarray, 
                 from shapely.affinity import rotate
                 from shapely.geometry import box as sbox
 
-                polys.append(rotate(sbox(c[0] - half[0], c[1] - half[1], c[0] + half[0], c[1] + half[1]),
-                                    yaw, use_radians=True))
+                polys.append(
+                    rotate(
+                        sbox(c[0] - half[0], c[1] - half[1], c[0] + half[0], c[1] + half[1]),
+                        yaw,
+                        use_radians=True,
+                    )
+                )
             # doorway lintels do not reach the floor: keep the gap visible
             polys = [p for p, (c, half, _) in zip(polys, o.colliders(), strict=True) if c[2] - half[2] < 0.5]
         else:
@@ -92,7 +99,9 @@ def topdown_png(scene: Scene, path: Path, resolution: float = 0.02) -> None:
     img = Image.fromarray(colorize(labels))
     present = [c for c in range(len(CLASS_NAMES)) if (labels == c).any()]
     legend_w = 150
-    canvas = Image.new("RGB", (img.width + legend_w, max(img.height, 16 * len(present) + 10)), (255, 255, 255))
+    canvas = Image.new(
+        "RGB", (img.width + legend_w, max(img.height, 16 * len(present) + 10)), (255, 255, 255)
+    )
     canvas.paste(img, (0, 0))
     draw = ImageDraw.Draw(canvas)
     for i, c in enumerate(present):

@@ -64,8 +64,21 @@ def _split_rooms(config: SceneConfig, rng: np.random.Generator) -> list[tuple[fl
             along_x = (x1 - x0) >= (y1 - y0)
             lo, hi = (x0, x1) if along_x else (y0, y1)
             if hi - lo >= 2 * s:
-                cut = round(float(np.clip(rng.uniform(lo + 0.35 * (hi - lo), lo + 0.65 * (hi - lo)), lo + s, hi - s)), 2)
-                a, b = ((x0, y0, cut, y1), (cut, y0, x1, y1)) if along_x else ((x0, y0, x1, cut), (x0, cut, x1, y1))
+                cut = round(
+                    float(
+                        np.clip(
+                            rng.uniform(lo + 0.35 * (hi - lo), lo + 0.65 * (hi - lo)),
+                            lo + s,
+                            hi - s,
+                        )
+                    ),
+                    2,
+                )
+                a, b = (
+                    ((x0, y0, cut, y1), (cut, y0, x1, y1))
+                    if along_x
+                    else ((x0, y0, x1, cut), (x0, cut, x1, y1))
+                )
                 rects[i : i + 1] = [a, b]
                 break
         else:
@@ -79,10 +92,17 @@ def _shared_edges(rooms: list[Room], min_len: float):
     for i, a in enumerate(rooms):
         for j in range(i + 1, len(rooms)):
             b = rooms[j]
-            for axis, (la, lb) in ((1, (a.x1, b.x0)), (1, (a.x0, b.x1)), (0, (a.y1, b.y0)), (0, (a.y0, b.y1))):
+            for axis, (la, lb) in (
+                (1, (a.x1, b.x0)),
+                (1, (a.x0, b.x1)),
+                (0, (a.y1, b.y0)),
+                (0, (a.y0, b.y1)),
+            ):
                 if abs(la - lb) > 1e-6:
                     continue
-                lo, hi = ((max(a.y0, b.y0), min(a.y1, b.y1)) if axis == 1 else (max(a.x0, b.x0), min(a.x1, b.x1)))
+                lo, hi = (
+                    (max(a.y0, b.y0), min(a.y1, b.y1)) if axis == 1 else (max(a.x0, b.x0), min(a.x1, b.x1))
+                )
                 if hi - lo >= min_len:
                     out.append((i, j, axis, la, lo, hi))
     return out
@@ -122,8 +142,12 @@ def _walls(rooms, doorways, config, height, paint, ids) -> list[SceneObject]:
     x1, y1 = max(r.x1 for r in rooms), max(r.y1 for r in rooms)
     segments: dict[tuple[int, float], list[tuple[float, float]]] = {}
     for r in rooms:  # collect room sides per line, merge collinear overlaps
-        for axis, line, lo, hi in ((0, r.y0, r.x0, r.x1), (0, r.y1, r.x0, r.x1),
-                                   (1, r.x0, r.y0, r.y1), (1, r.x1, r.y0, r.y1)):
+        for axis, line, lo, hi in (
+            (0, r.y0, r.x0, r.x1),
+            (0, r.y1, r.x0, r.x1),
+            (1, r.x0, r.y0, r.y1),
+            (1, r.x1, r.y0, r.y1),
+        ):
             segments.setdefault((axis, line), []).append((lo, hi))
     walls = []
     for (axis, line), spans in sorted(segments.items()):
@@ -139,8 +163,20 @@ def _walls(rooms, doorways, config, height, paint, ids) -> list[SceneObject]:
                     openings.append([_r(along - lo), d.width, config.door_height])
             mid = (lo + hi) / 2
             pos = (_r(mid), _r(line), 0.0) if axis == 0 else (_r(line), _r(mid), 0.0)
-            walls.append(SceneObject("wall", "wall", next(ids), -1, pos, 0.0 if axis == 0 else _r(math.pi / 2),
-                                     (_r(hi - lo), t, height), "structure", {"openings": openings}, {"paint": paint}))
+            walls.append(
+                SceneObject(
+                    "wall",
+                    "wall",
+                    next(ids),
+                    -1,
+                    pos,
+                    0.0 if axis == 0 else _r(math.pi / 2),
+                    (_r(hi - lo), t, height),
+                    "structure",
+                    {"openings": openings},
+                    {"paint": paint},
+                )
+            )
     return walls
 
 
@@ -195,8 +231,14 @@ class _Placer:
         o.position, o.yaw = (_r(x), _r(y), _r(z)), _r(yaw)
         return o
 
-    def against_wall(self, o: SceneObject, tries: int = 30, exterior: bool | None = None,
-                     z: float = 0.0, gap: float = 0.01) -> SceneObject | None:
+    def against_wall(
+        self,
+        o: SceneObject,
+        tries: int = 30,
+        exterior: bool | None = None,
+        z: float = 0.0,
+        gap: float = 0.01,
+    ) -> SceneObject | None:
         w, d = o.size[0], o.size[1]
         sides = [s for s in self.sides if exterior is None or s[4] == exterior]
         if not sides:
@@ -233,8 +275,12 @@ class _Placer:
             side = int(self.rng.integers(4))
             along = self.rng.uniform(-0.3, 0.3)
             off = o.size[1] / 2 + self.rng.uniform(0.05, 0.2)
-            lx, ly, face = [(along * w, -d / 2 - off, math.pi / 2), (along * w, d / 2 + off, -math.pi / 2),
-                            (-w / 2 - off, along * d, 0.0), (w / 2 + off, along * d, math.pi)][side]
+            lx, ly, face = [
+                (along * w, -d / 2 - off, math.pi / 2),
+                (along * w, d / 2 + off, -math.pi / 2),
+                (-w / 2 - off, along * d, 0.0),
+                (w / 2 + off, along * d, math.pi),
+            ][side]
             c, s = math.cos(table.yaw), math.sin(table.yaw)
             x = table.position[0] + c * lx - s * ly
             y = table.position[1] + s * lx + c * ly
@@ -246,7 +292,13 @@ class _Placer:
     def on(self, support: SceneObject, o: SceneObject, yaw_offset: float = 0.0) -> SceneObject | None:
         """Hang/stand ``o`` on top of ``support`` (centred)."""
         o.mount, o.support = "object", support.instance_id
-        self._at(o, support.position[0], support.position[1], support.z_range[1] + 0.02, support.yaw + yaw_offset)
+        self._at(
+            o,
+            support.position[0],
+            support.position[1],
+            support.z_range[1] + 0.02,
+            support.yaw + yaw_offset,
+        )
         return self._commit(o) if self._fits(o) else None
 
 
@@ -274,8 +326,11 @@ def _doorway_keepouts(scene: Scene, room_index: int):
         if room_index in d.rooms:
             hw, depth = d.width / 2 + 0.25, 1.0
             cx, cy = d.center
-            out.append(shapely_box(cx - hw, cy - depth, cx + hw, cy + depth) if d.axis == 0
-                       else shapely_box(cx - depth, cy - hw, cx + depth, cy + hw))
+            out.append(
+                shapely_box(cx - hw, cy - depth, cx + hw, cy + depth)
+                if d.axis == 0
+                else shapely_box(cx - depth, cy - hw, cx + depth, cy + hw)
+            )
     for o in scene.objects:
         if o.kind == "door" and o.room == room_index:
             out.append(o.footprint().buffer(0.9))
@@ -345,8 +400,14 @@ def _furnish(scene: Scene, k: int, rng, ids) -> None:
             p.against_wall(catalog.cabinet(rng))
         _hang_wall_items(p, rng, wall_h, n(0, 1), n(0, 1))
     elif kind == "bathroom":
-        if rng.random() < 0.7 and (tub := p.against_wall(catalog.bathtub(rng))) is not None and rng.random() < 0.7:
-            sc = catalog.curtain(rng, _r(tub.size[0] * 0.9), _r(min(1.4, wall_h - tub.size[2] - 0.3)), shower=True)
+        if (
+            rng.random() < 0.7
+            and (tub := p.against_wall(catalog.bathtub(rng))) is not None
+            and rng.random() < 0.7
+        ):
+            sc = catalog.curtain(
+                rng, _r(tub.size[0] * 0.9), _r(min(1.4, wall_h - tub.size[2] - 0.3)), shower=True
+            )
             sc.size = (sc.size[0], min(sc.size[1], tub.size[1] * 0.8), sc.size[2])
             p.on(tub, sc)
         p.against_wall(catalog.toilet(rng))
@@ -390,33 +451,63 @@ def _lighting(rooms, wall_h, rng) -> Lighting:
     warm = rng.uniform(0.0, 1.0)  # one colour temperature per scene, warm .. cool
     lights = []
     for r in rooms:
-        intensity = rng.uniform(0.35, 0.8)
+        intensity = rng.uniform(0.5, 1.0)
         color = np.array([1.0, 0.92, 0.8]) * warm + np.array([0.85, 0.92, 1.0]) * (1 - warm)
-        lights.append(Light((_r((r.x0 + r.x1) / 2), _r((r.y0 + r.y1) / 2), _r(wall_h - 0.3)),
-                            tuple(_r(c) for c in color * intensity)))
-    return Lighting(_r(rng.uniform(0.25, 0.45)), tuple(lights))
+        lights.append(
+            Light(
+                (_r((r.x0 + r.x1) / 2), _r((r.y0 + r.y1) / 2), _r(wall_h - 0.3)),
+                tuple(_r(c) for c in color * intensity),
+            )
+        )
+    return Lighting(_r(rng.uniform(0.3, 0.5)), tuple(lights))
 
 
 def _structure(config: SceneConfig, rng, seed, rects, kinds) -> tuple[Scene, object]:
     ids = iter(range(1, 10**6))
     wall_h = _r(rng.uniform(*config.wall_height))
-    rooms = [Room(_r(x0), _r(y0), _r(x1), _r(y1), k) for (x0, y0, x1, y1), k in zip(rects, kinds, strict=True)]
+    rooms = [
+        Room(_r(x0), _r(y0), _r(x1), _r(y1), k) for (x0, y0, x1, y1), k in zip(rects, kinds, strict=True)
+    ]
     doorways = _doorways(rooms, config, rng)
     scene = Scene(config, seed, wall_h, rooms, doorways, [], _lighting(rooms, wall_h, rng))
     scene.objects += _walls(rooms, doorways, config, wall_h, catalog.wall_paint(rng), ids)
     for k, r in enumerate(rooms):
-        floor = SceneObject("floor", "floor", next(ids), k, (_r((r.x0 + r.x1) / 2), _r((r.y0 + r.y1) / 2), -0.05), 0.0,
-                            (_r(r.x1 - r.x0), _r(r.y1 - r.y0), 0.05), "structure", {},
-                            {"surface": catalog.floor_material(rng, r.kind)})
+        floor = SceneObject(
+            "floor",
+            "floor",
+            next(ids),
+            k,
+            (_r((r.x0 + r.x1) / 2), _r((r.y0 + r.y1) / 2), -0.05),
+            0.0,
+            (_r(r.x1 - r.x0), _r(r.y1 - r.y0), 0.05),
+            "structure",
+            {},
+            {"surface": catalog.floor_material(rng, r.kind)},
+        )
         scene.objects.append(floor)
     x0, y0, x1, y1 = scene.bounds
-    scene.objects.append(SceneObject("ceiling", None, next(ids), -1, (_r((x0 + x1) / 2), _r((y0 + y1) / 2), wall_h), 0.0,
-                                     (_r(x1 - x0), _r(y1 - y0), 0.05), "structure", {},
-                                     {"surface": catalog.ceiling_material(rng)}))
+    scene.objects.append(
+        SceneObject(
+            "ceiling",
+            None,
+            next(ids),
+            -1,
+            (_r((x0 + x1) / 2), _r((y0 + y1) / 2), wall_h),
+            0.0,
+            (_r(x1 - x0), _r(y1 - y0), 0.05),
+            "structure",
+            {},
+            {"surface": catalog.ceiling_material(rng)},
+        )
+    )
     t = config.wall_thickness
     for d in doorways:
         f = catalog.door_frame(rng, _r(d.width + 0.12), _r(t + 0.04), _r(config.door_height + 0.06))
-        f.instance_id, f.position, f.yaw = next(ids), (d.center[0], d.center[1], 0.0), 0.0 if d.axis == 0 else _r(math.pi / 2)
+        f.instance_id, f.position, f.yaw = (
+            next(ids),
+            (d.center[0], d.center[1], 0.0),
+            0.0 if d.axis == 0 else _r(math.pi / 2),
+        )
         scene.objects.append(f)
     return scene, ids
 

@@ -43,7 +43,12 @@ def pose_matrix(x: float, y: float, z: float, yaw: float) -> np.ndarray:
 
 _BOX_FACES = (
     # (axis, sign): the face whose outward normal is sign * e_axis
-    (0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (2, 1),
+    (2, -1),
 )
 
 
@@ -71,16 +76,22 @@ def box(material: Material, size, center=(0.0, 0.0, 0.0), yaw: float = 0.0, face
     return part.transformed(pose_matrix(*center, yaw))
 
 
-def cylinder(material: Material, radius: float, height: float, center=(0.0, 0.0, 0.0),
-             segments: int = 20) -> Part:
+def cylinder(
+    material: Material, radius: float, height: float, center=(0.0, 0.0, 0.0), segments: int = 20
+) -> Part:
     """Vertical cylinder (axis z) centred at ``center``."""
     t = np.linspace(0.0, 2 * np.pi, segments + 1)
     x, y = radius * np.cos(t), radius * np.sin(t)
     h = height / 2.0
-    side_v = np.concatenate([np.stack([x, y, np.full_like(x, -h)], 1),
-                             np.stack([x, y, np.full_like(x, h)], 1)])
-    side_uv = np.concatenate([np.stack([t * radius, np.zeros_like(t)], 1),
-                              np.stack([t * radius, np.full_like(t, height)], 1)])
+    side_v = np.concatenate(
+        [np.stack([x, y, np.full_like(x, -h)], 1), np.stack([x, y, np.full_like(x, h)], 1)]
+    )
+    side_uv = np.concatenate(
+        [
+            np.stack([t * radius, np.zeros_like(t)], 1),
+            np.stack([t * radius, np.full_like(t, height)], 1),
+        ]
+    )
     n1 = segments + 1
     i = np.arange(segments)
     side_f = np.concatenate([np.stack([i, i + 1, i + 1 + n1], 1), np.stack([i, i + 1 + n1, i + n1], 1)])
@@ -101,8 +112,15 @@ def cylinder(material: Material, radius: float, height: float, center=(0.0, 0.0,
     return part.transformed(pose_matrix(*center, 0.0))
 
 
-def wave_panel(material: Material, width: float, height: float, depth: float, folds: int,
-               center=(0.0, 0.0, 0.0), columns: int = 48) -> Part:
+def wave_panel(
+    material: Material,
+    width: float,
+    height: float,
+    depth: float,
+    folds: int,
+    center=(0.0, 0.0, 0.0),
+    columns: int = 48,
+) -> Part:
     """A pleated vertical sheet (curtains): a sine-folded surface in the x-z plane, both sides."""
     x = np.linspace(-width / 2, width / 2, columns + 1)
     y = (depth / 2) * np.sin(np.linspace(0, 2 * np.pi * folds, columns + 1))
@@ -127,10 +145,12 @@ def merge(parts: list[Part]) -> list[Part]:
     merged = []
     for material, group in groups.items():
         offsets = np.cumsum([0] + [len(p.vertices) for p in group[:-1]])
-        merged.append(Part(
-            np.concatenate([p.vertices for p in group]),
-            np.concatenate([p.faces + o for p, o in zip(group, offsets, strict=True)]),
-            np.concatenate([p.uv for p in group]),
-            material,
-        ))
+        merged.append(
+            Part(
+                np.concatenate([p.vertices for p in group]),
+                np.concatenate([p.faces + o for p, o in zip(group, offsets, strict=True)]),
+                np.concatenate([p.uv for p in group]),
+                material,
+            )
+        )
     return merged

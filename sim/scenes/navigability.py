@@ -28,7 +28,9 @@ class GridSpec:
     shape: tuple[int, int]
 
     @classmethod
-    def covering(cls, bounds: tuple[float, float, float, float], resolution: float, margin: float = 0.2) -> GridSpec:
+    def covering(
+        cls, bounds: tuple[float, float, float, float], resolution: float, margin: float = 0.2
+    ) -> GridSpec:
         x0, y0, x1, y1 = bounds
         x0, y0 = x0 - margin, y0 - margin
         cols = int(np.ceil((x1 + margin - x0) / resolution))
@@ -45,26 +47,43 @@ class GridSpec:
     def cell_centres(self) -> np.ndarray:
         """(rows, cols, 2) world xy of every cell centre."""
         r, c = np.mgrid[0 : self.shape[0], 0 : self.shape[1]]
-        return np.stack([self.origin[0] + (c + 0.5) * self.resolution,
-                         self.origin[1] + (r + 0.5) * self.resolution], axis=-1)
+        return np.stack(
+            [
+                self.origin[0] + (c + 0.5) * self.resolution,
+                self.origin[1] + (r + 0.5) * self.resolution,
+            ],
+            axis=-1,
+        )
 
-    def rasterize(self, polygons: list[Polygon]) -> np.ndarray:
-        """Cells whose centre lies inside any polygon (plus boundary cells)."""
+    def rasterize(self, polygons: list[Polygon], outline: bool = True) -> np.ndarray:
+        """Cells whose centre lies inside any polygon, plus the cells the outline
+        touches when ``outline`` (a conservative cover of the polygons)."""
         img = Image.new("1", (self.shape[1], self.shape[0]), 0)
         draw = ImageDraw.Draw(img)
-        for poly in polygons:
-            if poly.is_empty:
-                continue
-            xy = (np.asarray(poly.exterior.coords) - self.origin) / self.resolution - 0.5
-            draw.polygon([tuple(p) for p in xy], fill=1, outline=1)
+
+        def pixels(ring) -> list[tuple[float, float]]:
+            return [tuple(p) for p in (np.asarray(ring.coords) - self.origin) / self.resolution - 0.5]
+
+        for geom in polygons:
+            for poly in getattr(geom, "geoms", [geom]):  # MultiPolygons too
+                if poly.is_empty:
+                    continue
+                draw.polygon(pixels(poly.exterior), fill=1, outline=1 if outline else None)
+                for hole in poly.interiors:
+                    draw.polygon(pixels(hole), fill=0, outline=1 if outline else None)
         return np.asarray(img, dtype=bool)
 
 
 def free_space(inside: np.ndarray, obstacles: np.ndarray, spec: GridSpec, radius: float) -> np.ndarray:
-    """Cells where a disc of ``radius`` centred there stays inside and off obstacles."""
+    """Cells where a disc of ``radius`` centred there stays inside and off obstacles.
+
+    Distances are between cell centres, so a true boundary may lie up to a
+    half-diagonal closer than the nearest blocked centre: one cell of margin
+    keeps "free" conservative.
+    """
     blocked = obstacles | ~inside
     clearance = ndimage.distance_transform_edt(~blocked) * spec.resolution
-    return clearance > radius
+    return clearance > radius + spec.resolution
 
 
 def largest_component(free: np.ndarray) -> np.ndarray:
@@ -82,3 +101,48 @@ def distance_to(mask: np.ndarray, spec: GridSpec) -> np.ndarray:
     if not mask.any():
         return np.full(mask.shape, np.inf)
     return ndimage.distance_transform_edt(~mask) * spec.resolution
+
+
+_STEPS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+_NO_PREDECESSOR = -9999  # scipy.sparse.csgraph's marker
+
+
+def _shift(d: int, n: int) -> tuple[slice, slice]:
+    """Source and destination slices pairing index i with i + d inside [0, n)."""
+    return slice(max(0, -d), n - max(0, d)), slice(max(0, d), n - max(0, -d))
+
+
+def geodesic(free: np.ndarray, spec: GridSpec, start_cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest 8-connected path lengths (m) over ``free`` from ``start_cell``, and predecessors.
+
+    Returns the distance grid (inf where unreachable) and the predecessor grid
+    of flat cell indices (for ``path_to``). scipy's Dijkstra does the work.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols = free.shape
+    idx = np.arange(rows * cols).reshape(rows, cols)
+    src, dst, w = [], [], []
+    for dr, dc in _STEPS:
+        (sr, tr), (sc, tc) = _shift(dr, rows), _shift(dc, cols)
+        both = free[sr, sc] & free[tr, tc]
+        src.append(idx[sr, sc][both])
+        dst.append(idx[tr, tc][both])
+        w.append(np.full(int(both.sum()), np.hypot(dr, dc) * spec.resolution))
+    n = rows * cols
+    graph = coo_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
+    dist, pred = dijkstra(graph.tocsr(), indices=int(idx[start_cell]), return_predecessors=True)
+    return dist.reshape(rows, cols), pred.reshape(rows, cols)
+
+
+def path_to(pred: np.ndarray, goal_cell: tuple[int, int]) -> list[tuple[int, int]]:
+    """Cells from the Dijkstra source to ``goal_cell`` (only the goal when unreachable: check ``dist``)."""
+    cols = pred.shape[1]
+    cell = int(goal_cell[0] * cols + goal_cell[1])
+    out = [cell]
+    while pred.flat[cell] != _NO_PREDECESSOR:
+        cell = int(pred.flat[cell])
+        out.append(cell)
+    out.reverse()
+    return [(c // cols, c % cols) for c in out]

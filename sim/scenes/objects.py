@@ -96,9 +96,15 @@ class SceneObject:
 
     def to_json(self) -> dict:
         return {
-            "kind": self.kind, "category": self.category, "instance_id": self.instance_id,
-            "room": self.room, "position": list(self.position), "yaw": self.yaw,
-            "size": list(self.size), "mount": self.mount, "support": self.support,
+            "kind": self.kind,
+            "category": self.category,
+            "instance_id": self.instance_id,
+            "room": self.room,
+            "position": list(self.position),
+            "yaw": self.yaw,
+            "size": list(self.size),
+            "mount": self.mount,
+            "support": self.support,
             "params": self.params,
             "materials": {k: m.to_json() for k, m in self.materials.items()},
         }
@@ -106,9 +112,16 @@ class SceneObject:
     @classmethod
     def from_json(cls, d: dict) -> SceneObject:
         return cls(
-            kind=d["kind"], category=d["category"], instance_id=int(d["instance_id"]),
-            room=int(d["room"]), position=tuple(d["position"]), yaw=float(d["yaw"]),
-            size=tuple(d["size"]), mount=d["mount"], support=d["support"], params=d["params"],
+            kind=d["kind"],
+            category=d["category"],
+            instance_id=int(d["instance_id"]),
+            room=int(d["room"]),
+            position=tuple(d["position"]),
+            yaw=float(d["yaw"]),
+            size=tuple(d["size"]),
+            mount=d["mount"],
+            support=d["support"],
+            params=d["params"],
             materials={k: Material.from_json(m) for k, m in d["materials"].items()},
         )
 
@@ -157,8 +170,13 @@ def build_sofa(o: SceneObject) -> list[Part]:
     parts = [box(m["fabric"], (w, d - back_d, seat_h - 0.1), (0, back_d / 2, (seat_h - 0.1) / 2 + 0.1))]
     parts.append(box(m["fabric"], (w, back_d, h - 0.1), (0, -d / 2 + back_d / 2, (h - 0.1) / 2 + 0.1)))
     for sx in (-1, 1):
-        parts.append(box(m["fabric"], (arm_w, d - back_d, p["arm_height"] - 0.1),
-                         (sx * (w / 2 - arm_w / 2), back_d / 2, (p["arm_height"] - 0.1) / 2 + 0.1)))
+        parts.append(
+            box(
+                m["fabric"],
+                (arm_w, d - back_d, p["arm_height"] - 0.1),
+                (sx * (w / 2 - arm_w / 2), back_d / 2, (p["arm_height"] - 0.1) / 2 + 0.1),
+            )
+        )
     n = int(p["cushions"])
     cw = (w - 2 * arm_w) / n
     for i in range(n):
@@ -182,7 +200,9 @@ def build_table(o: SceneObject) -> list[Part]:
         parts += _legs(m["legs"], w, d, h - top_t, p["leg"], p["round_legs"], 0.04)
         if p["apron"]:
             for sy in (-1, 1):
-                parts.append(box(m["legs"], (w - 0.1, 0.02, 0.08), (0, sy * (d / 2 - 0.05), h - top_t - 0.04)))
+                parts.append(
+                    box(m["legs"], (w - 0.1, 0.02, 0.08), (0, sy * (d / 2 - 0.05), h - top_t - 0.04))
+                )
     return parts
 
 
@@ -193,7 +213,13 @@ def build_desk(o: SceneObject) -> list[Part]:
     parts = [box(m["top"], (w, d, top_t), (0, 0, h - top_t / 2))]
     for sx in (-1, 1):
         side_w = p["pedestal"] if (sx > 0 and p["pedestal"] > 0) else 0.03
-        parts.append(box(m["body"], (side_w, d - 0.02, h - top_t), (sx * (w / 2 - side_w / 2), 0, (h - top_t) / 2)))
+        parts.append(
+            box(
+                m["body"],
+                (side_w, d - 0.02, h - top_t),
+                (sx * (w / 2 - side_w / 2), 0, (h - top_t) / 2),
+            )
+        )
         if side_w > 0.1:  # drawer fronts with handles
             for k in range(3):
                 z = (h - top_t) * (k + 0.5) / 3
@@ -249,8 +275,14 @@ def build_bookshelf(o: SceneObject) -> list[Part]:
     for i in range(n):
         if p["filled"][i]:
             bh = gap - t - 0.04
-            parts.append(box(m["books"], (w - 2 * t - 0.02, d * 0.7, bh), (0, -d * 0.1, i * gap + t + bh / 2),
-                             faces=((1, 1), (2, 1))))
+            parts.append(
+                box(
+                    m["books"],
+                    (w - 2 * t - 0.02, d * 0.7, bh),
+                    (0, -d * 0.1, i * gap + t + bh / 2),
+                    faces=((1, 1), (2, 1)),
+                )
+            )
     return parts
 
 
@@ -264,7 +296,13 @@ def build_counter(o: SceneObject) -> list[Part]:
     n = max(1, int(round(w / 0.6)))
     for i in range(n):
         cx = -w / 2 + w * (i + 0.5) / n
-        parts.append(box(m["door"], (w / n - 0.01, 0.02, h - top_t - 0.14), (cx, d / 2 - 0.035, (h - top_t) / 2 + 0.05)))
+        parts.append(
+            box(
+                m["door"],
+                (w / n - 0.01, 0.02, h - top_t - 0.14),
+                (cx, d / 2 - 0.035, (h - top_t) / 2 + 0.05),
+            )
+        )
         parts.append(box(m["handle"], (0.12, 0.02, 0.02), (cx, d / 2 - 0.015, h - top_t - 0.08)))
     return parts
 
@@ -275,9 +313,21 @@ def build_refrigerator(o: SceneObject) -> list[Part]:
     split = o.params["split"]
     parts = [box(m["body"], (w, d - 0.03, h), (0, -0.015, h / 2))]
     parts.append(box(m["body"], (w - 0.01, 0.03, h * split - 0.01), (0, d / 2 - 0.015, h * split / 2)))
-    parts.append(box(m["body"], (w - 0.01, 0.03, h * (1 - split) - 0.01), (0, d / 2 - 0.015, h * (1 + split) / 2)))
+    parts.append(
+        box(
+            m["body"],
+            (w - 0.01, 0.03, h * (1 - split) - 0.01),
+            (0, d / 2 - 0.015, h * (1 + split) / 2),
+        )
+    )
     for z0, z1 in ((0.1, split - 0.05), (split + 0.05, 0.95)):
-        parts.append(box(m["handle"], (0.03, 0.04, h * (z1 - z0)), (w / 2 - 0.08, d / 2 + 0.02, h * (z0 + z1) / 2)))
+        parts.append(
+            box(
+                m["handle"],
+                (0.03, 0.04, h * (z1 - z0)),
+                (w / 2 - 0.08, d / 2 + 0.02, h * (z0 + z1) / 2),
+            )
+        )
     return parts
 
 
@@ -396,10 +446,14 @@ def build_block(o: SceneObject) -> list[Part]:
     w, d, h = o.size
     m = o.materials
     if o.params.get("round"):
-        return [cylinder(m["body"], w / 2, h, (0, 0, h / 2), 20),
-                cylinder(m["lid"], w / 2 + 0.005, 0.02, (0, 0, h - 0.01), 20)]
-    return [box(m["body"], (w, d, h - 0.02), (0, 0, (h - 0.02) / 2)),
-            box(m["lid"], (w + 0.01, d + 0.01, 0.02), (0, 0, h - 0.01))]
+        return [
+            cylinder(m["body"], w / 2, h, (0, 0, h / 2), 20),
+            cylinder(m["lid"], w / 2 + 0.005, 0.02, (0, 0, h - 0.01), 20),
+        ]
+    return [
+        box(m["body"], (w, d, h - 0.02), (0, 0, (h - 0.02) / 2)),
+        box(m["lid"], (w + 0.01, d + 0.01, 0.02), (0, 0, h - 0.01)),
+    ]
 
 
 def build_slab(o: SceneObject) -> list[Part]:
@@ -430,11 +484,27 @@ def build_wall(o: SceneObject) -> list[Part]:
 
 
 BUILDERS = {
-    "chair": build_chair, "sofa": build_sofa, "table": build_table, "desk": build_desk,
-    "bed": build_bed, "cabinet": build_cabinet, "bookshelf": build_bookshelf,
-    "counter": build_counter, "refrigerator": build_refrigerator, "toilet": build_toilet,
-    "sink": build_sink, "bathtub": build_bathtub, "curtain": build_curtain,
-    "picture": build_wall_panel, "window": build_wall_panel, "door": build_door_leaf,
-    "door_frame": build_door_frame, "plant": build_plant, "lamp": build_lamp,
-    "block": build_block, "floor": build_slab, "ceiling": build_slab, "wall": build_wall,
+    "chair": build_chair,
+    "sofa": build_sofa,
+    "table": build_table,
+    "desk": build_desk,
+    "bed": build_bed,
+    "cabinet": build_cabinet,
+    "bookshelf": build_bookshelf,
+    "counter": build_counter,
+    "refrigerator": build_refrigerator,
+    "toilet": build_toilet,
+    "sink": build_sink,
+    "bathtub": build_bathtub,
+    "curtain": build_curtain,
+    "picture": build_wall_panel,
+    "window": build_wall_panel,
+    "door": build_door_leaf,
+    "door_frame": build_door_frame,
+    "plant": build_plant,
+    "lamp": build_lamp,
+    "block": build_block,
+    "floor": build_slab,
+    "ceiling": build_slab,
+    "wall": build_wall,
 }

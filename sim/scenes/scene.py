@@ -8,7 +8,8 @@ from functools import cached_property
 
 import numpy as np
 import trimesh
-from shapely.geometry import Polygon, box as shapely_box
+from shapely.geometry import Polygon
+from shapely.geometry import box as shapely_box
 from shapely.ops import unary_union
 
 from sim.config import from_dict, to_dict
@@ -61,7 +62,12 @@ class Doorway:
     rooms: tuple[int, int]
 
     def to_json(self) -> dict:
-        return {"center": list(self.center), "axis": self.axis, "width": self.width, "rooms": list(self.rooms)}
+        return {
+            "center": list(self.center),
+            "axis": self.axis,
+            "width": self.width,
+            "rooms": list(self.rooms),
+        }
 
 
 @dataclass(frozen=True)
@@ -78,8 +84,10 @@ class Lighting:
     lights: tuple[Light, ...]
 
     def to_json(self) -> dict:
-        return {"ambient": self.ambient,
-                "lights": [{"position": list(li.position), "color": list(li.color)} for li in self.lights]}
+        return {
+            "ambient": self.ambient,
+            "lights": [{"position": list(li.position), "color": list(li.color)} for li in self.lights],
+        }
 
 
 @dataclass
@@ -113,8 +121,12 @@ class Scene:
     def bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) of the apartment's outer wall faces."""
         t = self.config.wall_thickness / 2
-        return (min(r.x0 for r in self.rooms) - t, min(r.y0 for r in self.rooms) - t,
-                max(r.x1 for r in self.rooms) + t, max(r.y1 for r in self.rooms) + t)
+        return (
+            min(r.x0 for r in self.rooms) - t,
+            min(r.y0 for r in self.rooms) - t,
+            max(r.x1 for r in self.rooms) + t,
+            max(r.y1 for r in self.rooms) + t,
+        )
 
     @cached_property
     def parts(self) -> list[tuple[SceneObject, Part]]:
@@ -164,11 +176,15 @@ class Scene:
             seed=d["seed"],
             wall_height=float(d["wall_height"]),
             rooms=[Room(**r) for r in d["rooms"]],
-            doorways=[Doorway(tuple(x["center"]), int(x["axis"]), float(x["width"]), tuple(x["rooms"]))
-                      for x in d["doorways"]],
+            doorways=[
+                Doorway(tuple(x["center"]), int(x["axis"]), float(x["width"]), tuple(x["rooms"]))
+                for x in d["doorways"]
+            ],
             objects=[SceneObject.from_json(o) for o in d["objects"]],
-            lighting=Lighting(float(d["lighting"]["ambient"]),
-                              tuple(Light(tuple(li["position"]), tuple(li["color"])) for li in d["lighting"]["lights"])),
+            lighting=Lighting(
+                float(d["lighting"]["ambient"]),
+                tuple(Light(tuple(li["position"]), tuple(li["color"])) for li in d["lighting"]["lights"]),
+            ),
         )
 
     # ------------------------------------------------------------------ ground truth
@@ -182,22 +198,49 @@ class Scene:
         for d in self.doorways:
             hw, ht = d.width / 2, t / 2 + 0.01
             (cx, cy) = d.center
-            shapes.append(shapely_box(cx - hw, cy - ht, cx + hw, cy + ht) if d.axis == 0
-                          else shapely_box(cx - ht, cy - hw, cx + ht, cy + hw))
+            shapes.append(
+                shapely_box(cx - hw, cy - ht, cx + hw, cy + ht)
+                if d.axis == 0
+                else shapely_box(cx - ht, cy - hw, cx + ht, cy + hw)
+            )
         return unary_union(shapes)
 
     def obstacles(self, spec: GridSpec) -> np.ndarray:
         """Cells covered by furniture that reaches below the robot's height."""
-        polys = [o.footprint() for o in self.objects
-                 if o.mount not in ("structure",) and o.z_range[0] < ROBOT_HEIGHT]
+        polys = [
+            o.footprint()
+            for o in self.objects
+            if o.mount not in ("structure",) and o.z_range[0] < ROBOT_HEIGHT
+        ]
         return spec.rasterize(polys)
 
-    def traversable(self, resolution: float | None = None, radius: float | None = None) -> tuple[GridSpec, np.ndarray]:
+    def traversable(
+        self, resolution: float | None = None, radius: float | None = None
+    ) -> tuple[GridSpec, np.ndarray]:
         """Grid and cells where the robot's centre may be (inside, clear of everything by its radius)."""
         spec = self.grid(resolution)
-        inside = spec.rasterize([self.interior_polygon()])
+        inside = spec.rasterize([self.interior_polygon()], outline=False)
         r = self.config.robot_radius if radius is None else radius
         return spec, free_space(inside, self.obstacles(spec), spec, r)
+
+    def navigable(
+        self, resolution: float | None = None, clearance: float = 0.0
+    ) -> tuple[GridSpec, np.ndarray]:
+        """Grid and the largest connected set of traversable cells (``clearance`` beyond the radius)."""
+        spec, free = self.traversable(resolution, radius=self.config.robot_radius + clearance)
+        return spec, largest_component(free)
+
+    def sample_free_position(self, rng: np.random.Generator, clearance: float = 0.05) -> tuple[float, float]:
+        """A uniformly drawn navigable position, with ``clearance`` to spare beyond the robot radius."""
+        spec, free = self.traversable(radius=self.config.robot_radius + clearance)
+        cells = np.argwhere(largest_component(free))
+        if len(cells) == 0:
+            raise ValueError("the scene has no navigable cell for the robot")
+        r, c = cells[int(rng.integers(len(cells)))]
+        return (
+            float(spec.origin[0] + (c + 0.5) * spec.resolution),
+            float(spec.origin[1] + (r + 0.5) * spec.resolution),
+        )
 
     # ------------------------------------------------------------------ validation
     def validate(self) -> None:
@@ -230,13 +273,18 @@ class Scene:
                     raise SceneValidationError(f"{name} reaches above the ceiling")
             if o.mount == "object":
                 s = self.object(o.support) if o.support is not None else None
-                if s is None or not s.footprint(0.02).contains(o.footprint()) or o.z_range[0] < s.z_range[1] - 1e-6:
+                if (
+                    s is None
+                    or not s.footprint(0.02).contains(o.footprint())
+                    or o.z_range[0] < s.z_range[1] - 1e-6
+                ):
                     raise SceneValidationError(f"{name} is not supported by instance {o.support}")
         for i, a in enumerate(furniture):
             for b in furniture[i + 1 :]:
                 if footprints_overlap(a, b):
                     raise SceneValidationError(
-                        f"{a.kind} #{a.instance_id} intersects {b.kind} #{b.instance_id}")
+                        f"{a.kind} #{a.instance_id} intersects {b.kind} #{b.instance_id}"
+                    )
         self.check_reachability()
 
     def check_reachability(self) -> None:
@@ -257,7 +305,8 @@ class Scene:
             if not cells.any() or dist[cells].min() > reach:
                 raise SceneValidationError(
                     f"{o.kind} #{o.instance_id} has no free cell within {reach} m for a robot of radius "
-                    f"{self.config.robot_radius} m")
+                    f"{self.config.robot_radius} m"
+                )
 
 
 def _distance_to_walls(points: np.ndarray, interiors: list[Polygon]) -> list[float]:

@@ -1,0 +1,60 @@
+"""Sensor throughput: the bare depth render against a full Observation, in one run."""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import numpy as np
+
+from sim.scenes import SceneConfig, generate_from_seed, preset
+from sim.sensors import Sensor, SensorConfig
+from sim.world import BasePose, World
+
+
+def bench_sensors(
+    seed: int = 0, preset_name: str | None = "lab", backend: str = "mujoco", frames: int = 40, rounds: int = 5
+) -> dict:
+    """Frames per second of ``render_depth`` (raw) and ``Sensor.observe`` in the same scene.
+
+    The two are measured in alternating rounds from poses along a turn in
+    place, so that machine load affects both alike; the median round is reported.
+    """
+    if frames < 1 or rounds < 1:
+        raise ValueError("frames and rounds must be >= 1")
+    config = preset(preset_name) if preset_name else SceneConfig()
+    scene = generate_from_seed(config, seed)
+    world = World(scene)
+    x, y = scene.sample_free_position(np.random.default_rng(seed))
+    world.reset(BasePose(x, y, 0.0))
+    with Sensor(world, SensorConfig(backend=backend)) as sensor:
+        renderer = sensor._renderer  # the bare renderer is the reference
+        poses = []
+        for k in range(frames):
+            world.reset(BasePose(x, y, 2 * np.pi * k / frames))
+            poses.append(world.camera_pose())
+        renderer.render_depth(poses[0])
+        sensor.observe(poses[0])  # warm-up: first frames upload textures
+        raw, obs = [], []
+        for _ in range(rounds):
+            t = time.perf_counter()
+            for p in poses:
+                renderer.render_depth(p)
+            raw.append(frames / (time.perf_counter() - t))
+            t = time.perf_counter()
+            for p in poses:
+                sensor.observe(p)
+            obs.append(frames / (time.perf_counter() - t))
+    raw_fps, observe_fps = float(np.median(raw)), float(np.median(obs))
+    return {
+        "benchmark": "sensors",
+        "backend": backend,
+        "scene": {"seed": seed, "preset": preset_name},
+        "resolution": [480, 640],
+        "frames": frames,
+        "rounds": rounds,
+        "raw_depth_fps": round(raw_fps, 2),
+        "observe_fps": round(observe_fps, 2),
+        "ratio": round(observe_fps / raw_fps, 3),
+        "machine": platform.machine(),
+    }

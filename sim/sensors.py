@@ -1,0 +1,235 @@
+"""What the robot senses: 640x480 metric depth and 16x12 RGB (``Observation``).
+
+The privacy contract (DESIGN.md): high-resolution RGB exists only inside
+``Sensor`` (to integrate the 16x12 image) and behind the one explicitly named
+privileged call, ``Sensor.privileged_ground_truth``, which serves training
+targets and the privacy audit. ``Observation`` refuses to carry RGB larger than
+16x12.
+
+The 16x12 image is the HR render integrated over 40x40-pixel blocks (area
+integration: the physical model of a 16x12 sensor behind the same lens). The
+paper downsamples bicubically; area integration is the choice written down here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from PIL import Image
+
+from sim.camera import CameraConfig
+from sim.config import require
+from sim.render import BACKENDS
+from sim.world import World
+
+#: (height, width) of the ultra-low-resolution RGB image
+ULR_SHAPE = (12, 16)
+
+
+@dataclass(frozen=True)
+class DepthNoiseConfig:
+    """Structured-light depth noise (off by default), drawn from the caller's generator.
+
+    axial: Gaussian axial noise with sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m (Nguyen et al. 2012).
+    baseline, focal: of the emitter-camera pair, for disparity quantisation (Kinect-like).
+    disparity_step: disparity quantum in pixels (0 disables quantisation).
+    edge_threshold: a depth jump (m) to a 4-neighbour that marks a depth edge.
+    edge_dropout: probability that a pixel on a depth edge reads invalid.
+    """
+
+    axial: bool = True
+    baseline: float = 0.075
+    focal: float = 577.870605
+    disparity_step: float = 0.125
+    edge_threshold: float = 0.05
+    edge_dropout: float = 0.5
+
+    def __post_init__(self) -> None:
+        require(self.baseline > 0, "baseline", f"must be > 0, got {self.baseline}")
+        require(self.focal > 0, "focal", f"must be > 0, got {self.focal}")
+        require(self.disparity_step >= 0, "disparity_step", f"must be >= 0, got {self.disparity_step}")
+        require(self.edge_threshold > 0, "edge_threshold", f"must be > 0, got {self.edge_threshold}")
+        require(
+            0.0 <= self.edge_dropout <= 1.0,
+            "edge_dropout",
+            f"must be in [0, 1], got {self.edge_dropout}",
+        )
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The robot's camera.
+
+    camera: intrinsics of the depth image (the RGB shares its optics).
+    min_depth, max_depth: valid depth range; readings outside it are 0 (invalid).
+    noise: depth noise model, or None for ideal depth.
+    backend: renderer, "mujoco" (the physics model) or "pyrender" (the trimesh scene).
+    """
+
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    min_depth: float = 0.1
+    max_depth: float = 10.0
+    noise: DepthNoiseConfig | None = None
+    backend: str = "mujoco"
+
+    def __post_init__(self) -> None:
+        require(
+            0.0 <= self.min_depth < self.max_depth,
+            "min_depth",
+            f"need 0 <= min_depth < max_depth, got {self.min_depth}, {self.max_depth}",
+        )
+        require(
+            self.max_depth <= self.camera.far,
+            "max_depth",
+            f"must not exceed camera.far ({self.camera.far}), got {self.max_depth}",
+        )
+        require(self.backend in BACKENDS, "backend", f"{self.backend!r} not in {BACKENDS}")
+        require(
+            self.camera.width % ULR_SHAPE[1] == 0 and self.camera.height % ULR_SHAPE[0] == 0,
+            "camera",
+            f"image size {self.camera.width}x{self.camera.height} must be a multiple of 16x12",
+        )
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One frame of the privacy-preserving sensors.
+
+    depth: float32 (H, W) metres, 0 where invalid. rgb: uint8 (12, 16, 3).
+    pose: 4x4 camera-to-world (OpenCV camera frame). K: 3x3 intrinsics of ``depth``.
+    """
+
+    depth: np.ndarray
+    rgb: np.ndarray
+    pose: np.ndarray
+    K: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.rgb.shape != (*ULR_SHAPE, 3) or self.rgb.dtype != np.uint8:
+            raise ValueError(
+                f"Observation.rgb must be uint8 {(*ULR_SHAPE, 3)} (privacy contract), "
+                f"got {self.rgb.dtype} {self.rgb.shape}"
+            )
+        if self.depth.ndim != 2 or self.depth.dtype != np.float32:
+            raise ValueError(
+                f"Observation.depth must be float32 (H, W), got {self.depth.dtype} {self.depth.shape}"
+            )
+        if self.pose.shape != (4, 4) or self.K.shape != (3, 3):
+            raise ValueError("Observation.pose must be 4x4 and K 3x3")
+
+
+@dataclass(frozen=True)
+class PrivilegedGroundTruth:
+    """Ground truth for training targets and the privacy audit: NOT for deployment.
+
+    semantic: uint8 (H, W) class 0..19, 255 ignore. instance: int32 (H, W), 0 none.
+    rgb_hr: uint8 (H, W, 3), the full-resolution colour image the sensor integrates.
+    """
+
+    semantic: np.ndarray
+    instance: np.ndarray
+    rgb_hr: np.ndarray
+
+
+def integrate_ulr(rgb_hr: np.ndarray) -> np.ndarray:
+    """Area-integrate an (H, W, 3) uint8 image to 16x12: the mean of each pixel block.
+
+    PIL's ``Image.reduce`` is an exact box filter for integer factors, in C.
+    """
+    h, w = rgb_hr.shape[:2]
+    factor = (w // ULR_SHAPE[1], h // ULR_SHAPE[0])
+    return np.asarray(Image.fromarray(np.ascontiguousarray(rgb_hr)).reduce(factor))
+
+
+def apply_depth_noise(depth: np.ndarray, noise: DepthNoiseConfig, rng: np.random.Generator) -> np.ndarray:
+    """Axial noise, disparity quantisation and edge dropout on a metric depth image (0 stays 0)."""
+    valid = depth > 0
+    z = depth.astype(np.float64)
+    out = z.copy()
+    if noise.axial:
+        sigma = 0.0012 + 0.0019 * (z - 0.4) ** 2
+        out = out + rng.standard_normal(z.shape) * sigma
+    if noise.disparity_step > 0:
+        fb = noise.focal * noise.baseline
+        disparity = fb / np.maximum(out, 1e-6)
+        disparity = np.maximum(np.round(disparity / noise.disparity_step), 1.0) * noise.disparity_step
+        out = fb / disparity
+    if noise.edge_dropout > 0:
+        jump = np.zeros(z.shape, dtype=bool)
+        dz_v = np.abs(np.diff(z, axis=0)) > noise.edge_threshold
+        dz_h = np.abs(np.diff(z, axis=1)) > noise.edge_threshold
+        jump[1:] |= dz_v
+        jump[:-1] |= dz_v
+        jump[:, 1:] |= dz_h
+        jump[:, :-1] |= dz_h
+        drop = jump & (rng.random(z.shape) < noise.edge_dropout)
+        out[drop] = 0.0
+    out[~valid] = 0.0
+    return out.astype(np.float32)
+
+
+class Sensor:
+    """The robot's depth + 16x12 RGB camera on a World (or anywhere in its scene)."""
+
+    def __init__(
+        self,
+        world: World,
+        config: SensorConfig | None = None,
+        rng: np.random.Generator | None = None,
+    ):
+        self.world = world
+        self.config = config or SensorConfig()
+        if self.config.noise is not None and rng is None:
+            raise ValueError("rng: depth noise is on, so a numpy Generator must be passed")
+        self._rng = rng
+        if self.config.backend == "mujoco":
+            from sim.render.mujoco_renderer import MujocoRenderer
+
+            self._renderer = MujocoRenderer(world, self.config.camera)
+        else:
+            from sim.render.pyrender_renderer import PyrenderRenderer
+
+            self._renderer = PyrenderRenderer(world.scene, self.config.camera)
+        self.K = self.config.camera.K
+
+    def observe(self, pose: np.ndarray | None = None) -> Observation:
+        """Depth and 16x12 RGB from the base's camera, or from ``pose`` (4x4 camera-to-world)."""
+        pose = self.world.camera_pose() if pose is None else _check_pose(pose)
+        rgb_hr, depth = self._renderer.render(pose)
+        return Observation(self._process_depth(depth), integrate_ulr(rgb_hr), pose, self.K.copy())
+
+    def _process_depth(self, depth: np.ndarray) -> np.ndarray:
+        c = self.config
+        if c.noise is not None:
+            depth = apply_depth_noise(depth, c.noise, self._rng)
+        depth[(depth < c.min_depth) | (depth > c.max_depth)] = 0.0
+        return depth
+
+    def privileged_ground_truth(self, pose: np.ndarray | None = None) -> PrivilegedGroundTruth:
+        """PRIVILEGED: per-pixel class and instance, and the HR RGB image.
+
+        Only for training targets and the privacy audit; nothing on the public
+        path (observations, datasets for deployment, videos, reports) may use it.
+        """
+        pose = self.world.camera_pose() if pose is None else _check_pose(pose)
+        instance = self._renderer.render_instances(pose)
+        rgb_hr, _ = self._renderer.render(pose)
+        semantic = self.world.scene.instance_classes()[np.clip(instance, 0, None)]
+        return PrivilegedGroundTruth(semantic, instance, rgb_hr)
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> Sensor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _check_pose(pose: np.ndarray) -> np.ndarray:
+    pose = np.asarray(pose, dtype=np.float64)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"pose must be a finite 4x4 matrix, got shape {pose.shape}")
+    return pose
