@@ -117,6 +117,7 @@ class MujocoRenderer:
         if self._closed:
             return
         self._closed = True
+        self._gl.make_current()  # free MuJoCo's GL objects in its own context, not another's
         self._con.free()
         self._gl.free()
 

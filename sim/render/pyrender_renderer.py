@@ -113,9 +113,33 @@ class PyrenderRenderer:
         return (seg[..., 0] + (seg[..., 1] << 8) + (seg[..., 2] << 16)).astype(np.int32)
 
     def close(self) -> None:
-        if not self._closed:
-            self._closed = True
-            self._renderer.delete()
+        """Free the GL objects and this renderer's context (safe to call twice)."""
+        if self._closed:
+            return
+        self._closed = True
+        offscreen = self._renderer
+        platform = offscreen._platform
+        platform.make_current()
+        offscreen._renderer.delete()
+        if hasattr(platform, "_egl_context"):
+            # pyrender's delete_context() also calls eglTerminate on the display,
+            # which EGL shares per device with MuJoCo's contexts in this process:
+            # destroy only our own context and leave the display alive.
+            from OpenGL import EGL
+
+            EGL.eglMakeCurrent(
+                platform._egl_display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT
+            )
+            EGL.eglDestroyContext(platform._egl_display, platform._egl_context)
+        else:
+            platform.delete_context()
+        offscreen._renderer = offscreen._platform = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown may have torn down GL already
+            pass
 
 
 def _id_color(i: int) -> np.ndarray:

@@ -1,0 +1,226 @@
+"""Sensors and renderers: shapes, determinism, agreement with each other and with ray casts,
+ground truth, the privacy contract, depth noise."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sim.camera import CameraConfig, backproject, pixel_rays
+from sim.sensors import (
+    ULR_SHAPE,
+    DepthNoiseConfig,
+    Observation,
+    Sensor,
+    SensorConfig,
+    apply_depth_noise,
+    integrate_ulr,
+)
+from sim.world import BasePose, World
+
+
+def test_observation_shapes_and_dtypes(lab_sensor, lab_world, lab_scene):
+    x, y = lab_scene.sample_free_position(np.random.default_rng(1))
+    lab_world.reset(BasePose(x, y, 1.0))
+    obs = lab_sensor.observe()
+    assert obs.depth.shape == (480, 640) and obs.depth.dtype == np.float32
+    assert obs.rgb.shape == (12, 16, 3) and obs.rgb.dtype == np.uint8
+    assert obs.pose.shape == (4, 4) and obs.K.shape == (3, 3)
+    np.testing.assert_allclose(obs.K, [[577.870605, 0, 319.5], [0, 577.870605, 239.5], [0, 0, 1]])
+    np.testing.assert_array_equal(obs.pose, lab_world.camera_pose())
+    assert (obs.depth > 0).mean() > 0.95  # a closed room: almost every pixel sees something
+    assert obs.depth.max() <= lab_sensor.config.max_depth
+    assert obs.rgb.std() > 3  # not a blank image
+
+
+def test_same_seed_same_observation_bytes():
+    from sim.scenes import SceneConfig, generate_from_seed
+
+    out = []
+    for _ in range(2):
+        scene = generate_from_seed(SceneConfig(num_rooms=2), 3)
+        world = World(scene)
+        x, y = scene.sample_free_position(np.random.default_rng(3))
+        world.reset(BasePose(x, y, 0.7))
+        with Sensor(world) as sensor:
+            world.step(0.3, 0.2)
+            obs = sensor.observe()
+        out.append((obs.depth.tobytes(), obs.rgb.tobytes(), obs.pose.tobytes()))
+    assert out[0] == out[1]
+
+
+def test_public_observation_refuses_hr_rgb():
+    depth = np.zeros((480, 640), np.float32)
+    with pytest.raises(ValueError, match="privacy"):
+        Observation(depth, np.zeros((480, 640, 3), np.uint8), np.eye(4), np.eye(3))
+    with pytest.raises(ValueError, match="privacy"):
+        Observation(depth, np.zeros((24, 32, 3), np.uint8), np.eye(4), np.eye(3))
+
+
+def test_observation_carries_no_hr_array(lab_sensor, lab_poses):
+    obs = lab_sensor.observe(lab_poses[0])
+    for f in dataclasses.fields(obs):
+        value = getattr(obs, f.name)
+        if isinstance(value, np.ndarray) and value.ndim == 3:
+            assert value.shape[:2] == ULR_SHAPE, f.name
+
+
+def test_ulr_is_the_area_integral(lab_sensor, lab_poses):
+    gt = lab_sensor.privileged_ground_truth(lab_poses[1])
+    obs = lab_sensor.observe(lab_poses[1])
+    expected = gt.rgb_hr.reshape(12, 40, 16, 40, 3).mean(axis=(1, 3))
+    assert np.abs(obs.rgb.astype(float) - expected).max() <= 1.0
+    assert integrate_ulr(gt.rgb_hr).shape == (12, 16, 3)
+
+
+def test_backends_agree_on_depth(lab_world, lab_scene, lab_poses):
+    from sim.render.mujoco_renderer import MujocoRenderer
+    from sim.render.pyrender_renderer import PyrenderRenderer
+
+    mj, pr = MujocoRenderer(lab_world), PyrenderRenderer(lab_scene)
+    try:
+        for pose in lab_poses:
+            a, b = mj.render_depth(pose), pr.render_depth(pose)
+            valid = (a > 0) & (b > 0)
+            assert valid.mean() > 0.9
+            assert np.median(np.abs(a - b)[valid]) < 1e-3
+            ia, ib = mj.render_instances(pose), pr.render_instances(pose)
+            assert (ia == ib).mean() > 0.98
+    finally:
+        mj.close()
+        pr.close()
+
+
+def _ray_cast_depth(mesh, pose, K, step=8):
+    """z-depth of every ``step``-th pixel by casting rays at the scene mesh (trimesh)."""
+    rays = pixel_rays(K, 640, 480)[::step, ::step]
+    dirs = rays.reshape(-1, 3) @ pose[:3, :3].T
+    origins = np.repeat(pose[None, :3, 3], len(dirs), axis=0)
+    loc, idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
+    z = np.zeros(len(dirs))
+    z[idx] = (loc - origins[idx]) @ pose[:3, 2]
+    return z.reshape(rays.shape[:2])
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pyrender"])
+def test_depth_matches_ray_cast(lab_world, lab_scene, lab_poses, backend):
+    mesh = lab_scene.mesh()
+    with Sensor(lab_world, SensorConfig(backend=backend, max_depth=30.0)) as sensor:
+        for pose in lab_poses[:2]:
+            depth = sensor.observe(pose).depth[::8, ::8]
+            ref = _ray_cast_depth(mesh, pose, sensor.K)
+            both = (depth > 0) & (ref > 0)
+            assert both.mean() > 0.9
+            assert (np.abs(depth - ref)[both] < 0.01).mean() >= 0.99
+
+
+def test_off_centre_intrinsics_match_ray_cast(lab_world, lab_scene, lab_poses):
+    """Any pinhole K renders exactly, not only a centred principal point."""
+    camera = CameraConfig(fx=500.0, fy=520.0, cx=300.0, cy=260.0)
+    mesh = lab_scene.mesh()
+    for backend in ("mujoco", "pyrender"):
+        with Sensor(lab_world, SensorConfig(camera=camera, backend=backend, max_depth=30.0)) as sensor:
+            depth = sensor.observe(lab_poses[2]).depth[::8, ::8]
+        ref = _ray_cast_depth(mesh, lab_poses[2], camera.K)
+        both = (depth > 0) & (ref > 0)
+        assert (np.abs(depth - ref)[both] < 0.01).mean() >= 0.99, backend
+
+
+def test_backprojected_points_carry_the_right_class(lab_sensor, lab_scene, lab_poses):
+    """A back-projected depth pixel lies on the surface of the instance the ground truth names."""
+    mesh = lab_scene.mesh()
+    face_instance = mesh.metadata["face_instance"]
+    lut = lab_scene.instance_classes()
+    for pose in lab_poses[:2]:
+        obs = lab_sensor.observe(pose)
+        gt = lab_sensor.privileged_ground_truth(pose)
+        depth = np.zeros_like(obs.depth)
+        depth[::6, ::6] = obs.depth[::6, ::6]
+        pts, pix = backproject(depth, obs.K, obs.pose)
+        _, _, tri = mesh.nearest.on_surface(pts)
+        surface_class = lut[face_instance[tri]]
+        pixel_class = gt.semantic[pix[:, 0], pix[:, 1]]
+        assert (surface_class == pixel_class).mean() > 0.98
+        assert (gt.semantic != 255).mean() > 0.5
+
+
+def test_privileged_ground_truth_shapes(lab_sensor, lab_poses, lab_scene):
+    gt = lab_sensor.privileged_ground_truth(lab_poses[0])
+    assert gt.semantic.shape == (480, 640) and gt.semantic.dtype == np.uint8
+    assert gt.instance.shape == (480, 640) and gt.instance.dtype == np.int32
+    assert gt.rgb_hr.shape == (480, 640, 3)
+    assert set(np.unique(gt.semantic)) <= set(range(20)) | {255}
+    ids = {o.instance_id for o in lab_scene.objects} | {0}
+    assert set(np.unique(gt.instance)) <= ids
+
+
+def test_depth_noise_is_seeded_and_shaped():
+    z = np.full((480, 640), 3.0, np.float32)
+    z[:, 320:] = 1.0  # a depth edge down the middle
+    cfg = DepthNoiseConfig()
+    a = apply_depth_noise(z, cfg, np.random.default_rng(1))
+    b = apply_depth_noise(z, cfg, np.random.default_rng(1))
+    assert np.array_equal(a, b)
+    flat = a[:, 100:200]
+    expected = 0.0012 + 0.0019 * (3.0 - 0.4) ** 2
+    assert flat[flat > 0].std() == pytest.approx(expected, rel=0.35)  # axial + quantisation
+    assert (a[:, 319:321] == 0).mean() == pytest.approx(cfg.edge_dropout, abs=0.05)  # dropout at the edge
+    assert (a[:, 100:200] == 0).mean() == 0  # none away from it
+    fb = cfg.focal * cfg.baseline
+    disparity = fb / a[a > 0]
+    np.testing.assert_allclose(
+        disparity / cfg.disparity_step, np.round(disparity / cfg.disparity_step), atol=1e-3
+    )
+
+
+def test_noise_needs_a_generator(lab_world):
+    with pytest.raises(ValueError, match="rng"):
+        Sensor(lab_world, SensorConfig(noise=DepthNoiseConfig()))
+
+
+def test_noisy_sensor_depends_on_the_callers_generator(lab_world, lab_poses):
+    frames = []
+    for seed in (1, 1, 2):
+        with Sensor(lab_world, SensorConfig(noise=DepthNoiseConfig()), rng=np.random.default_rng(seed)) as s:
+            frames.append(s.observe(lab_poses[0]).depth)
+    assert np.array_equal(frames[0], frames[1])
+    assert not np.array_equal(frames[0], frames[2])
+
+
+def test_depth_range_is_applied(lab_world, lab_poses):
+    with Sensor(lab_world, SensorConfig(min_depth=1.0, max_depth=3.0)) as s:
+        d = s.observe(lab_poses[0]).depth
+    valid = d[d > 0]
+    assert valid.min() >= 1.0 and valid.max() <= 3.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"min_depth": 5.0, "max_depth": 1.0}, "min_depth"),
+        ({"backend": "vulkan"}, "backend"),
+        ({"max_depth": 100.0}, "max_depth"),
+    ],
+)
+def test_invalid_sensor_config_names_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        SensorConfig(**kwargs)
+
+
+def test_bad_pose_raises(lab_sensor):
+    with pytest.raises(ValueError, match="4x4"):
+        lab_sensor.observe(np.eye(3))
+
+
+def test_unusable_gl_platform_gives_a_one_line_hint():
+    code = (
+        "import os; os.environ['MUJOCO_GL']='osmesa-nope'\n"
+        "from sim.render.gl import gl_platform, RenderingUnavailable\n"
+        "try:\n    gl_platform()\nexcept RenderingUnavailable as e:\n    print('ERR', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert "ERR" in out.stdout and "MUJOCO_GL" in out.stdout, out.stderr

@@ -1,0 +1,80 @@
+"""The privnav command line: files written, JSON printed, errors named."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from envs.cli import main
+
+
+def test_scene_gen_writes_its_files(tmp_path, capsys):
+    assert main(["scene", "gen", "--seed", "3", "--preset", "lab", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["objects"]["chair"] == 2
+    for name in ("scene.json", "scene.ply", "topdown.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    from sim.scenes import Scene, generate_from_seed, preset
+
+    text = (tmp_path / "scene.json").read_text()
+    assert Scene.from_json(text).to_json() == text == generate_from_seed(preset("lab"), 3).to_json()
+
+
+def test_scene_tour_writes_frames_and_a_contact_sheet(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "scene",
+                "tour",
+                "--seed",
+                "1",
+                "--rooms",
+                "2",
+                "--out",
+                str(tmp_path),
+                "--frames",
+                "4",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 4 and summary["steps"] > 10
+    sheet = Image.open(tmp_path / "contact_sheet.png")
+    assert sheet.width > 600
+    rgb = np.asarray(Image.open(tmp_path / "frames" / "rgb_000.png"))
+    # the enlarged 16x12 image holds only 16x12 distinct blocks
+    assert rgb.shape == (240, 320, 3)
+    assert np.array_equal(rgb, np.repeat(np.repeat(rgb[::20, ::20], 20, 0), 20, 1))
+    assert (tmp_path / "route.png").exists() and (tmp_path / "tour.json").exists()
+
+
+def test_bench_sensors_prints_one_json_object():
+    out = subprocess.run(
+        [sys.executable, "-m", "envs.cli", "bench", "sensors", "--frames", "5", "--rounds", "2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    result = json.loads(out.stdout)
+    assert {"raw_depth_fps", "observe_fps", "ratio"} <= result.keys()
+    assert result["ratio"] == pytest.approx(result["observe_fps"] / result["raw_depth_fps"], rel=0.01)
+
+
+def test_bad_input_is_a_named_error(tmp_path, capsys):
+    assert main(["scene", "gen", "--seed", "0", "--preset", "nope", "--out", str(tmp_path)]) == 2
+    assert "unknown scene preset 'nope'" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("num_rooms: 3\nwals: 2\n")
+    assert main(["scene", "gen", "--seed", "0", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "wals" in capsys.readouterr().err
+    assert main(["scene", "gen", "--seed", "0", "--rooms", "9", "--out", str(tmp_path / "o")]) == 2
+    assert "num_rooms" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # nothing half-written
