@@ -52,9 +52,9 @@ def test_same_seed_same_json():
 
 def test_generate_uses_only_the_callers_generator():
     rng1, rng2 = np.random.default_rng(5), np.random.default_rng(5)
-    np.random.seed(0)  # the legacy global state must not matter
+    np.random.seed(0)  # noqa: NPY002 - the legacy global state must not matter
     a = generate(SceneConfig(), rng1).to_json()
-    np.random.seed(1)
+    np.random.seed(1)  # noqa: NPY002
     b = generate(SceneConfig(), rng2).to_json()
     assert a == b
 
