@@ -80,6 +80,8 @@ class PyrenderRenderer:
 
         self._renderer.render(self._scene, flags=self._pr.RenderFlags.DEPTH_ONLY)  # creates the buffers
         gl_renderer = self._renderer._renderer
+        if gl_renderer._main_fb_ms is None:  # no offscreen framebuffer (OSMesa): no multisampling
+            return 0.5, 0.5
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, gl_renderer._main_fb_ms)
         pos = (ctypes.c_float * 2)()
         GL.glGetMultisamplefv(GL.GL_SAMPLE_POSITION, 0, pos)

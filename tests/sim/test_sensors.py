@@ -4,6 +4,7 @@ ground truth, the privacy contract, depth noise."""
 from __future__ import annotations
 
 import dataclasses
+import os
 import subprocess
 import sys
 
@@ -224,3 +225,27 @@ def test_unusable_gl_platform_gives_a_one_line_hint():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert "ERR" in out.stdout and "MUJOCO_GL" in out.stdout, out.stderr
+
+
+def test_osmesa_fallback_renders_the_same_depth():
+    """The OSMesa platform (the fallback when EGL is missing) renders correct depth too."""
+    code = (
+        "import numpy as np\n"
+        "from sim.scenes import generate_from_seed, preset\n"
+        "from sim.world import World, BasePose\n"
+        "from sim.sensors import Sensor\n"
+        "from sim.render.gl import gl_platform\n"
+        "s = generate_from_seed(preset('lab'), 0); w = World(s)\n"
+        "x, y = s.sample_free_position(np.random.default_rng(0)); w.reset(BasePose(x, y, 1.0))\n"
+        "with Sensor(w) as sensor: d = sensor.observe().depth\n"
+        "print(gl_platform(), float(d[::40, ::40].sum()))\n"
+    )
+    outs = {}
+    for platform in ("egl", "osmesa"):
+        env = {**os.environ, "MUJOCO_GL": platform, "PYOPENGL_PLATFORM": platform}
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+        assert r.returncode == 0, r.stderr[-2000:]
+        name, total = r.stdout.split()
+        assert name == platform
+        outs[platform] = float(total)
+    assert outs["egl"] == pytest.approx(outs["osmesa"], rel=1e-4)
