@@ -7,7 +7,7 @@ export PYOPENGL_PLATFORM ?= egl
 # A 2-core machine: keep BLAS/OMP from oversubscribing during tests.
 export OMP_NUM_THREADS ?= 2
 
-.PHONY: setup system demo test test-slow lint format clean
+.PHONY: setup system demo test test-slow lint format clean models table2d
 
 setup: system $(STAMP)
 
@@ -46,6 +46,27 @@ test: setup lint
 
 test-slow: setup
 	$(PY) -m pytest -q -m slow
+
+# The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model
+# (two queues in parallel, one torch thread each: faster than one queue on 2 cores),
+# strip optimiser state, store fp16. About 55 min on a 2-core CPU.
+DATA  := out/data
+RUNS  := out/runs
+TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 6 --batch-size 8 \
+         --lr 2e-3 --seed 0 --threads 1
+models: setup
+	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --out $(DATA)/train
+	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --out $(DATA)/val
+	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & \
+	( $(TRAIN) --model depth_only --out $(RUNS)/depth_only && $(TRAIN) --model rgbd_fusion --out $(RUNS)/rgbd_fusion \
+	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & wait
+	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
+	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out assets/models/$$m.pt || exit 1; done
+
+# The testbed's Table I: every model on the held-out test split (20 scenes).
+table2d: setup
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --out $(DATA)/test
+	.venv/bin/privnav report2d --data $(DATA)/test --out docs/perception2d.md --figures docs/img/perception2d
 
 clean:
 	rm -rf .venv out .pytest_cache

@@ -125,6 +125,64 @@ def cmd_bench_sensors(args: argparse.Namespace) -> dict:
     )
 
 
+def cmd_data_gen(args: argparse.Namespace) -> dict:
+    from envs.datagen import generate_dataset
+    from perception.datasets import parse_seeds
+
+    return generate_dataset(
+        Path(args.out),
+        parse_seeds(args.seeds),
+        args.frames_per_scene,
+        args.split,
+        privileged=not args.public,
+        depth_noise=args.depth_noise,
+    )
+
+
+def cmd_train2d(args: argparse.Namespace) -> dict:
+    from perception.train import TrainArgs, train
+
+    return train(
+        TrainArgs(
+            model=args.model,
+            data=args.data,
+            out=args.out,
+            val=args.val,
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            lr=args.lr,
+            seed=args.seed,
+            max_frames=args.max_frames,
+            threads=args.threads,
+        )
+    )
+
+
+def cmd_eval2d(args: argparse.Namespace) -> dict:
+    from perception.evaluate import evaluate
+
+    return evaluate(args.model, Path(args.data), Path(args.out) if args.out else None, args.max_frames)
+
+
+def cmd_bench_perception(args: argparse.Namespace) -> dict:
+    from perception.evaluate import bench_perception
+
+    return bench_perception(args.frames, args.model)
+
+
+def cmd_export2d(args: argparse.Namespace) -> dict:
+    from perception.train import export_checkpoint
+
+    export_checkpoint(Path(args.run), Path(args.out))
+    return {"run": args.run, "out": args.out, "bytes": Path(args.out).stat().st_size}
+
+
+def cmd_report2d(args: argparse.Namespace) -> dict:
+    from perception.report import report2d
+
+    return report2d(Path(args.data), Path(args.out), Path(args.figures) if args.figures else None)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -145,6 +203,60 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     tour.set_defaults(func=cmd_scene_tour)
 
+    data = sub.add_parser("data", help="render frame datasets").add_subparsers(dest="action", required=True)
+    dg = data.add_parser("gen", help="render frames along collision-free viewpoints (resumable)")
+    dg.add_argument("--seeds", required=True, help="scene seeds, e.g. 0-99 or 3,5,9")
+    dg.add_argument("--frames-per-scene", type=int, default=20)
+    dg.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
+    dg.add_argument("--out", required=True, help="dataset directory (re-running resumes it)")
+    dg.add_argument(
+        "--public",
+        action="store_true",
+        help="leave out the privileged RGB target (a dataset fit for deployment)",
+    )
+    dg.add_argument("--depth-noise", action="store_true", help="apply the depth noise model")
+    dg.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    dg.set_defaults(func=cmd_data_gen)
+
+    tr = sub.add_parser("train2d", help="train a 2D model (seeded, checkpoints each epoch, resumes)")
+    tr.add_argument("--model", required=True, help="ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr")
+    tr.add_argument("--data", required=True, help="training dataset directory")
+    tr.add_argument("--val", help="validation dataset directory (val mIoU per epoch)")
+    tr.add_argument("--out", required=True, help="run directory: checkpoints and log.csv; re-run to resume")
+    tr.add_argument("--epochs", type=int, default=12)
+    tr.add_argument("--batch-size", type=int, default=8)
+    tr.add_argument("--lr", type=float, default=2e-3)
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--max-frames", type=int, default=0, help="use at most this many frames (0: all)")
+    tr.add_argument("--threads", type=int, default=2, help="torch threads")
+    tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
+    tr.set_defaults(func=cmd_train2d)
+
+    ev = sub.add_parser("eval2d", help="mIoU / mAcc of a 2D model on a dataset (ScanNet protocol)")
+    ev.add_argument(
+        "--model",
+        required=True,
+        help="ours, ulr_only, depth_only, rgbd_fusion, rgbd_fusion_hr, "
+        "rgbd_hr (NOT privacy-preserving), oracle, or a checkpoint path",
+    )
+    ev.add_argument("--data", required=True, help="dataset directory")
+    ev.add_argument("--out", help="also write confusion.png, examples.png and result.json here")
+    ev.add_argument("--max-frames", type=int, default=0)
+    ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    ev.set_defaults(func=cmd_eval2d)
+
+    ex = sub.add_parser("export2d", help="strip a training run's last checkpoint for shipping (fp16)")
+    ex.add_argument("--run", required=True, help="run directory of train2d")
+    ex.add_argument("--out", required=True, help="checkpoint file to write, e.g. assets/models/ours.pt")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_export2d)
+    rp = sub.add_parser("report2d", help="evaluate every 2D model and write the Table I markdown")
+    rp.add_argument("--data", required=True, help="test dataset directory")
+    rp.add_argument("--out", required=True, help="markdown file to write")
+    rp.add_argument("--figures", help="directory for each model's confusion matrix and examples")
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=cmd_report2d)
+
     bench = sub.add_parser("bench", help="performance measurements").add_subparsers(
         dest="action", required=True
     )
@@ -156,6 +268,11 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--rounds", type=int, default=5, help="alternating rounds (the median is reported)")
     bs.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bs.set_defaults(func=cmd_bench_sensors)
+    bp = bench.add_parser("perception", help="ms per frame of the 2D model's predict at 480x640")
+    bp.add_argument("--model", default="ours")
+    bp.add_argument("--frames", type=int, default=50)
+    bp.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    bp.set_defaults(func=cmd_bench_perception)
     return parser
 
 

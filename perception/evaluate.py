@@ -1,0 +1,139 @@
+"""2D evaluation (``privnav eval2d``) and the perception benchmark.
+
+ScanNet's protocol: ignore pixels are skipped, IoU = TP / (TP + FP + FN) from a
+confusion matrix over all frames at 480x640, classes absent from both ground
+truth and predictions are left out of the mean and reported as null.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from perception.datasets import PRIVILEGED_FIELD, FrameDataset
+from perception.metrics import ConfusionMatrix, confusion_png
+from perception.models import ASSET_DIR, resolve
+from perception.models.oracle import oracle_predict
+from sim.classes import colorize
+from sim.scenes.export import atomic_write_bytes
+from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+
+
+def _batches(ds: FrameDataset, n: int, size: int):
+    for s in range(0, n, size):
+        frames = [ds[i] for i in range(s, min(n, s + size))]
+        yield frames
+
+
+@torch.no_grad()
+def evaluate(
+    model_name: str,
+    data: Path,
+    out: Path | None = None,
+    max_frames: int = 0,
+    batch_size: int = 8,
+    examples: int = 6,
+) -> dict:
+    """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory."""
+    torch.set_num_threads(2)
+    if model_name == "oracle":
+        model, meta, feed_hr, private = None, {}, False, True
+    else:
+        model, meta, feed_hr = resolve(model_name)
+        private = not feed_hr
+    # private models read a dataset without touching its privileged field
+    ds = FrameDataset(Path(data), privileged=feed_hr)
+    n = len(ds) if max_frames <= 0 else min(max_frames, len(ds))
+    cm = ConfusionMatrix()
+    shown: list[np.ndarray] = []
+    captions: list[str] = []
+    t0 = time.time()
+    for frames in _batches(ds, n, batch_size):
+        labels = np.stack([f["label"] for f in frames])
+        if model is None:
+            pred = np.stack([oracle_predict(f["label"])[0].argmax(0) for f in frames])
+        else:
+            depth = torch.from_numpy(np.stack([f["depth"] for f in frames]))[:, None]
+            rgb = torch.from_numpy(np.stack([f["rgb_ulr"] for f in frames])).permute(0, 3, 1, 2).float() / 255
+            hr = None
+            if feed_hr:
+                hr = (
+                    torch.from_numpy(np.stack([f[PRIVILEGED_FIELD] for f in frames]))
+                    .permute(0, 3, 1, 2)
+                    .float()
+                    / 255
+                )
+            logits = model(depth, rgb, hr)["logits"]
+            pred = (
+                F.interpolate(logits, size=(480, 640), mode="bilinear", align_corners=False).argmax(1).numpy()
+            )
+        cm.update(pred, labels)
+        for f, p in zip(frames, pred, strict=True):
+            if len(shown) < examples:
+                tiles = [
+                    depth_to_rgb(f["depth"][::2, ::2]),
+                    enlarge(f["rgb_ulr"], 20),
+                    colorize(f["label"][::2, ::2]),
+                    colorize(p[::2, ::2].astype(np.uint8)),
+                ]
+                shown.append(np.concatenate(tiles, axis=1))
+                captions.append(f"scene {f['scene_seed']}: depth | 16x12 RGB | ground truth | {model_name}")
+    summary = cm.summary()
+    result = {
+        "model": model_name,
+        "privacy_preserving": private,
+        "miou": summary["miou"],
+        "macc": summary["macc"],
+        "per_class_iou": summary["per_class_iou"],
+        "frames": n,
+        "data": str(data),
+        "scene_seeds": ds.seeds,
+        "seconds": round(time.time() - t0, 1),
+    }
+    if meta:
+        result["checkpoint"] = {"epoch": int(meta["epoch"]) + 1, "train_seeds": meta["data"]["train_seeds"]}
+    if out is not None:
+        out = Path(out)
+        confusion_png(cm.matrix, out / "confusion.png")
+        write_png(out / "examples.png", contact_sheet(shown, cols=1, labels=captions))
+        atomic_write_bytes(out / "result.json", json.dumps(result, indent=1).encode())
+    return result
+
+
+def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
+    """Median wall time of ``predict`` at 480x640 on this CPU."""
+    torch.set_num_threads(2)
+    path = ASSET_DIR / f"{model_name}.pt"
+    if path.exists():
+        model, _, _ = resolve(model_name)
+        weights = "shipped"
+    else:  # timing does not depend on the weights
+        from perception.models import build
+
+        model, weights = build(model_name), "random-init (no shipped checkpoint)"
+    rng = np.random.default_rng(0)
+    depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
+    rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
+    for _ in range(3):
+        model.predict(depth, rgb)
+    times = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        model.predict(depth, rgb)
+        times.append(time.perf_counter() - t)
+    return {
+        "benchmark": "perception",
+        "model": model_name,
+        "weights": weights,
+        "frames": frames,
+        "resolution": [480, 640],
+        "threads": torch.get_num_threads(),
+        "ms_per_frame": round(1000 * float(np.median(times)), 2),
+        "ms_p90": round(1000 * float(np.percentile(times, 90)), 2),
+        "target_ms": 50,
+    }

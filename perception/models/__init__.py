@@ -1,0 +1,92 @@
+"""Model registry, checkpoints and evaluation protocols.
+
+Trained models: ``ours``, ``ulr_only``, ``depth_only``, ``rgbd_fusion`` (trained on
+bicubically upsampled 16x12 RGB) and ``rgbd_hr`` (trained on 120x160 RGB: the
+non-private reference). Evaluation protocols add ``rgbd_fusion_hr`` (the
+``rgbd_hr`` weights fed 16x12 input, the paper's "trained on HR, tested on ULR")
+and ``oracle`` (ground-truth labels, for testing navigation apart from perception).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from perception.models.nets import DepthOnly, Ours, RGBDFusion, SegmentationModel, UlrOnly
+
+ASSET_DIR = Path(__file__).resolve().parents[2] / "assets" / "models"
+CHECKPOINT_FORMAT = 1
+
+TRAINABLE = ("ours", "ulr_only", "depth_only", "rgbd_fusion", "rgbd_hr")
+#: evaluation name -> (checkpoint, whether the model is fed the privileged 120x160 RGB)
+PROTOCOLS = {
+    "ours": ("ours", False),
+    "ulr_only": ("ulr_only", False),
+    "depth_only": ("depth_only", False),
+    "rgbd_fusion": ("rgbd_fusion", False),
+    "rgbd_fusion_hr": ("rgbd_hr", False),
+    "rgbd_hr": ("rgbd_hr", True),
+}
+#: models whose evaluation needs HR RGB: NOT privacy-preserving
+NON_PRIVATE = ("rgbd_hr",)
+
+
+def build(name: str) -> SegmentationModel:
+    """A freshly initialised model by registry name."""
+    if name == "ours":
+        return Ours()
+    if name == "ulr_only":
+        return UlrOnly()
+    if name == "depth_only":
+        return DepthOnly()
+    if name == "rgbd_fusion":
+        return RGBDFusion(rgb="ulr")
+    if name == "rgbd_hr":
+        m = RGBDFusion(rgb="hr")
+        m.name = "rgbd_hr"
+        return m
+    raise ValueError(f"unknown model {name!r}; trainable: {', '.join(TRAINABLE)}")
+
+
+def load_checkpoint(path: Path) -> tuple[SegmentationModel, dict]:
+    """Model and metadata from a checkpoint file (loaded with ``weights_only=True``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    if ckpt.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path}: checkpoint format {ckpt.get('format')!r} is not {CHECKPOINT_FORMAT}")
+    model = build(ckpt["model"]["name"])
+    model.load_state_dict(ckpt["state_dict"])
+    model.eval()
+    return model, {k: v for k, v in ckpt.items() if k not in ("state_dict", "optimizer")}
+
+
+def resolve(name_or_path: str) -> tuple[SegmentationModel, dict, bool]:
+    """An evaluation protocol name (shipped checkpoint) or a checkpoint path ->
+    (model, metadata, feed_hr)."""
+    if name_or_path in PROTOCOLS:
+        ckpt, feed_hr = PROTOCOLS[name_or_path]
+        model, meta = load_checkpoint(ASSET_DIR / f"{ckpt}.pt")
+        return model, meta, feed_hr
+    path = Path(name_or_path)
+    if path.suffix == ".pt" or path.exists():
+        model, meta = load_checkpoint(path)
+        return model, meta, model.name in NON_PRIVATE
+    raise ValueError(
+        f"unknown model {name_or_path!r}: not a protocol ({', '.join(PROTOCOLS)}, oracle) "
+        "nor a checkpoint file"
+    )
+
+
+__all__ = [
+    "ASSET_DIR",
+    "NON_PRIVATE",
+    "PROTOCOLS",
+    "TRAINABLE",
+    "SegmentationModel",
+    "build",
+    "load_checkpoint",
+    "resolve",
+]

@@ -1,0 +1,210 @@
+"""The 2D segmentation models: the paper's joint SR + RGB-D framework and its baselines.
+
+Every model maps 480x640 metric depth and a 16x12 RGB image (and, for the
+non-private reference only, a 120x160 RGB image) to class logits and per-pixel
+features. Internally depth is used at 240x320 and predictions are made at
+60x80, then ``predict`` upsamples to 480x640: the 2-core CPU budget
+(<= 50 ms per frame) allows no more, and the structure, not the size, is what
+the testbed reproduces.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from perception.models.blocks import (
+    ASPPDecoder,
+    CrossModalFusion,
+    Encoder,
+    GeometryAttention,
+    SRBranch,
+    conv_bn,
+)
+from sim.classes import NUM_CLASSES
+
+DEPTH_SCALE = 5.0  # metres -> network input units
+DEFAULT_K = np.array([[577.870605, 0.0, 319.5], [0.0, 577.870605, 239.5], [0.0, 0.0, 1.0]])
+WIDTHS = (16, 32, 64, 96)
+RGB_MEAN, RGB_STD = 0.45, 0.25
+
+
+def depth_input(depth: torch.Tensor) -> torch.Tensor:
+    """(B, 1, 480, 640) metres -> (B, 2, 240, 320): scaled depth and its validity mask.
+
+    Every other pixel rather than an average: averaging would blend depths across edges.
+    """
+    d = depth[:, :, ::2, ::2]
+    return torch.cat([d / DEPTH_SCALE, (d > 0).to(d.dtype)], 1)
+
+
+def token_points(depth: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """Camera-frame 3D points (B, 3, h, w) of a coarse grid: mean valid depth per cell times its ray."""
+    valid = (depth > 0).to(depth.dtype)
+    mean = F.adaptive_avg_pool2d(depth, size) / F.adaptive_avg_pool2d(valid, size).clamp_min(1e-3)
+    h, w = size
+    fx, cx, cy = DEFAULT_K[0, 0], DEFAULT_K[0, 2], DEFAULT_K[1, 2]
+    v = (torch.arange(h, dtype=depth.dtype) + 0.5) * (480 / h) - 0.5
+    u = (torch.arange(w, dtype=depth.dtype) + 0.5) * (640 / w) - 0.5
+    rays = torch.stack(
+        [
+            ((u[None, :] - cx) / fx).expand(h, w),
+            ((v[:, None] - cy) / fx).expand(h, w),
+            torch.ones(h, w, dtype=depth.dtype),
+        ]
+    )
+    return rays.unsqueeze(0) * mean
+
+
+class SegmentationModel(nn.Module):
+    """Common interface. Subclasses set ``name``, ``private`` and implement ``forward``.
+
+    ``forward(depth, rgb_ulr, rgb_hr=None)`` takes depth (B, 1, 480, 640) metres,
+    rgb_ulr (B, 3, 12, 16) in [0, 1] and returns a dict with ``logits`` and
+    ``aux`` (class scores), ``features`` and, for models with an SR branch, ``sr``.
+    """
+
+    name = "base"
+    private = True  # False: needs high-resolution RGB, not privacy-preserving
+    has_sr = False
+    feature_dim = 16
+
+    def __init__(self, num_classes: int = NUM_CLASSES):
+        super().__init__()
+        self.num_classes = num_classes
+
+    @property
+    def config(self) -> dict:
+        return {"name": self.name, "num_classes": self.num_classes}
+
+    @torch.no_grad()
+    def predict(
+        self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One frame: depth (480, 640) m and rgb_ulr uint8 (12, 16, 3) ->
+        (probs float32 (C, 480, 640), features float32 (F, 480, 640))."""
+        if depth.shape != (480, 640) or rgb_ulr.shape != (12, 16, 3):
+            raise ValueError(
+                f"predict expects depth (480, 640) and rgb_ulr (12, 16, 3), got {depth.shape}, "
+                f"{rgb_ulr.shape}"
+            )
+        self.eval()
+        d = torch.from_numpy(np.ascontiguousarray(depth, dtype=np.float32))[None, None]
+        r = torch.from_numpy(np.ascontiguousarray(rgb_ulr)).permute(2, 0, 1)[None].float() / 255.0
+        hr = None if rgb_hr is None else torch.from_numpy(rgb_hr).permute(2, 0, 1)[None].float() / 255.0
+        out = self(d, r, hr)
+        logits = F.interpolate(out["logits"], size=(480, 640), mode="bilinear", align_corners=False)
+        feats = F.interpolate(out["features"], size=(480, 640), mode="bilinear", align_corners=False)
+        return torch.softmax(logits, 1)[0].numpy(), feats[0].numpy()
+
+
+class Ours(SegmentationModel):
+    """The paper's framework: a shared depth encoder; depth-conditioned SR (RRDB + SFT from
+    the depth pyramid); an RGB encoder on the SR image fused stage by stage with depth
+    (cross-modal weighting), geometry-guided attention at the coarsest stage, ASPP decoder
+    and an auxiliary head."""
+
+    name = "ours"
+    has_sr = True
+
+    def __init__(self, num_classes: int = NUM_CLASSES):
+        super().__init__(num_classes)
+        self.depth_encoder = Encoder(2, WIDTHS)
+        self.sr = SRBranch(cond_channels=WIDTHS)
+        self.rgb_encoder = Encoder(3, WIDTHS, first_stride=1)
+        self.fusion = nn.ModuleList(CrossModalFusion(w) for w in WIDTHS)
+        self.attention = GeometryAttention(WIDTHS[3])
+        self.decoder = ASPPDecoder(WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim)
+        self.aux = nn.Sequential(conv_bn(WIDTHS[2], 32), nn.Conv2d(32, num_classes, 1))
+
+    def forward(self, depth, rgb_ulr, rgb_hr=None):
+        dfeats = self.depth_encoder(depth_input(depth))
+        sr, _ = self.sr(rgb_ulr, dfeats)
+        x = (sr - RGB_MEAN) / RGB_STD
+        fused = []
+        for stage, fuse, d in zip(self.rgb_encoder.stages, self.fusion, dfeats, strict=True):
+            x = fuse(stage(x), d)
+            fused.append(x)
+        coarse = self.attention(fused[3], token_points(depth, fused[3].shape[-2:]))
+        logits, feats = self.decoder(coarse, fused[1])
+        return {"logits": logits, "aux": self.aux(fused[2]), "features": feats, "sr": sr}
+
+
+class DepthOnly(SegmentationModel):
+    """DeepLabV3+-style segmentation from depth alone."""
+
+    name = "depth_only"
+
+    def __init__(self, num_classes: int = NUM_CLASSES):
+        super().__init__(num_classes)
+        self.encoder = Encoder(2, WIDTHS)
+        self.decoder = ASPPDecoder(WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim)
+        self.aux = nn.Sequential(conv_bn(WIDTHS[2], 32), nn.Conv2d(32, num_classes, 1))
+
+    def forward(self, depth, rgb_ulr, rgb_hr=None):
+        f = self.encoder(depth_input(depth))
+        logits, feats = self.decoder(f[3], f[1])
+        return {"logits": logits, "aux": self.aux(f[2]), "features": feats}
+
+
+class UlrOnly(SegmentationModel):
+    """SR then segmentation from the 16x12 image alone (like ULRSS): no depth anywhere."""
+
+    name = "ulr_only"
+    has_sr = True
+
+    def __init__(self, num_classes: int = NUM_CLASSES):
+        super().__init__(num_classes)
+        self.sr = SRBranch(cond_channels=None)
+        self.encoder = Encoder(3, WIDTHS, first_stride=1)
+        self.decoder = ASPPDecoder(WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim)
+        self.aux = nn.Sequential(conv_bn(WIDTHS[2], 32), nn.Conv2d(32, num_classes, 1))
+
+    def forward(self, depth, rgb_ulr, rgb_hr=None):
+        sr, _ = self.sr(rgb_ulr)
+        f = self.encoder((sr - RGB_MEAN) / RGB_STD)
+        logits, feats = self.decoder(f[3], f[1])
+        return {"logits": logits, "aux": self.aux(f[2]), "features": feats, "sr": sr}
+
+
+class RGBDFusion(SegmentationModel):
+    """A conventional RGB-D fusion network (two encoders, features summed stage by stage,
+    like DFormer-style fusion without SR), on 120x160 RGB.
+
+    ``rgb="ulr"``: the 16x12 image upsampled bicubically (privacy-preserving);
+    ``rgb="hr"``: the privileged 120x160 image (the non-private reference ``rgbd_hr``).
+    """
+
+    name = "rgbd_fusion"
+
+    def __init__(self, num_classes: int = NUM_CLASSES, rgb: str = "ulr"):
+        super().__init__(num_classes)
+        if rgb not in ("ulr", "hr"):
+            raise ValueError(f"rgb must be 'ulr' or 'hr', got {rgb!r}")
+        self.rgb = rgb
+        self.private = rgb == "ulr"
+        self.depth_encoder = Encoder(2, WIDTHS)
+        self.rgb_encoder = Encoder(3, WIDTHS, first_stride=1)
+        self.mix = nn.ModuleList(conv_bn(w, w, k=1) for w in WIDTHS)
+        self.decoder = ASPPDecoder(WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim)
+        self.aux = nn.Sequential(conv_bn(WIDTHS[2], 32), nn.Conv2d(32, num_classes, 1))
+
+    @property
+    def config(self) -> dict:
+        return {**super().config, "rgb": self.rgb}
+
+    def forward(self, depth, rgb_ulr, rgb_hr=None):
+        if self.rgb == "hr" and rgb_hr is not None:
+            rgb = rgb_hr
+        else:  # the 16x12 protocol: bicubic upsampling of the sensor image
+            rgb = F.interpolate(rgb_ulr, size=(120, 160), mode="bicubic", align_corners=False).clamp(0, 1)
+        dfeats = self.depth_encoder(depth_input(depth))
+        x = (rgb - RGB_MEAN) / RGB_STD
+        fused = []
+        for stage, mix, d in zip(self.rgb_encoder.stages, self.mix, dfeats, strict=True):
+            x = mix(stage(x) + d)
+            fused.append(x)
+        logits, feats = self.decoder(fused[3], fused[1])
+        return {"logits": logits, "aux": self.aux(fused[2]), "features": feats}

@@ -1,0 +1,247 @@
+"""Training of the 2D models (``privnav train2d``), cleanrl-style: arguments, data, model, loop.
+
+Seeded; a checkpoint after every epoch (``epoch_NNN.pt`` and ``last.pt``, written
+atomically) that carries the model config, the arguments and the data seeds it
+saw; re-running with the same ``--out`` resumes from ``last.pt``; losses and
+validation mIoU per epoch in ``log.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from perception.datasets import PRIVILEGED_FIELD, FrameDataset, check_disjoint
+from perception.losses import semantic_loss, sr_loss
+from perception.metrics import ConfusionMatrix
+from perception.models import CHECKPOINT_FORMAT, TRAINABLE, build
+from sim.scenes.export import atomic_write_bytes
+
+LABEL_STRIDE = 4  # losses at 120x160: labels subsampled (nearest), logits upsampled
+SS_WEIGHT, AUX_WEIGHT = 0.1, 0.4  # the paper's joint loss: L_SR + 0.1 (L_SS + 0.4 L_aux)
+
+
+@dataclass(frozen=True)
+class TrainArgs:
+    """Arguments of ``privnav train2d``.
+
+    model: registry name (ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr).
+    data: training dataset directory; val: validation dataset directory (or None).
+    out: output directory for checkpoints and the log.
+    epochs, batch_size, lr, weight_decay: optimisation (AdamW, cosine schedule).
+    seed: seeds torch (initialisation) and the shuffling generator.
+    max_frames: use at most this many training frames (0 = all), for quick runs.
+    threads: torch intra-op threads.
+    """
+
+    model: str
+    data: str
+    out: str
+    val: str | None = None
+    epochs: int = 12
+    batch_size: int = 8
+    lr: float = 2e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    max_frames: int = 0
+    threads: int = 2
+
+    def __post_init__(self) -> None:
+        if self.model not in TRAINABLE:
+            raise ValueError(f"model: {self.model!r} is not trainable; choose one of {', '.join(TRAINABLE)}")
+        if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
+            raise ValueError("epochs, batch_size must be >= 1 and lr > 0")
+
+
+def load_arrays(ds: FrameDataset, limit: int = 0) -> dict[str, np.ndarray]:
+    """All frames of a dataset in memory (depth as uint16 mm, labels subsampled for the loss)."""
+    n = len(ds) if limit <= 0 else min(limit, len(ds))
+    depth = np.empty((n, 480, 640), np.uint16)
+    label = np.empty((n, 480 // LABEL_STRIDE, 640 // LABEL_STRIDE), np.uint8)
+    rgb = np.empty((n, 12, 16, 3), np.uint8)
+    hr = np.empty((n, 120, 160, 3), np.uint8) if ds.privileged else None
+    for i in range(n):
+        f = ds[i]
+        depth[i] = np.round(f["depth"] * 1000).astype(np.uint16)
+        label[i] = f["label"][::LABEL_STRIDE, ::LABEL_STRIDE]
+        rgb[i] = f["rgb_ulr"]
+        if hr is not None:
+            hr[i] = f[PRIVILEGED_FIELD]
+    return {"depth": depth, "label": label, "rgb": rgb, "hr": hr}
+
+
+def batch_tensors(arrays: dict, idx: np.ndarray, flip: np.ndarray | None = None) -> dict[str, torch.Tensor]:
+    depth = torch.from_numpy(arrays["depth"][idx].astype(np.float32) / 1000.0)[:, None]
+    label = torch.from_numpy(arrays["label"][idx].astype(np.int64))
+    rgb = torch.from_numpy(arrays["rgb"][idx]).permute(0, 3, 1, 2).float() / 255.0
+    hr = (
+        None
+        if arrays["hr"] is None
+        else torch.from_numpy(arrays["hr"][idx]).permute(0, 3, 1, 2).float() / 255.0
+    )
+    if flip is not None and flip.any():  # horizontal flip: K is symmetric, so geometry stays valid
+        f = torch.from_numpy(flip)
+        depth[f], label[f], rgb[f] = depth[f].flip(-1), label[f].flip(-1), rgb[f].flip(-1)
+        if hr is not None:
+            hr[f] = hr[f].flip(-1)
+    return {"depth": depth, "label": label, "rgb": rgb, "hr": hr}
+
+
+def losses(model, out: dict, batch: dict) -> dict[str, torch.Tensor]:
+    """The paper's losses; models without an SR branch train on the semantic terms alone."""
+    label = batch["label"]
+    main = semantic_loss(
+        F.interpolate(out["logits"], size=label.shape[-2:], mode="bilinear", align_corners=False), label
+    )
+    # the auxiliary head is scored at its own (coarse) resolution: Lovasz-Softmax sorts
+    # every pixel, and at full size it would cost as much as the rest of the step
+    stride = label.shape[-1] // out["aux"].shape[-1]
+    aux = semantic_loss(out["aux"], label[:, stride // 2 :: stride, stride // 2 :: stride])
+    ss = main + AUX_WEIGHT * aux
+    result = {"ss": ss.detach(), "aux": aux.detach()}
+    if model.has_sr:
+        sr = sr_loss(out["sr"], batch["hr"])
+        result["sr"] = sr.detach()
+        result["total"] = sr + SS_WEIGHT * ss
+    else:
+        result["total"] = ss
+    return result
+
+
+@torch.no_grad()
+def validate(model, arrays: dict, feed_hr: bool, batch_size: int = 16) -> dict:
+    """mIoU/mAcc at the loss resolution (120x160), the per-epoch training signal."""
+    model.eval()
+    cm = ConfusionMatrix()
+    n = len(arrays["depth"])
+    for s in range(0, n, batch_size):
+        b = batch_tensors(arrays, np.arange(s, min(n, s + batch_size)))
+        out = model(b["depth"], b["rgb"], b["hr"] if feed_hr else None)
+        logits = F.interpolate(
+            out["logits"], size=b["label"].shape[-2:], mode="bilinear", align_corners=False
+        )
+        cm.update(logits.argmax(1).numpy(), b["label"].numpy())
+    model.train()
+    s = cm.summary()
+    return {"miou": s["miou"], "macc": s["macc"]}
+
+
+def _save(obj: dict, path: Path) -> None:
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _write_log(history: list[dict], path: Path) -> None:
+    buf = io.StringIO()
+    keys = list(history[0].keys())
+    w = csv.DictWriter(buf, fieldnames=keys)
+    w.writeheader()
+    w.writerows(history)
+    atomic_write_bytes(path, buf.getvalue().encode())
+
+
+def train(args: TrainArgs, progress: bool = True) -> dict:
+    """Train (or resume) one model; returns the final epoch's record."""
+    from tqdm import tqdm
+
+    torch.set_num_threads(args.threads)
+    out = Path(args.out)
+    needs_hr = args.model in ("ours", "ulr_only", "rgbd_hr")  # SR targets or HR input
+    train_ds = FrameDataset(Path(args.data), privileged=needs_hr)
+    val_ds = FrameDataset(Path(args.val), privileged=needs_hr) if args.val else None
+    if val_ds is not None:
+        check_disjoint(train_ds, val_ds)
+    torch.manual_seed(args.seed)
+    model = build(args.model)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+    data = load_arrays(train_ds, args.max_frames)
+    val = load_arrays(val_ds) if val_ds is not None else None
+    n = len(data["depth"])
+    steps_per_epoch = max(1, n // args.batch_size)
+    sched = torch.optim.lr_scheduler.OneCycleLR(
+        opt, max_lr=args.lr, total_steps=args.epochs * steps_per_epoch, pct_start=0.15
+    )
+    gen = torch.Generator().manual_seed(args.seed)
+    history: list[dict] = []
+    start = 0
+    last = out / "last.pt"
+    if last.exists():  # resume
+        ckpt = torch.load(last, map_location="cpu", weights_only=True)
+        if ckpt["args"] != asdict(args):
+            raise ValueError(f"{out} holds a run with other arguments {ckpt['args']}; use another --out")
+        model.load_state_dict(ckpt["state_dict"])
+        opt.load_state_dict(ckpt["optimizer"])
+        sched.load_state_dict(ckpt["scheduler"])
+        gen.set_state(ckpt["generator"])
+        history, start = ckpt["history"], ckpt["epoch"] + 1
+    feed_hr = args.model == "rgbd_hr"
+    model.train()
+    for epoch in range(start, args.epochs):
+        t0 = time.time()
+        order = torch.randperm(n, generator=gen).numpy()
+        flips = (torch.rand(n, generator=gen) < 0.5).numpy()
+        sums: dict[str, float] = {}
+        bar = tqdm(
+            range(steps_per_epoch),
+            desc=f"{args.model} epoch {epoch + 1}/{args.epochs}",
+            disable=not progress,
+            leave=False,
+        )
+        for step in bar:
+            idx = order[step * args.batch_size : (step + 1) * args.batch_size]
+            batch = batch_tensors(data, idx, flips[idx])
+            out_ = model(batch["depth"], batch["rgb"], batch["hr"] if feed_hr else None)
+            terms = losses(model, out_, batch)
+            opt.zero_grad(set_to_none=True)
+            terms["total"].backward()
+            opt.step()
+            sched.step()
+            for k, v in terms.items():
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
+            bar.set_postfix(loss=f"{float(terms['total']):.3f}")
+        record = {
+            "epoch": epoch + 1,
+            **{f"loss_{k}": round(v / steps_per_epoch, 5) for k, v in sorted(sums.items())},
+        }
+        if val is not None:
+            v = validate(model, val, feed_hr)
+            record.update(val_miou=round(v["miou"], 4), val_macc=round(v["macc"], 4))
+        record["seconds"] = round(time.time() - t0, 1)
+        history.append(record)
+        ckpt = {
+            "format": CHECKPOINT_FORMAT,
+            "model": model.config,
+            "state_dict": model.state_dict(),
+            "optimizer": opt.state_dict(),
+            "scheduler": sched.state_dict(),
+            "generator": gen.get_state(),
+            "epoch": epoch,
+            "args": asdict(args),
+            "history": history,
+            "data": {
+                "train_seeds": train_ds.seeds,
+                "val_seeds": val_ds.seeds if val_ds else [],
+                "train_frames": n,
+            },
+        }
+        _save(ckpt, out / f"epoch_{epoch + 1:03d}.pt")
+        _save(ckpt, last)
+        _write_log(history, out / "log.csv")
+        print(record, flush=True)
+    return history[-1]
+
+
+def export_checkpoint(run_dir: Path, dest: Path) -> None:
+    """Strip a run's last checkpoint to what inference needs (no optimiser state)."""
+    ckpt = torch.load(Path(run_dir) / "last.pt", map_location="cpu", weights_only=True)
+    slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator")}
+    slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
+    _save(slim, dest)

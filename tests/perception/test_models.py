@@ -1,0 +1,100 @@
+"""2D models: the predict contract, privacy of the input path, training reduces the loss."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from perception.datasets import FrameDataset
+from perception.models import TRAINABLE, build
+from perception.models.oracle import oracle_predict
+from perception.train import TrainArgs, batch_tensors, load_arrays, losses
+
+
+@pytest.fixture(scope="module")
+def frame(tiny_dataset):
+    return FrameDataset(tiny_dataset, privileged=True)[0]
+
+
+@pytest.mark.parametrize("name", TRAINABLE)
+def test_predict_contract(name, frame):
+    torch.manual_seed(0)
+    model = build(name)
+    probs, feats = model.predict(frame["depth"], frame["rgb_ulr"])
+    assert probs.shape == (20, 480, 640) and probs.dtype == np.float32
+    assert feats.shape[1:] == (480, 640) and feats.shape[0] == model.feature_dim
+    np.testing.assert_allclose(probs.sum(0), 1.0, atol=1e-4)
+    again, _ = model.predict(frame["depth"], frame["rgb_ulr"])
+    assert np.array_equal(probs, again)
+
+
+def test_predict_rejects_hr_rgb(frame):
+    with pytest.raises(ValueError, match="12, 16, 3"):
+        build("ours").predict(frame["depth"], frame["privileged_rgb"])
+
+
+@pytest.mark.parametrize("name", ["ours", "ulr_only", "depth_only", "rgbd_fusion"])
+def test_private_models_never_use_hr_rgb(name, frame):
+    """The 16x12 path: handing a private model the privileged image changes nothing."""
+    torch.manual_seed(0)
+    model = build(name).eval()
+    b = {k: torch.from_numpy(np.asarray(v))[None] for k, v in frame.items() if k != "scene_seed"}
+    depth = b["depth"][:, None].float()
+    rgb = b["rgb_ulr"].permute(0, 3, 1, 2).float() / 255
+    hr = b["privileged_rgb"].permute(0, 3, 1, 2).float() / 255
+    with torch.no_grad():
+        a = model(depth, rgb, None)["logits"]
+        c = model(depth, rgb, hr)["logits"]
+    assert torch.equal(a, c)
+    assert model.private
+
+
+def test_the_hr_reference_is_marked_non_private(frame):
+    model = build("rgbd_hr").eval()
+    assert not model.private
+    depth = torch.from_numpy(frame["depth"])[None, None]
+    rgb = torch.from_numpy(frame["rgb_ulr"]).permute(2, 0, 1)[None].float() / 255
+    hr = torch.from_numpy(frame["privileged_rgb"]).permute(2, 0, 1)[None].float() / 255
+    with torch.no_grad():
+        assert not torch.equal(model(depth, rgb, hr)["logits"], model(depth, rgb, None)["logits"])
+
+
+@pytest.mark.parametrize("name", ["ours", "depth_only"])
+def test_a_few_steps_reduce_the_loss(name, tiny_dataset):
+    torch.manual_seed(0)
+    data = load_arrays(FrameDataset(tiny_dataset, privileged=True))
+    model = build(name)
+    opt = torch.optim.AdamW(model.parameters(), lr=2e-3)
+    batch = batch_tensors(data, np.arange(4))
+    model.train()
+    first = None
+    for _ in range(6):
+        terms = losses(model, model(batch["depth"], batch["rgb"], batch["hr"]), batch)
+        first = float(terms["total"].detach()) if first is None else first
+        opt.zero_grad()
+        terms["total"].backward()
+        opt.step()
+    assert float(terms["total"].detach()) < first
+
+
+def test_training_checkpoints_and_resumes(tmp_path, tiny_dataset):
+    from perception.models import load_checkpoint
+    from perception.train import train
+
+    args = TrainArgs(model="depth_only", data=str(tiny_dataset), out=str(tmp_path), epochs=1, batch_size=2)
+    train(args, progress=False)
+    model, meta = load_checkpoint(tmp_path / "last.pt")  # weights_only=True inside
+    assert meta["data"]["train_seeds"] == [500, 501] and meta["model"]["name"] == "depth_only"
+    assert (tmp_path / "log.csv").read_text().startswith("epoch,")
+    longer = TrainArgs(model="depth_only", data=str(tiny_dataset), out=str(tmp_path), epochs=2, batch_size=2)
+    with pytest.raises(ValueError, match="other arguments"):
+        train(longer, progress=False)
+
+
+def test_oracle_is_one_hot():
+    label = np.array([[0, 3], [255, 19]], dtype=np.uint8)
+    probs, _ = oracle_predict(label)
+    assert probs.shape == (20, 2, 2)
+    assert probs[0, 0, 0] == 1 and probs[3, 0, 1] == 1 and probs[19, 1, 1] == 1
+    np.testing.assert_allclose(probs[:, 1, 0], 1 / 20)
