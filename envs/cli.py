@@ -139,6 +139,18 @@ def cmd_data_gen(args: argparse.Namespace) -> dict:
     )
 
 
+def cmd_data_scannet(args: argparse.Namespace) -> dict:
+    from perception.scannet import import_scenes
+
+    return import_scenes(
+        [Path(p) for p in args.scenes],
+        Path(args.out),
+        args.split,
+        args.every,
+        Path(args.label_map) if args.label_map else None,
+    )
+
+
 def cmd_train2d(args: argparse.Namespace) -> dict:
     from perception.train import TrainArgs, train
 
@@ -217,6 +229,18 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--depth-noise", action="store_true", help="apply the depth noise model")
     dg.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     dg.set_defaults(func=cmd_data_gen)
+    ds = data.add_parser(
+        "scannet", help="import exported ScanNet scenes (paper protocol: 640x480, bicubic 16x12)"
+    )
+    ds.add_argument("--scenes", nargs="+", required=True, help="sceneXXXX_YY folders of ScanNet's 2D export")
+    ds.add_argument("--split", required=True)
+    ds.add_argument("--out", required=True)
+    ds.add_argument("--every", type=int, default=10, help="keep every n-th frame")
+    ds.add_argument(
+        "--label-map", help="scannetv2-labels.combined.tsv, when label-filt holds raw ScanNet ids"
+    )
+    ds.add_argument("--json", action="store_true")
+    ds.set_defaults(func=cmd_data_scannet)
 
     tr = sub.add_parser("train2d", help="train a 2D model (seeded, checkpoints each epoch, resumes)")
     tr.add_argument("--model", required=True, help="ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr")

@@ -71,6 +71,61 @@ def nyu40_to_index(labels: np.ndarray) -> np.ndarray:
     return _NYU40_TO_INDEX[np.asarray(labels, dtype=np.uint16)]
 
 
+def load_label_map(path: Path) -> np.ndarray:
+    """Raw ScanNet label id -> NYU40 id lookup from ``scannetv2-labels.combined.tsv``."""
+    import csv
+
+    lut = np.zeros(2**16, dtype=np.uint16)  # unknown raw ids -> 0 (unlabelled) -> ignore
+    with open(_require(path), newline="") as f:
+        rows = csv.DictReader(f, delimiter="\t")
+        if rows.fieldnames is None or not {"id", "nyu40id"} <= set(rows.fieldnames):
+            raise ValueError(
+                f"{path}: expected the columns 'id' and 'nyu40id' of scannetv2-labels.combined.tsv"
+            )
+        for row in rows:
+            lut[int(row["id"])] = int(row["nyu40id"])
+    return lut
+
+
+def import_scenes(
+    scene_dirs: list[Path], out: Path, split: str, every: int = 1, label_map: Path | None = None
+) -> dict:
+    """Convert exported ScanNet scenes into a privnav dataset directory (one shard per
+    scene, keyed by its number: scene0123_01 -> 12301), so ``train2d`` and ``eval2d``
+    run on real data under the same protocol."""
+    import re
+
+    from perception.datasets import PRIVILEGED_FIELD, ShardWriter, depth_to_mm
+
+    keys = {}
+    for d in scene_dirs:
+        m = re.fullmatch(r"scene(\d{4})_(\d{2})", Path(d).name)
+        if m is None:
+            raise ValueError(f"{d}: expected a ScanNet scene folder named sceneXXXX_YY")
+        keys[int(m.group(1)) * 100 + int(m.group(2))] = Path(d)
+    writer = ShardWriter(out, split, sorted(keys), 0, True, {"source": "scannet", "every": every})
+    for key in writer.pending(sorted(keys)):
+        frames = ScanNetFrames(keys[key], label_map)
+        picked = [frames[i] for i in range(0, len(frames), every)]
+        writer.write_scene(
+            key,
+            {
+                "depth_mm": np.stack([depth_to_mm(f["depth"]) for f in picked]),
+                "rgb_ulr": np.stack([f["rgb_ulr"] for f in picked]),
+                "label": np.stack([f["label"] for f in picked]),
+                "pose": np.stack([f["pose"] for f in picked]),
+                "K": np.stack([f["K"] for f in picked]),
+                PRIVILEGED_FIELD: np.stack([f["privileged_rgb"] for f in picked]),
+            },
+        )
+    return {
+        "split": split,
+        "out": str(out),
+        "scenes": len(writer.manifest.shards),
+        "frames": writer.manifest.frames,
+    }
+
+
 class ScanNetFrames(Sequence[ScanNetFrame]):
     """The frames of one exported ScanNet scene; frame ids are the sorted integer stems of ``depth/``.
 
@@ -80,8 +135,11 @@ class ScanNetFrames(Sequence[ScanNetFrame]):
     returned as stored.
     """
 
-    def __init__(self, scene_dir: Path | str) -> None:
+    def __init__(self, scene_dir: Path | str, label_map: Path | str | None = None) -> None:
+        """``label_map``: ScanNet's ``scannetv2-labels.combined.tsv``, for exports whose
+        ``label-filt`` images hold raw ScanNet label ids rather than NYU40 ids."""
         self.scene_dir = Path(scene_dir)
+        self._raw_to_nyu40 = None if label_map is None else load_label_map(Path(label_map))
         for sub in ("color", "depth", "label-filt", "pose"):
             _require(self.scene_dir / sub)
         self.K = _load_matrix(self.scene_dir / "intrinsic" / "intrinsic_depth.txt")[:3, :3].copy()
@@ -116,7 +174,7 @@ class ScanNetFrames(Sequence[ScanNetFrame]):
         return ScanNetFrame(
             depth=depth_mm.astype(np.float32) / np.float32(DEPTH_SCALE),
             rgb_ulr=np.asarray(rgb.resize(ULR_SIZE, Image.BICUBIC)),
-            label=nyu40_to_index(label_ids),
+            label=nyu40_to_index(label_ids if self._raw_to_nyu40 is None else self._raw_to_nyu40[label_ids]),
             pose=_load_matrix(d / "pose" / f"{i}.txt"),
             K=self.K.copy(),
             privileged_rgb=np.asarray(rgb.resize(PRIVILEGED_SIZE, Image.BICUBIC)),

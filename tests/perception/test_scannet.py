@@ -131,3 +131,27 @@ def test_bad_files_raise_value_error(scene, tmp_path):
     np.savetxt(empty / "intrinsic" / "intrinsic_depth.txt", np.eye(4))
     with pytest.raises(ValueError, match="depth"):
         ScanNetFrames(empty)
+
+
+def test_raw_label_ids_map_through_the_tsv(scene, tmp_path):
+    root, _ = scene
+    tsv = tmp_path / "scannetv2-labels.combined.tsv"
+    # raw ScanNet ids 1 -> NYU40 1 (wall), 5 -> NYU40 5 (chair), 13 -> NYU40 3 (cabinet)
+    tsv.write_text("id\traw_category\tnyu40id\n1\twall\t1\n5\tchair\t5\n13\tkitchen cabinets\t3\n")
+    label = ScanNetFrames(root, label_map=tsv)[0]["label"]
+    assert set(np.unique(label)) == {0, 4, 2}
+
+
+def test_import_scannet_scenes_into_a_dataset(scene, tmp_path):
+    from perception.datasets import PRIVILEGED_FIELD, FrameDataset
+    from perception.scannet import import_scenes
+
+    root, _ = scene
+    summary = import_scenes([root], tmp_path / "ds", "val", every=1)
+    assert summary == {"split": "val", "out": str(tmp_path / "ds"), "scenes": 1, "frames": 2}
+    ds = FrameDataset(tmp_path / "ds", privileged=True)
+    f = ds[0]
+    assert f["depth"].shape == (480, 640) and f["rgb_ulr"].shape == (12, 16, 3)
+    assert f[PRIVILEGED_FIELD].shape == (120, 160, 3) and ds.seeds == [0]
+    with pytest.raises(ValueError, match="sceneXXXX_YY"):
+        import_scenes([tmp_path], tmp_path / "bad", "val")
