@@ -304,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         result = args.func(args)
-    except ValueError as e:
+    except (ValueError, FileNotFoundError) as e:
         print(f"privnav: error: {e}", file=sys.stderr)
         return 2
     if getattr(args, "json", False) or args.command == "bench":

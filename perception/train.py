@@ -206,7 +206,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             sched.step()
             for k, v in terms.items():
                 sums[k] = sums.get(k, 0.0) + float(v.detach())
-            bar.set_postfix(loss=f"{float(terms['total']):.3f}")
+            bar.set_postfix(loss=f"{float(terms['total'].detach()):.3f}")
         record = {
             "epoch": epoch + 1,
             **{f"loss_{k}": round(v / steps_per_epoch, 5) for k, v in sorted(sums.items())},

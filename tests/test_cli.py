@@ -78,3 +78,34 @@ def test_bad_input_is_a_named_error(tmp_path, capsys):
     assert main(["scene", "gen", "--seed", "0", "--rooms", "9", "--out", str(tmp_path / "o")]) == 2
     assert "num_rooms" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()  # nothing half-written
+
+
+def test_data_train_eval_round_trip(tmp_path, capsys):
+    """data gen -> train2d -> export2d -> eval2d through the command line."""
+    data, run = tmp_path / "data", tmp_path / "run"
+    assert main(["data", "gen", "--seeds", "600-601", "--frames-per-scene", "2", "--split", "train",
+                 "--out", str(data), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["frames"] == 4
+    assert main(["train2d", "--model", "depth_only", "--data", str(data), "--out", str(run), "--epochs", "1",
+                 "--batch-size", "2", "--json"]) == 0
+    capsys.readouterr()
+    assert main(["export2d", "--run", str(run), "--out", str(tmp_path / "m.pt")]) == 0
+    assert main(["eval2d", "--model", str(tmp_path / "m.pt"), "--data", str(data), "--out", str(tmp_path / "ev"),
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert {"miou", "macc", "per_class_iou", "frames"} <= result.keys() and result["frames"] == 4
+    assert result["privacy_preserving"] is True
+    assert (tmp_path / "ev" / "confusion.png").exists() and (tmp_path / "ev" / "examples.png").exists()
+    assert main(["eval2d", "--model", "oracle", "--data", str(data), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["miou"] == 1.0
+
+
+def test_bench_perception_prints_json(capsys):
+    assert main(["bench", "perception", "--frames", "3", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["ms_per_frame"] > 0 and result["resolution"] == [480, 640]
+
+
+def test_unknown_model_is_named(tmp_path, capsys):
+    assert main(["eval2d", "--model", "nope", "--data", str(tmp_path)]) == 2
+    assert "unknown model 'nope'" in capsys.readouterr().err
