@@ -83,15 +83,81 @@ def test_bad_input_is_a_named_error(tmp_path, capsys):
 def test_data_train_eval_round_trip(tmp_path, capsys):
     """data gen -> train2d -> export2d -> eval2d through the command line."""
     data, run = tmp_path / "data", tmp_path / "run"
-    assert main(["data", "gen", "--seeds", "600-601", "--frames-per-scene", "2", "--split", "train",
-                 "--out", str(data), "--json"]) == 0
+    assert (
+        main(
+            [
+                "data",
+                "gen",
+                "--seeds",
+                "600-601",
+                "--frames-per-scene",
+                "2",
+                "--split",
+                "train",
+                "--out",
+                str(data),
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["frames"] == 4
-    assert main(["train2d", "--model", "depth_only", "--data", str(data), "--out", str(run), "--epochs", "1",
-                 "--batch-size", "2", "--json"]) == 0
+    assert (
+        main(
+            [
+                "train2d",
+                "--model",
+                "ours",
+                "--data",
+                str(data),
+                "--out",
+                str(run),
+                "--epochs",
+                "1",
+                "--batch-size",
+                "2",
+                "--json",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert main(["export2d", "--run", str(run), "--out", str(tmp_path / "m.pt")]) == 0
-    assert main(["eval2d", "--model", str(tmp_path / "m.pt"), "--data", str(data), "--out", str(tmp_path / "ev"),
-                 "--json"]) == 0
+    # inference needs no privileged field: evaluate on a dataset written without it
+    public = tmp_path / "public"
+    assert (
+        main(
+            [
+                "data",
+                "gen",
+                "--seeds",
+                "602",
+                "--frames-per-scene",
+                "4",
+                "--split",
+                "test",
+                "--public",
+                "--out",
+                str(public),
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "eval2d",
+                "--model",
+                str(tmp_path / "m.pt"),
+                "--data",
+                str(public),
+                "--out",
+                str(tmp_path / "ev"),
+                "--json",
+            ]
+        )
+        == 0
+    )
     result = json.loads(capsys.readouterr().out)
     assert {"miou", "macc", "per_class_iou", "frames"} <= result.keys() and result["frames"] == 4
     assert result["privacy_preserving"] is True

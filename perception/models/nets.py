@@ -79,7 +79,7 @@ class SegmentationModel(nn.Module):
     def config(self) -> dict:
         return {"name": self.name, "num_classes": self.num_classes}
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def predict(
         self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -95,9 +95,13 @@ class SegmentationModel(nn.Module):
         r = torch.from_numpy(np.ascontiguousarray(rgb_ulr)).permute(2, 0, 1)[None].float() / 255.0
         hr = None if rgb_hr is None else torch.from_numpy(rgb_hr).permute(2, 0, 1)[None].float() / 255.0
         out = self(d, r, hr)
-        logits = F.interpolate(out["logits"], size=(480, 640), mode="bilinear", align_corners=False)
+        # softmax before upsampling: bilinear weights are convex, so the result still sums
+        # to one, and the exponentials are taken at 60x80 instead of 480x640
+        probs = F.interpolate(
+            torch.softmax(out["logits"], 1), size=(480, 640), mode="bilinear", align_corners=False
+        )
         feats = F.interpolate(out["features"], size=(480, 640), mode="bilinear", align_corners=False)
-        return torch.softmax(logits, 1)[0].numpy(), feats[0].numpy()
+        return probs[0].numpy(), feats[0].numpy()
 
 
 class Ours(SegmentationModel):
