@@ -185,8 +185,7 @@ def cmd_bench_perception(args: argparse.Namespace) -> dict:
 def cmd_export2d(args: argparse.Namespace) -> dict:
     from perception.train import export_checkpoint
 
-    export_checkpoint(Path(args.run), Path(args.out))
-    return {"run": args.run, "out": args.out, "bytes": Path(args.out).stat().st_size}
+    return export_checkpoint(Path(args.run), Path(args.out))
 
 
 def cmd_report2d(args: argparse.Namespace) -> dict:

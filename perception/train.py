@@ -239,9 +239,34 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     return history[-1]
 
 
-def export_checkpoint(run_dir: Path, dest: Path) -> None:
-    """Strip a run's last checkpoint to what inference needs (no optimiser state)."""
+def export_checkpoint(run_dir: Path, dest: Path) -> dict:
+    """Strip a run's last checkpoint to what inference needs (no optimiser state, fp16
+    weights) and record it in ``manifest.json`` beside ``dest``; returns that record."""
+    import json
+
     ckpt = torch.load(Path(run_dir) / "last.pt", map_location="cpu", weights_only=True)
     slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator")}
     slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
+    dest = Path(dest)
     _save(slim, dest)
+    last = ckpt["history"][-1]
+    record = {
+        "file": dest.name,
+        "bytes": dest.stat().st_size,
+        "epochs": ckpt["epoch"] + 1,
+        "args": ckpt["args"],
+        "train_seeds": f"{min(ckpt['data']['train_seeds'])}-{max(ckpt['data']['train_seeds'])}",
+        "val_seeds": (
+            f"{min(ckpt['data']['val_seeds'])}-{max(ckpt['data']['val_seeds'])}"
+            if ckpt["data"]["val_seeds"]
+            else None
+        ),
+        "train_frames": ckpt["data"]["train_frames"],
+        "val_miou": last.get("val_miou"),
+        "train_minutes": round(sum(h["seconds"] for h in ckpt["history"]) / 60, 1),
+    }
+    manifest_path = dest.parent / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest.setdefault("models", {})[ckpt["model"]["name"]] = record
+    atomic_write_bytes(manifest_path, json.dumps(manifest, indent=1, sort_keys=True).encode())
+    return record

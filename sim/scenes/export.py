@@ -31,19 +31,59 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
+def _solid_boxes(scene: Scene) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+    """(instance, centre, half size, rotation) of every solid box: wall pieces and furniture."""
+    boxes = []
+    for o in scene.objects:
+        if o.kind == "wall":
+            pieces = o.colliders()
+        elif o.mount in ("floor", "wall") and o.kind not in ("curtain",):
+            pieces = [
+                (np.array([*o.position[:2], o.position[2] + o.size[2] / 2]), np.asarray(o.size) / 2, o.yaw)
+            ]
+        else:
+            continue
+        for c, half, yaw in pieces:
+            rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+            boxes.append((o.instance_id, np.asarray(c), np.asarray(half), rot))
+    return boxes
+
+
+def _hidden_faces(scene: Scene, instance: int, part, boxes, eps: float = 0.01) -> np.ndarray:
+    """Faces no camera can see: just in front of them lies the floor's underside or
+    another object's solid body (a cabinet's back against a wall, a bottom on the floor)."""
+    tri = part.vertices[part.faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    probe = tri.mean(1) + eps * normal
+    hidden = probe[:, 2] < 0.0
+    for inst, c, half, rot in boxes:
+        if inst == instance:
+            continue
+        local = (probe - c) @ rot
+        hidden |= np.all(np.abs(local) < half, axis=1)
+    return hidden
+
+
 def labelled_mesh(scene: Scene, max_edge: float = 0.1) -> trimesh.Trimesh:
     """The ground-truth mesh with per-vertex ``label`` (0..19, 255) and ``instance``.
 
-    Faces are subdivided to at most ``max_edge`` so that metrics over vertices
-    (ScanNet's 3D protocol) weigh surfaces by area. The ceiling is left out, as
-    ScanNet's meshes have none to speak of.
+    Like a ScanNet reconstruction it holds only surfaces a camera can see: the
+    ceiling and faces hidden against the floor, walls or other furniture are
+    left out (they would count as never-observed vertices otherwise). Faces are
+    subdivided to at most ``max_edge`` so that metrics over vertices (ScanNet's 3D
+    protocol) weigh surfaces by area.
     """
     verts, faces, labels, insts = [], [], [], []
     offset = 0
+    boxes = _solid_boxes(scene)
     for o, p in scene.parts:
         if o.category is None:
             continue
-        v, f = trimesh.remesh.subdivide_to_size(p.vertices, p.faces, max_edge=max_edge)
+        keep = ~_hidden_faces(scene, o.instance_id, p, boxes)
+        if not keep.any():
+            continue
+        v, f = trimesh.remesh.subdivide_to_size(p.vertices, p.faces[keep], max_edge=max_edge)
         verts.append(v)
         faces.append(f + offset)
         labels.append(np.full(len(v), o.class_id, dtype=np.uint8))

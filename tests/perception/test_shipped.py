@@ -1,0 +1,46 @@
+"""The shipped checkpoints load and reach their stated mIoU on a small fixed eval set."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from perception.models import ASSET_DIR, PROTOCOLS, load_checkpoint
+
+MANIFEST = json.loads((ASSET_DIR / "manifest.json").read_text())
+FIXTURE = MANIFEST["fixture"]
+
+
+@pytest.fixture(scope="module")
+def fixture_set(tmp_path_factory):
+    from envs.datagen import generate_dataset
+
+    out = tmp_path_factory.mktemp("fixture")
+    generate_dataset(out, FIXTURE["seeds"], FIXTURE["frames_per_scene"], "fixture", progress=False)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(MANIFEST["models"]))
+def test_checkpoint_loads_with_weights_only(name):
+    record = MANIFEST["models"][name]
+    path = ASSET_DIR / record["file"]
+    raw = torch.load(path, map_location="cpu", weights_only=True)
+    assert raw["model"]["name"] == name and "optimizer" not in raw
+    model, meta = load_checkpoint(path)
+    assert meta["data"]["train_seeds"] and not (set(meta["data"]["train_seeds"]) & set(FIXTURE["seeds"]))
+
+
+def test_shipped_checkpoints_fit_the_budget():
+    total = sum((ASSET_DIR / r["file"]).stat().st_size for r in MANIFEST["models"].values())
+    assert total <= 30 * 2**20
+
+
+@pytest.mark.parametrize("name", sorted(FIXTURE["miou"]))
+def test_stated_miou_on_the_fixture(name, fixture_set):
+    from perception.evaluate import evaluate
+
+    assert name in PROTOCOLS
+    result = evaluate(name, fixture_set)
+    assert result["miou"] >= FIXTURE["miou"][name] - 0.01, result["miou"]
