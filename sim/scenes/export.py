@@ -83,7 +83,8 @@ def labelled_mesh(scene: Scene, max_edge: float = 0.1) -> trimesh.Trimesh:
         keep = ~_hidden_faces(scene, o.instance_id, p, boxes)
         if not keep.any():
             continue
-        v, f = trimesh.remesh.subdivide_to_size(p.vertices, p.faces[keep], max_edge=max_edge)
+        used, remap = np.unique(p.faces[keep], return_inverse=True)  # drop vertices of hidden faces
+        v, f = trimesh.remesh.subdivide_to_size(p.vertices[used], remap.reshape(-1, 3), max_edge=max_edge)
         verts.append(v)
         faces.append(f + offset)
         labels.append(np.full(len(v), o.class_id, dtype=np.uint8))

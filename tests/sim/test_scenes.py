@@ -242,6 +242,12 @@ def test_ply_export_carries_labels(tmp_path, lab_scene):
     assert {"wall", "floor", "chair", "sofa", "table", "door"} <= present
     lut = lab_scene.instance_classes()
     assert np.array_equal(lut[instance], label)
+    # only visible surfaces, as in a reconstruction: nothing under the floor, no backs inside walls
+    assert mesh.vertices[:, 2].min() > -1e-6
+    sofa = lab_scene.objects_of("sofa")[0]
+    back = sofa.footprint().exterior.coords[0]  # a corner of the sofa's back, against the wall
+    near_back = np.linalg.norm(mesh.vertices[:, :2] - back, axis=1) < 0.02
+    assert not np.any(near_back & (instance == sofa.instance_id) & (mesh.vertices[:, 2] < 0.05))
 
 
 def test_topdown_png(tmp_path, lab_scene):
