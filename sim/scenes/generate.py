@@ -14,7 +14,7 @@ from shapely.geometry import box as shapely_box
 
 from sim.scenes import catalog
 from sim.scenes.config import SceneConfig
-from sim.scenes.navigability import ROBOT_HEIGHT, distance_to, free_space, largest_component
+from sim.scenes.navigability import ROBOT_HEIGHT, distance_to, largest_component
 from sim.scenes.objects import SceneObject, footprints_overlap
 from sim.scenes.scene import Doorway, Light, Lighting, Room, Scene, SceneValidationError
 
@@ -373,13 +373,12 @@ def _furnish(scene: Scene, k: int, rng, ids) -> None:
 
     if kind == "living":
         p.against_wall(catalog.sofa(rng))
-        t = p.free(catalog.table(rng, coffee=True))
+        p.free(catalog.table(rng, coffee=True))
         for _ in range(n(0, 2)):
             p.free(catalog.chair(rng), margin=0.3)
         for make in [catalog.bookshelf] * n(0, 1) + [catalog.cabinet] * n(0, 1):
             p.against_wall(make(rng))
         _hang_wall_items(p, rng, wall_h, n(1, 2), n(1, 2))
-        del t
     elif kind == "bedroom":
         p.against_wall(catalog.bed(rng), gap=0.02)
         for _ in range(n(1, 2)):
@@ -557,4 +556,4 @@ def _lab(config: SceneConfig, rng, seed) -> Scene:
     return scene
 
 
-__all__ = ["ROOM_KINDS", "SceneGenerationError", "generate", "generate_from_seed", "free_space"]
+__all__ = ["ROOM_KINDS", "SceneGenerationError", "generate", "generate_from_seed"]
