@@ -62,6 +62,8 @@ models: setup
 	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & wait
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out assets/models/$$m.pt || exit 1; done
+	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --out $(DATA)/fixture
+	.venv/bin/privnav fixture2d --data $(DATA)/fixture
 
 # The testbed's Table I: every model on the held-out test split (20 scenes).
 table2d: setup

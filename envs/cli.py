@@ -194,6 +194,14 @@ def cmd_report2d(args: argparse.Namespace) -> dict:
     return report2d(Path(args.data), Path(args.out), Path(args.figures) if args.figures else None)
 
 
+def cmd_fixture2d(args: argparse.Namespace) -> dict:
+    from perception.datasets import FrameDataset
+    from perception.report import record_fixture
+
+    ds = FrameDataset(Path(args.data))
+    return record_fixture(Path(args.data), ds.seeds, ds.manifest.frames_per_scene)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -273,6 +281,12 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True, help="checkpoint file to write, e.g. assets/models/ours.pt")
     ex.add_argument("--json", action="store_true")
     ex.set_defaults(func=cmd_export2d)
+    fx = sub.add_parser(
+        "fixture2d", help="state every shipped model's mIoU on a small fixed set in the manifest"
+    )
+    fx.add_argument("--data", required=True, help="the fixture dataset directory")
+    fx.add_argument("--json", action="store_true")
+    fx.set_defaults(func=cmd_fixture2d)
     rp = sub.add_parser("report2d", help="evaluate every 2D model and write the Table I markdown")
     rp.add_argument("--data", required=True, help="test dataset directory")
     rp.add_argument("--out", required=True, help="markdown file to write")

@@ -19,6 +19,27 @@ ROWS = [
 ]
 
 
+def record_fixture(data: Path, seeds: list[int], frames_per_scene: int) -> dict:
+    """Evaluate every protocol on the small fixed set and state the results in
+    ``assets/models/manifest.json`` (the shipped-checkpoint tests check against them)."""
+    import json
+
+    from perception.models import ASSET_DIR, PROTOCOLS
+
+    miou = {name: round(evaluate(name, data)["miou"], 4) for name in PROTOCOLS}
+    path = ASSET_DIR / "manifest.json"
+    manifest = json.loads(path.read_text())
+    manifest["fixture"] = {
+        "seeds": seeds,
+        "frames_per_scene": frames_per_scene,
+        "miou": miou,
+        "made_by": f"privnav data gen --seeds {seeds[0]}-{seeds[-1]} --frames-per-scene {frames_per_scene} "
+        "--split fixture --out DIR; privnav fixture2d --data DIR",
+    }
+    atomic_write_bytes(path, json.dumps(manifest, indent=1, sort_keys=True).encode())
+    return manifest["fixture"]
+
+
 def report2d(data: Path, out: Path, figures: Path | None = None) -> dict:
     """Evaluate every protocol on ``data``; write a markdown table (and figures) to ``out``."""
     results = {}
