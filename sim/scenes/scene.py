@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -105,7 +105,6 @@ class Scene:
     doorways: list[Doorway]
     objects: list[SceneObject]
     lighting: Lighting
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     # ------------------------------------------------------------------ access
     def object(self, instance_id: int) -> SceneObject:
@@ -145,6 +144,10 @@ class Scene:
 
     def instance_classes(self) -> np.ndarray:
         """Lookup table: ``table[instance_id]`` is that instance's class (255 for 0 / ignore)."""
+        return self._instance_classes.copy()
+
+    @cached_property
+    def _instance_classes(self) -> np.ndarray:  # asked for on every ground-truth frame
         lut = np.full(max(o.instance_id for o in self.objects) + 1, 255, dtype=np.uint8)
         for o in self.objects:
             lut[o.instance_id] = o.class_id

@@ -132,7 +132,7 @@ def test_every_object_is_reachable(apartment_scene):
 
 
 def _with_object(scene, obj):
-    return dataclasses.replace(scene, objects=scene.objects + [obj], _cache={})
+    return dataclasses.replace(scene, objects=scene.objects + [obj])
 
 
 def test_validate_rejects_overlap(apartment_scene):
@@ -177,14 +177,14 @@ def test_validate_rejects_a_blocked_doorway(apartment_scene):
 def test_validate_rejects_unreachable_object(apartment_scene):
     # with a reach shorter than the robot's radius no wall-hung object can be approached
     scene = Scene.from_json(apartment_scene.to_json())
-    near = dataclasses.replace(scene, config=dataclasses.replace(scene.config, reach_distance=0.1), _cache={})
+    near = dataclasses.replace(scene, config=dataclasses.replace(scene.config, reach_distance=0.1))
     with pytest.raises(SceneValidationError, match="no free cell"):
         near.validate()
 
 
 def test_validate_rejects_a_sealed_room(apartment_scene):
     scene = Scene.from_json(apartment_scene.to_json())
-    sealed = dataclasses.replace(scene, doorways=[], _cache={})
+    sealed = dataclasses.replace(scene, doorways=[])
     with pytest.raises(SceneValidationError, match="not reachable"):
         sealed.validate()
 
