@@ -300,6 +300,12 @@ class SemanticMap:
         """Indices of the voxels labelled ``cls``."""
         return np.flatnonzero(self.labels(source) == cls)
 
+    def write_ply(self, path, source: str = "lifted") -> None:
+        """The map as a PLY point cloud: mean surface points in ScanNet colours, ``label`` attribute."""
+        from perception.reconstruction import write_semantic_ply
+
+        write_semantic_ply(self.points(), self.labels(source), path)
+
     def topdown(
         self, resolution: float = 0.05, source: str = "lifted"
     ) -> tuple[np.ndarray, tuple[float, float]]:

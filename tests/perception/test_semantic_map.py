@@ -113,3 +113,24 @@ def test_topdown_projection_and_query():
 def test_bad_shapes_are_named():
     with pytest.raises(ValueError, match="probs"):
         SemanticMap().integrate(np.ones((480, 640), np.float32), K, np.eye(4), np.ones((3, 480, 640)))
+
+
+def test_ply_export_and_tsdf_mesh(tmp_path):
+    import open3d as o3d
+
+    from perception.reconstruction import TSDFReconstruction
+
+    robot = RobotConfig()
+    pose = camera_pose(BasePose(0.0, 0.0, 0.0), robot)
+    depth = _plane_depth(pose, 3.0)
+    m = SemanticMap()
+    m.integrate(depth, K, pose, _onehot(7))
+    m.write_ply(tmp_path / "map.ply")
+    pcd = o3d.t.io.read_point_cloud(str(tmp_path / "map.ply"))
+    assert len(pcd.point.positions) == len(m)
+    assert set(np.unique(pcd.point.label.numpy())) == {7}
+    tsdf = TSDFReconstruction(voxel_size=0.04)
+    tsdf.integrate(depth, K, pose)
+    mesh = tsdf.mesh()
+    v = np.asarray(mesh.vertices)
+    assert len(v) > 100 and np.abs(v[:, 0] - 3.0).max() < 0.05  # the fused surface is the plane
