@@ -45,7 +45,7 @@ test: setup lint
 	$(PY) -m pytest -q
 
 test-slow: setup
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow || [ $$? -eq 5 ]  # 5: no test is marked slow yet
 
 # The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model
 # (two queues in parallel, one torch thread each: faster than one queue on 2 cores),
