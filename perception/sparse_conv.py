@@ -1,0 +1,69 @@
+"""Submanifold sparse 3D convolution in plain torch, for training on the CPU.
+
+spconv's CPU build runs only the forward pass (its backward calls CUDA), so the
+3D refinement network needs a sparse convolution of its own here: gather the
+input rows at each kernel offset, multiply by that offset's weights, and
+scatter-add into the output rows. "Submanifold": outputs exist exactly at the
+active input sites, so the sparsity pattern never dilates.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import torch
+from torch import nn
+
+from perception.semantic_map import pack
+
+
+class SparseIndex:
+    """A coordinate hash over active voxel coordinates (N, 3): sorted packed keys."""
+
+    def __init__(self, coords: np.ndarray):
+        keys = pack(np.asarray(coords))
+        self.order = np.argsort(keys, kind="stable")
+        self.keys = keys[self.order]
+        if len(self.keys) > 1 and (np.diff(self.keys) == 0).any():
+            raise ValueError("coordinates must be unique")
+        self.coords = np.asarray(coords)
+
+    def lookup(self, coords: np.ndarray) -> np.ndarray:
+        """Row of each coordinate, -1 where it is not active."""
+        keys = pack(coords)
+        pos = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
+        return np.where(self.keys[pos] == keys, self.order[pos], -1)
+
+
+def kernel_maps(index: SparseIndex, kernel_size: int = 3) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """For each kernel offset (x-major order), the (input rows, output rows) it connects."""
+    r = kernel_size // 2
+    maps = []
+    for offset in itertools.product(range(-r, r + 1), repeat=3):
+        src = index.lookup(index.coords + np.asarray(offset))
+        out = np.flatnonzero(src >= 0)
+        maps.append((torch.from_numpy(src[out]), torch.from_numpy(out)))
+    return maps
+
+
+class SubMConv3d(nn.Module):
+    """out[p] = bias + sum_o W[o] x[p + o] over the active sites p + o (o in the kernel)."""
+
+    def __init__(self, cin: int, cout: int, kernel_size: int = 3, bias: bool = True):
+        super().__init__()
+        if kernel_size % 2 != 1:
+            raise ValueError(f"kernel_size must be odd, got {kernel_size}")
+        self.kernel_size = kernel_size
+        self.weight = nn.Parameter(torch.empty(kernel_size**3, cin, cout))
+        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+        self.bias = nn.Parameter(torch.zeros(cout)) if bias else None
+
+    def forward(self, x: torch.Tensor, maps: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+        if len(maps) != self.kernel_size**3:
+            raise ValueError(f"expected {self.kernel_size**3} kernel maps, got {len(maps)}")
+        out = x.new_zeros(x.shape[0], self.weight.shape[2])
+        for w, (src, dst) in zip(self.weight, maps, strict=True):
+            if len(src):
+                out = out.index_add(0, dst, x[src] @ w)
+        return out if self.bias is None else out + self.bias
