@@ -26,7 +26,8 @@ def test_predict_contract(name, frame):
     assert feats.shape[1:] == (480, 640) and feats.shape[0] == model.feature_dim
     np.testing.assert_allclose(probs.sum(0), 1.0, atol=1e-4)
     again, _ = model.predict(frame["depth"], frame["rgb_ulr"])
-    assert np.array_equal(probs, again)
+    # oneDNN may pick other kernels for other buffer alignments: equal to float precision, not bits
+    np.testing.assert_allclose(probs, again, atol=1e-6)
 
 
 def test_predict_rejects_hr_rgb(frame):
@@ -43,10 +44,18 @@ def test_private_models_never_use_hr_rgb(name, frame):
     depth = b["depth"][:, None].float()
     rgb = b["rgb_ulr"].permute(0, 3, 1, 2).float() / 255
     hr = b["privileged_rgb"].permute(0, 3, 1, 2).float() / 255
+
+    class Untouchable:
+        """Stands in for the privileged image: any use of it raises."""
+
+        def __getattr__(self, name):
+            raise AssertionError(f"a private model touched the privileged RGB ({name})")
+
     with torch.no_grad():
         a = model(depth, rgb, None)["logits"]
         c = model(depth, rgb, hr)["logits"]
-    assert torch.equal(a, c)
+        model(depth, rgb, Untouchable())  # never read, not even its shape
+    torch.testing.assert_close(a, c, atol=1e-6, rtol=0)
     assert model.private
 
 
