@@ -28,7 +28,7 @@ def bench_sensors(
     x, y = scene.sample_free_position(np.random.default_rng(seed))
     world.reset(BasePose(x, y, 0.0))
     with Sensor(world, SensorConfig(backend=backend)) as sensor:
-        renderer = sensor._renderer  # the bare renderer is the reference
+        renderer = sensor.renderer  # the bare renderer is the reference
         poses = []
         for k in range(frames):
             world.reset(BasePose(x, y, 2 * np.pi * k / frames))

@@ -193,6 +193,12 @@ class Sensor:
             self._renderer = PyrenderRenderer(world.scene, self.config.camera)
         self.K = self.config.camera.K
 
+    @property
+    def renderer(self):
+        """The backend renderer (internal to ``sim``: it can return HR RGB; benchmarks use it
+        as the bare-render reference)."""
+        return self._renderer
+
     def observe(self, pose: np.ndarray | None = None) -> Observation:
         """Depth and 16x12 RGB from the base's camera, or from ``pose`` (4x4 camera-to-world)."""
         pose = self.world.camera_pose() if pose is None else _check_pose(pose)

@@ -14,7 +14,7 @@ from shapely.geometry import box as shapely_box
 
 from sim.scenes import catalog
 from sim.scenes.config import SceneConfig
-from sim.scenes.navigability import ROBOT_HEIGHT, distance_to, largest_component
+from sim.scenes.navigability import ROBOT_HEIGHT
 from sim.scenes.objects import SceneObject, footprints_overlap
 from sim.scenes.scene import Doorway, Light, Lighting, Room, Scene, SceneValidationError
 
@@ -304,18 +304,10 @@ class _Placer:
 
 def _still_reachable(scene: Scene) -> bool:
     """Rooms stay connected and every object keeps a reachable free cell nearby."""
-    spec, free = scene.traversable()
-    main = largest_component(free)
-    t = scene.config.wall_thickness
-    for r in scene.rooms:
-        if not (main & spec.rasterize([shapely_box(*r.interior(t))])).any():
-            return False
-    dist = distance_to(main, spec)
-    for o in scene.objects:
-        if o.mount != "structure":
-            cells = spec.rasterize([o.footprint(spec.resolution)])
-            if not cells.any() or dist[cells].min() > scene.config.reach_distance:
-                return False
+    try:
+        scene.check_reachability()
+    except SceneValidationError:
+        return False
     return True
 
 
