@@ -41,17 +41,36 @@ def unpack(keys: np.ndarray) -> np.ndarray:
     return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], 1) - _OFFSET
 
 
-def camera_normals(points: np.ndarray) -> np.ndarray:
-    """Unit normals (H, W, 3) of an organised camera-frame point image, facing the camera
-    (central differences inside, one-sided at the image border)."""
-    dx = np.gradient(points, axis=1)
-    dy = np.gradient(points, axis=0)
-    n = np.cross(dy, dx)
-    norm = np.linalg.norm(n, axis=-1, keepdims=True)
-    n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 1e-12)
-    flip = (n * points).sum(-1) > 0
-    n[flip] *= -1
+def depth_normals(depth: np.ndarray, rays: np.ndarray, valid: np.ndarray, K: np.ndarray, step: int = 1):
+    """Unit camera-frame normals (M, 3) at the ``valid`` pixels of a depth grid, facing the
+    camera. ``rays`` (H, W, 3) are the grid's z = 1 rays, ``step`` its pixel spacing.
+
+    P = z r with r = ((u - cx) / fx, (v - cy) / fy, 1), so dP/du = z_u r + z (1/fx, 0, 0)
+    and dP/dv = z_v r + z (0, 1/fy, 0): the normal is their cross product, from two
+    single-channel depth gradients (central differences, one-sided at the border)
+    evaluated only where needed, instead of gradients of a 3-channel point image.
+    """
+    z_v, z_u = np.gradient(depth)
+    z, zu, zv = depth[valid], z_u[valid] / step, z_v[valid] / step
+    rx, ry = rays[..., 0][valid], rays[..., 1][valid]
+    a = (zu * rx + z / np.float32(K[0, 0]), zu * ry, zu)  # dP/du
+    b = (zv * rx, zv * ry + z / np.float32(K[1, 1]), zv)  # dP/dv
+    n = np.stack([b[1] * a[2] - b[2] * a[1], b[2] * a[0] - b[0] * a[2], b[0] * a[1] - b[1] * a[0]], 1)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    facing = (n * np.stack([rx, ry, np.ones_like(rx)], 1)).sum(1) > 0
+    n[facing] *= -1
     return n
+
+
+def _argmax0(x: np.ndarray) -> np.ndarray:
+    """argmax over axis 0 of a (C, M) array as a running maximum over its rows: numpy's
+    ``argmax(0)`` (and torch's) walk the array with stride M and are several times slower."""
+    best, arg = x[0].copy(), np.zeros(x.shape[1], np.int64)
+    for k in range(1, len(x)):
+        better = x[k] > best
+        best[better] = x[k][better]
+        arg[better] = k
+    return arg
 
 
 class SemanticMap:
@@ -59,8 +78,8 @@ class SemanticMap:
 
     voxel_size: voxel edge. num_classes, feature_dim: sizes of the 2D outputs.
     max_depth: farther pixels are not integrated (depth noise grows with z^2).
-    stride: integrate every ``stride``-th pixel per axis (at stride 2 a 5 cm voxel
-    at 3 m still gets several pixels; more adds time, not information).
+    stride: integrate every ``stride``-th pixel per axis (at stride 3 a 5 cm voxel
+    still gets about 3 x 3 pixels of a view 3 m away; more adds time, little information).
     floor_z: floor height, for the height-above-floor statistic.
     """
 
@@ -70,7 +89,7 @@ class SemanticMap:
         num_classes: int = NUM_CLASSES,
         feature_dim: int = 16,
         max_depth: float = 6.0,
-        stride: int = 2,
+        stride: int = 3,
         floor_z: float = 0.0,
     ):
         if voxel_size <= 0 or max_depth <= 0 or stride < 1:
@@ -95,7 +114,15 @@ class SemanticMap:
             "fused_w": 1,
             "fused_prob": c,
         }
-        self._store = {k: torch.zeros(0, n) for k, n in self._widths.items()}  # the sums, with spare rows
+        # one tensor of per-voxel sums (spare rows at the end), a column range per field: a
+        # frame is then lifted by a single index_add_ instead of one per field
+        self._cols, start = {}, 0
+        for k, n in self._widths.items():
+            self._cols[k] = slice(start, start + n)
+            start += n
+        self._lifted_width = self._cols["point"].stop  # fields integrate() fills (fused_* follow)
+        self._data = torch.zeros(0, start)
+        self._ray_cache = None
         self._keys = np.zeros(0, np.int64)  # row order
         self._sorted_keys = np.zeros(0, np.int64)
         self._sorted_rows = np.zeros(0, np.int64)
@@ -107,13 +134,13 @@ class SemanticMap:
     @property
     def nbytes(self) -> int:
         """Memory held by the map's arrays."""
-        return sum(t.numel() for t in self._store.values()) * 4 + 3 * self._keys.nbytes
+        return self._data.numel() * 4 + 3 * self._keys.nbytes
 
     @property
     def _f(self) -> dict[str, torch.Tensor]:
         """The per-voxel sums, as views of the used rows."""
         n = len(self._keys)
-        return {k: t[:n] for k, t in self._store.items()}
+        return {k: self._data[:n, c] for k, c in self._cols.items()}
 
     @property
     def keys(self) -> np.ndarray:
@@ -144,13 +171,11 @@ class SemanticMap:
             self._sorted_keys = np.insert(self._sorted_keys, at, fresh)
             self._sorted_rows = np.insert(self._sorted_rows, at, ids)
             needed = n0 + len(fresh)
-            capacity = next(iter(self._store.values())).shape[0]
+            capacity = self._data.shape[0]
             if needed > capacity:  # grow geometrically: appending per frame would copy every frame
-                capacity = max(needed, 2 * capacity, 1024)
-                for k, t in self._store.items():
-                    grown = torch.zeros(capacity, t.shape[1])
-                    grown[:n0] = t[:n0]
-                    self._store[k] = grown
+                grown = torch.zeros(max(needed, 2 * capacity, 1024), self._data.shape[1])
+                grown[:n0] = self._data[:n0]
+                self._data = grown
         return rows
 
     # ------------------------------------------------------------------ integration
@@ -170,43 +195,103 @@ class SemanticMap:
             raise ValueError(f"probs must be ({self.num_classes}, {h}, {w}), got {probs.shape}")
         if features is not None and features.shape != (self.feature_dim, h, w):
             raise ValueError(f"features must be ({self.feature_dim}, {h}, {w}), got {features.shape}")
-        s = self.stride
-        d = depth[::s, ::s].astype(np.float32)
-        v_img, u_img = np.mgrid[0:h:s, 0:w:s].astype(np.float32)
-        cam_img = np.stack([(u_img - K[0, 2]) / K[0, 0] * d, (v_img - K[1, 2]) / K[1, 1] * d, d], -1)
-        valid = (d > 0) & (d < self.max_depth)
-        if not valid.any():
+        px = self._backproject(depth, K, pose, normals=True)
+        if px is None:
             return 0
-        cam = cam_img[valid]
-        normals = camera_normals(cam_img)[valid]
-        v, u = v_img[valid].astype(np.int64), u_img[valid].astype(np.int64)
-        rot, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
-        world = cam @ rot.T + t
-        ray = cam / np.linalg.norm(cam, axis=1, keepdims=True)
-        keys, inverse = np.unique(pack(np.floor(world / self.voxel_size)), return_inverse=True)
-        rows = torch.from_numpy(self._rows(keys)[inverse])
-        p = torch.from_numpy(np.ascontiguousarray(probs[:, v, u].T, dtype=np.float32))
-        m, c = p.shape
-        add = self._add
-        add("count", rows, torch.ones(m, 1))
-        add("prob", rows, p)
-        self._store["votes"].view(-1).index_add_(0, rows * c + p.argmax(1), torch.ones(m))
-        add("entropy", rows, -torch.special.xlogy(p, p).sum(1, keepdim=True))
-        if features is not None:
-            f = torch.from_numpy(np.ascontiguousarray(features[:, v, u].T, dtype=np.float32))
-            add("feat", rows, f)
-            add("feat_sq", rows, f * f)
-        add("cos", rows, torch.from_numpy(np.abs((normals * ray).sum(1, keepdims=True))))
-        add("dist", rows, torch.from_numpy(cam[:, 2:3].copy()))
-        add("normal", rows, torch.from_numpy(normals @ rot.T))
-        add("point", rows, torch.from_numpy(world))
-        if rgb_ulr is not None:
+        keys, v, u, cam, world, normals = px
+        # Sum the frame's pixels per voxel first (sort by voxel, then segment sums over
+        # channel-major rows), and only then add the few thousand voxel rows to the map:
+        # building a pixels x fields matrix instead costs several times more memory traffic.
+        order = np.argsort(keys, kind="stable")
+        sorted_keys = keys[order]
+        starts = np.flatnonzero(np.r_[True, sorted_keys[1:] != sorted_keys[:-1]])
+        voxel = np.cumsum(np.r_[0, sorted_keys[1:] != sorted_keys[:-1]])  # per sorted pixel
+        rows = self._rows(sorted_keys[starts])
+        flat = (v * w + u)[order]
+        c, m = self.num_classes, len(keys)
+
+        def seg(x: np.ndarray) -> np.ndarray:  # (k, M) per pixel -> (k, U) per voxel
+            return np.add.reduceat(x, starts, axis=1)
+
+        p = np.take(probs.reshape(c, -1), flat, axis=1).astype(np.float32, copy=False)  # take: 3x [:, flat]
+        votes = np.bincount(voxel * c + _argmax0(p), minlength=len(starts) * c).reshape(-1, c).T
+        entropy = torch.special.entr(torch.from_numpy(p)).sum(0).numpy()
+        if features is None:
+            feat = np.zeros((2 * self.feature_dim, len(starts)), np.float32)
+        else:
+            f = np.take(features.reshape(self.feature_dim, -1), flat, axis=1).astype(np.float32, copy=False)
+            feat = np.concatenate([seg(f), seg(f * f)])
+        if rgb_ulr is None:
+            colour = np.zeros((3, len(starts)), np.float32)
+        else:
             by, bx = h // rgb_ulr.shape[0], w // rgb_ulr.shape[1]
-            add("color", rows, torch.from_numpy(rgb_ulr[v // by, u // bx].astype(np.float32) / 255.0))
+            colour = seg(rgb_ulr[v[order] // by, u[order] // bx].T.astype(np.float32) / 255.0)
+        cam, normals = cam[order], normals[order]
+        ray = cam / np.linalg.norm(cam, axis=1, keepdims=True)
+        geometry = np.concatenate(
+            [
+                np.abs((normals * ray).sum(1))[None],  # viewing-angle cosine
+                cam[:, 2][None],  # distance along the optical axis
+                (normals @ pose[:3, :3].T.astype(np.float32)).T,  # world-frame normal
+            ]
+        )
+        sums = np.concatenate(
+            [
+                np.diff(np.r_[starts, m])[None].astype(np.float32),  # count
+                seg(p),
+                votes.astype(np.float32),
+                seg(entropy[None]),
+                feat,
+                seg(geometry),
+                colour,
+                seg(world[order].T),
+            ]
+        )
+        self._data[:, : self._lifted_width].index_add_(0, torch.from_numpy(rows), torch.from_numpy(sums.T))
         return m
 
+    def _backproject(self, depth: np.ndarray, K: np.ndarray, pose: np.ndarray, normals: bool = False):
+        """The integrated pixels (every ``stride``-th, valid depth) of a frame: (voxel keys,
+        v, u, camera-frame points, world points, camera-frame normals or None); None if none."""
+        s = self.stride
+        d = depth[::s, ::s].astype(np.float32)
+        rays, v_img, u_img = self._rays(depth.shape, K)
+        cam_img = rays * d[..., None]
+        valid = (d > 0) & (d < self.max_depth)
+        if not valid.any():
+            return None
+        cam = cam_img[valid]
+        rot, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
+        world = cam @ rot.T + t
+        keys = pack(np.floor(world / self.voxel_size))
+        v, u = v_img[valid].astype(np.int64), u_img[valid].astype(np.int64)
+        return keys, v, u, cam, world, depth_normals(d, rays, valid, K, s) if normals else None
+
+    def _rays(self, shape: tuple[int, int], K: np.ndarray):
+        """Camera rays (z = 1) of the integrated pixels and their (v, u) grids, cached per
+        image size and intrinsics (they are the same every frame)."""
+        key = (shape, np.asarray(K, np.float64).tobytes())
+        if self._ray_cache is None or self._ray_cache[0] != key:
+            h, w = shape
+            v_img, u_img = np.mgrid[0 : h : self.stride, 0 : w : self.stride].astype(np.float32)
+            rays = np.stack(
+                [(u_img - K[0, 2]) / K[0, 0], (v_img - K[1, 2]) / K[1, 1], np.ones_like(u_img)], -1
+            ).astype(np.float32)
+            self._ray_cache = (key, (rays, v_img, u_img))
+        return self._ray_cache[1]
+
+    def pixel_rows(self, depth: np.ndarray, K: np.ndarray, pose: np.ndarray):
+        """The map row of each pixel ``integrate`` would lift from this frame (-1 where the
+        map holds no voxel for it), with the pixels' (v, u): for per-voxel targets."""
+        px = self._backproject(depth, K, pose)
+        if px is None:
+            empty = np.zeros(0, np.int64)
+            return empty, empty, empty
+        keys, v, u = px[:3]
+        return self._lookup(keys), v, u
+
     def _add(self, name: str, rows: torch.Tensor, values: torch.Tensor) -> None:
-        self._store[name].index_add_(0, rows, values.float())
+        self._data[:, self._cols[name]].index_add_(0, rows, values.float())
 
     def fuse_view(
         self,
@@ -216,16 +301,18 @@ class SemanticMap:
         probs: np.ndarray,
         tolerance: float | None = None,
     ) -> int:
-        """Project the map's voxels into one view and fuse its probabilities into the voxels it
-        sees: within ``tolerance`` (default one voxel) of the observed depth at their pixel.
+        """Project the map's voxels (their mean surface points) into one view and fuse its
+        probabilities into the voxels it sees: within ``tolerance`` (default one voxel) of the
+        observed depth at their pixel.
         Weight = confidence (max probability) x |cos| of the viewing angle. Returns voxels updated."""
         if len(self) == 0:
             return 0
         tol = self.voxel_size if tolerance is None else tolerance
         h, w = depth.shape
-        centres = self.centres()
+        # the voxels' mean observed points lie on the surface; their centres can be half a
+        # voxel off it, which at grazing angles (floors, table tops) fails the depth test
         inv = np.linalg.inv(pose)
-        cam = centres @ inv[:3, :3].T + inv[:3, 3]
+        cam = self.points() @ inv[:3, :3].T + inv[:3, 3]
         z = cam[:, 2]
         zs = np.maximum(z, 1e-6)
         u = np.round(cam[:, 0] / zs * K[0, 0] + K[0, 2]).astype(np.int64)

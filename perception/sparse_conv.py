@@ -67,3 +67,51 @@ class SubMConv3d(nn.Module):
             if len(src):
                 out = out.index_add(0, dst, x[src] @ w)
         return out if self.bias is None else out + self.bias
+
+
+class Downsample:
+    """The coarser level of a sparse grid: voxel ``p`` goes to ``p // 2``; ``parent`` is the
+    coarse row of each fine voxel, ``child`` which of the 2^3 children it is."""
+
+    def __init__(self, coords: np.ndarray):
+        coarse = np.floor_divide(coords, 2)
+        self.coords, parent = np.unique(coarse, axis=0, return_inverse=True)
+        rel = coords - 2 * coarse  # in {0, 1}^3
+        self.parent = torch.from_numpy(parent.reshape(-1))
+        self.child = torch.from_numpy(rel[:, 0] * 4 + rel[:, 1] * 2 + rel[:, 2])
+
+
+class SparseDown(nn.Module):
+    """Stride-2 sparse convolution with a 2^3 kernel: each coarse voxel sums its children,
+    each child through the weights of its position."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(8, cin, cout))
+        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+
+    def forward(self, x: torch.Tensor, down: Downsample) -> torch.Tensor:
+        out = x.new_zeros(len(down.coords), self.weight.shape[2])
+        for k in range(8):
+            sel = torch.nonzero(down.child == k).squeeze(1)
+            if len(sel):
+                out = out.index_add(0, down.parent[sel], x[sel] @ self.weight[k])
+        return out
+
+
+class SparseUp(nn.Module):
+    """The transpose of :class:`SparseDown`: each fine voxel reads its parent through the
+    weights of its position (back onto exactly the fine level's voxels)."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(8, cin, cout))
+        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+
+    def forward(self, y: torch.Tensor, down: Downsample) -> torch.Tensor:
+        out = y.new_zeros(len(down.parent), self.weight.shape[2])
+        for k in range(8):
+            sel = torch.nonzero(down.child == k).squeeze(1)
+            if len(sel):
+                out = out.index_add(0, sel, y[down.parent[sel]] @ self.weight[k])
+        return out

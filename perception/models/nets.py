@@ -92,7 +92,7 @@ class SegmentationModel(nn.Module):
             )
         self.eval()
         d = torch.from_numpy(np.ascontiguousarray(depth, dtype=np.float32))[None, None]
-        r = torch.from_numpy(np.ascontiguousarray(rgb_ulr)).permute(2, 0, 1)[None].float() / 255.0
+        r = torch.from_numpy(np.array(rgb_ulr, dtype=np.uint8)).permute(2, 0, 1)[None].float() / 255.0
         hr = None if rgb_hr is None else torch.from_numpy(rgb_hr).permute(2, 0, 1)[None].float() / 255.0
         out = self(d, r, hr)
         # softmax before upsampling: bilinear weights are convex, so the result still sums

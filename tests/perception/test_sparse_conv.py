@@ -48,3 +48,45 @@ def test_gradients_match_finite_differences():
 def test_duplicate_coordinates_are_refused():
     with pytest.raises(ValueError, match="unique"):
         SparseIndex(np.array([[0, 0, 0], [0, 0, 0]]))
+
+
+def test_matches_spconv_forward():
+    spconv = pytest.importorskip("spconv.pytorch")
+    rng = np.random.default_rng(2)
+    coords = _active(rng, n=120, size=8)
+    torch.manual_seed(2)
+    conv = SubMConv3d(4, 6)
+    x = torch.randn(len(coords), 4)
+    ours = conv(x, kernel_maps(SparseIndex(coords)))
+    # spconv's CPU path asserts on a bias: compare without it and add ours afterwards
+    ref_conv = spconv.SubMConv3d(4, 6, 3, bias=False, indice_key="subm")
+    with torch.no_grad():  # spconv 2.x stores (cout, kx, ky, kz, cin)
+        ref_conv.weight.copy_(conv.weight.view(3, 3, 3, 4, 6).permute(4, 0, 1, 2, 3))
+    indices = torch.from_numpy(np.concatenate([np.zeros((len(coords), 1)), coords], 1).astype(np.int32))
+    ref = ref_conv(spconv.SparseConvTensor(x, indices, [8, 8, 8], 1))
+    assert torch.equal(ref.indices, indices)  # submanifold: outputs at the inputs, same order
+    torch.testing.assert_close(ours, ref.features + conv.bias, atol=1e-5, rtol=1e-5)
+
+
+def test_down_and_up_match_dense_strided_convs():
+    from perception.sparse_conv import Downsample, SparseDown, SparseUp
+
+    rng = np.random.default_rng(3)
+    coords = _active(rng, n=70, size=6)
+    torch.manual_seed(3)
+    down, up = SparseDown(3, 4).double(), SparseUp(4, 3).double()
+    links = Downsample(coords)
+    x = torch.randn(len(coords), 3, dtype=torch.float64)
+    y = down(x, links)
+    dense = torch.zeros(1, 3, 6, 6, 6, dtype=torch.float64)
+    dense[0, :, coords[:, 0], coords[:, 1], coords[:, 2]] = x.T
+    w = down.weight.detach().view(2, 2, 2, 3, 4).permute(4, 3, 0, 1, 2)
+    ref = F.conv3d(dense, w, stride=2)[0]
+    c = links.coords
+    torch.testing.assert_close(y, ref[:, c[:, 0], c[:, 1], c[:, 2]].T)
+    # up: the transposed conv of the coarse map, read back at the fine voxels
+    coarse = torch.zeros(1, 4, 3, 3, 3, dtype=torch.float64)
+    coarse[0, :, c[:, 0], c[:, 1], c[:, 2]] = y.detach().T
+    wt = up.weight.detach().view(2, 2, 2, 4, 3).permute(3, 4, 0, 1, 2)  # (cin, cout, kx, ky, kz)
+    ref_up = F.conv_transpose3d(coarse, wt, stride=2)[0]
+    torch.testing.assert_close(up(y.detach(), links), ref_up[:, coords[:, 0], coords[:, 1], coords[:, 2]].T)

@@ -1,0 +1,69 @@
+"""Survey, vertex visibility, label transfer and the 3D vertex metric."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception.mapping import SurveyFrame, observed_vertices, transfer_to_vertices
+from perception.metrics import ConfusionMatrix
+
+K = np.array([[100.0, 0.0, 31.5], [0.0, 100.0, 23.5], [0.0, 0.0, 1.0]])
+
+
+def test_vertex_metric_by_hand():
+    # voxels along x (5 cm): wall (0), wall (0), chair (4); one unlabelled voxel
+    centres = np.array([[0.025, 0, 0], [0.075, 0, 0], [0.125, 0, 0], [0.175, 0, 0]])
+    labels = np.array([0, 0, 4, 255], np.uint8)
+    vertices = np.array(
+        [
+            [0.01, 0, 0],  # -> wall, gt wall: TP wall
+            [0.08, 0, 0],  # -> wall, gt chair: FN chair, FP wall
+            [0.13, 0, 0],  # -> chair, gt chair: TP chair
+            [0.17, 0, 0],  # nearest labelled centre 0.045 away -> chair, gt wall: FN wall, FP chair
+            [1.00, 0, 0],  # no voxel within reach: unlabelled, FN wall
+        ]
+    )
+    gt = np.array([0, 4, 4, 0, 0], np.uint8)
+    pred = transfer_to_vertices(centres, labels, vertices, max_distance=0.075)
+    assert pred.tolist() == [0, 0, 4, 4, 255]
+    cm = ConfusionMatrix()
+    cm.update(pred, gt)
+    s = cm.summary()
+    # wall: TP 1, FP 1, FN 2 -> 1/4; chair: TP 1, FP 1, FN 1 -> 1/3
+    assert s["per_class_iou"]["wall"] == pytest.approx(1 / 4)
+    assert s["per_class_iou"]["chair"] == pytest.approx(1 / 3)
+    assert s["miou"] == pytest.approx((1 / 4 + 1 / 3) / 2)
+    assert cm.accuracy()[0] == pytest.approx(1 / 3)  # 1 of 3 wall vertices
+
+
+def test_observed_vertices_need_their_own_surface_facing_the_camera():
+    # a camera at the origin looking along +z at a plane z = 2 (instance 7)
+    depth = np.full((48, 64), 2.0, np.float32)
+    instance = np.full((48, 64), 7, np.int32)
+    frame = SurveyFrame(depth, np.zeros((12, 16, 3), np.uint8), np.eye(4), K, None, instance)
+    vertices = np.array([[0, 0, 2.0], [0, 0, 2.0], [0, 0, 2.1], [0, 0, 2.0], [5.0, 0, 2.0]])
+    normals = np.array([[0, 0, -1.0], [0, 0, -1.0], [0, 0, -1.0], [0, 0, 1.0], [0, 0, -1.0]])
+    instances = np.array([7, 3, 7, 7, 7])
+    seen = observed_vertices(vertices, normals, instances, [frame])
+    # seen; another instance at that pixel; 10 cm behind the surface; facing away; off-image
+    assert seen.tolist() == [True, False, False, False, False]
+
+
+def test_oracle_2d_input_maps_a_scene_above_95_miou():
+    from perception.evaluate3d import evaluate_rows
+
+    rows = [("lifted", "oracle", "lifted"), ("fused", "oracle", "fused")]
+    result = evaluate_rows(rows, [2000], progress=False)
+    # what remains is 5 cm voxels mixing classes at their borders (pictures, doors on walls)
+    assert result["lifted"]["miou"] > 0.95
+    assert result["fused"]["miou"] > 0.95
+
+
+def test_refinement_rows_need_ours_and_known_mappings():
+    from perception.evaluate3d import evaluate_rows
+
+    with pytest.raises(ValueError, match="trained on 'ours'"):
+        evaluate_rows([("x", "depth_only", "refine3d")], [2000], progress=False)
+    with pytest.raises(ValueError, match="mapping must be one of"):
+        evaluate_rows([("x", "ours", "voxels")], [2000], progress=False)
