@@ -7,7 +7,7 @@ export PYOPENGL_PLATFORM ?= egl
 # A 2-core machine: keep BLAS/OMP from oversubscribing during tests.
 export OMP_NUM_THREADS ?= 2
 
-.PHONY: setup system demo test test-slow lint format clean models table2d
+.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d
 
 setup: system $(STAMP)
 
@@ -64,11 +64,29 @@ models: setup
 	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out assets/models/$$m.pt || exit 1; done
 	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --out $(DATA)/fixture
 	.venv/bin/privnav fixture2d --data $(DATA)/fixture
+	$(MAKE) models3d
+
+# The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`:
+# survey and lift 80 scenes the 2D models never saw (cached), then train both variants
+# in parallel. About 60 min on a 2-core CPU.
+MAPS    := out/maps3d
+TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --cache $(MAPS) \
+           --epochs 16 --seed 0 --threads 1
+models3d: setup
+	.venv/bin/privnav data lift --seeds 3000-3079 --cache $(MAPS)
+	.venv/bin/privnav data lift --seeds 1000-1004 --cache $(MAPS)
+	$(TRAIN3D) --variant full --out $(RUNS)/refine3d & $(TRAIN3D) --variant nolift --out $(RUNS)/refine3d_nolift & wait
+	.venv/bin/privnav export3d --run $(RUNS)/refine3d --out assets/models/refine3d.pt
+	.venv/bin/privnav export3d --run $(RUNS)/refine3d_nolift --out assets/models/refine3d_nolift.pt
 
 # The testbed's Table I: every model on the held-out test split (20 scenes).
 table2d: setup
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --out $(DATA)/test
 	.venv/bin/privnav report2d --data $(DATA)/test --out docs/perception2d.md --figures docs/img/perception2d
+
+# The testbed's Table II and its ablation: 12 held-out scenes, surveyed and mapped.
+table3d: setup
+	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
 
 clean:
 	rm -rf .venv out .pytest_cache

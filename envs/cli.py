@@ -151,6 +151,13 @@ def cmd_data_scannet(args: argparse.Namespace) -> dict:
     )
 
 
+def cmd_data_lift(args: argparse.Namespace) -> dict:
+    from perception.datasets import parse_seeds
+    from perception.train3d import lift_scenes
+
+    return lift_scenes(parse_seeds(args.seeds), args.model2d, Path(args.cache))
+
+
 def cmd_train2d(args: argparse.Namespace) -> dict:
     from perception.train import TrainArgs, train
 
@@ -207,6 +214,12 @@ def cmd_eval3d(args: argparse.Namespace) -> dict:
     from perception.evaluate3d import evaluate3d
 
     return evaluate3d(args.model, parse_seeds(args.scenes), args.mapping)
+
+
+def cmd_map3d(args: argparse.Namespace) -> dict:
+    from perception.evaluate3d import map_scene
+
+    return map_scene(args.seed, args.model, args.mapping, Path(args.out))
 
 
 def cmd_report3d(args: argparse.Namespace) -> dict:
@@ -296,6 +309,13 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--json", action="store_true")
     ds.set_defaults(func=cmd_data_scannet)
 
+    dl = data.add_parser("lift", help="survey scenes and cache their lifted maps for train3d (resumable)")
+    dl.add_argument("--seeds", required=True, help="scene seeds, e.g. 3000-3079")
+    dl.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
+    dl.add_argument("--cache", required=True, help="cache directory (train3d --cache)")
+    dl.add_argument("--json", action="store_true")
+    dl.set_defaults(func=cmd_data_lift)
+
     tr = sub.add_parser("train2d", help="train a 2D model (seeded, checkpoints each epoch, resumes)")
     tr.add_argument("--model", required=True, help="ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr")
     tr.add_argument("--data", required=True, help="training dataset directory")
@@ -351,6 +371,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     e3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     e3.set_defaults(func=cmd_eval3d)
+    m3 = sub.add_parser("map3d", help="map one surveyed scene: semantic PLY, TSDF mesh, vertex figure")
+    m3.add_argument("--seed", type=int, required=True, help="scene seed")
+    m3.add_argument("--model", default="ours", help="2D model or oracle")
+    m3.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    m3.add_argument("--out", required=True, help="output directory")
+    m3.add_argument("--json", action="store_true")
+    m3.set_defaults(func=cmd_map3d)
     r3 = sub.add_parser("report3d", help="the 3D methods table and ablation as markdown")
     r3.add_argument("--scenes", required=True, help="held-out scene seeds, e.g. 2000-2011")
     r3.add_argument("--out", required=True, help="markdown file to write")

@@ -18,6 +18,7 @@ Mappings (how a 2D model's frames become voxel labels):
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,25 +38,74 @@ def default_mapping(model: str) -> str:
     return {"ours": "refine3d", "oracle": "lifted"}.get(model, "fused")
 
 
-def vertex_labels(m, mapping: str, refiner=None) -> np.ndarray:
-    """(N,) voxel labels of a map under a mapping (255 where it holds none)."""
+def voxel_predictions(m, mapping: str, refiner=None) -> tuple[np.ndarray, np.ndarray]:
+    """(labels (N,), probabilities (N, C)) of a map's voxels under a mapping; labels are 255
+    where the map holds nothing for the voxel."""
     from perception.refine3d import refine
     from sim.classes import IGNORE
 
     if mapping in ("fused", "lifted"):
-        return m.labels(mapping)
+        return m.labels(mapping), m.probabilities(mapping)
     if mapping not in REFINERS:
         raise ValueError(f"mapping must be one of {MAPPINGS}, got {mapping!r}")
     if refiner is None:
         raise ValueError(f"mapping {mapping!r} needs its refinement network")
+    probs = refine(refiner, m)
     held = m.statistics()["valid"]
-    return np.where(held, refine(refiner, m).argmax(1), IGNORE).astype(np.uint8)
+    return np.where(held, probs.argmax(1), IGNORE).astype(np.uint8), probs
 
 
 def load_refiners(mappings) -> dict:
     from perception.train3d import load_refiner
 
     return {k: load_refiner(ASSET_DIR / REFINERS[k])[0] for k in set(mappings) if k in REFINERS}
+
+
+@dataclass
+class SurveyedScene:
+    """A scene's survey and its ground truth: the mesh vertices the survey observes."""
+
+    seed: int
+    frames: list
+    vertices: np.ndarray  # (V, 3) observed ground-truth vertices
+    labels: np.ndarray  # (V,) their classes
+
+
+def survey_scene(seed: int) -> SurveyedScene:
+    """Render the survey of the scene of ``seed`` and its observed ground-truth vertices."""
+    from envs.datagen import scene_for_seed
+    from perception.mapping import observed_vertices, render_survey
+    from sim.scenes.export import labelled_mesh
+
+    scene = scene_for_seed(seed)
+    frames = render_survey(scene)
+    mesh = labelled_mesh(scene, max_edge=VERTEX_SPACING)
+    vertices = np.asarray(mesh.vertices)
+    seen = observed_vertices(
+        vertices, np.asarray(mesh.vertex_normals), np.asarray(mesh.vertex_attributes["instance"]), frames
+    )
+    labels = np.asarray(mesh.vertex_attributes["label"]).astype(np.uint8)
+    return SurveyedScene(seed, frames, vertices[seen], labels[seen])
+
+
+def predictor_for(model: str):
+    """The survey predictor of a 2D model name (or ``oracle``); HR-RGB models are refused."""
+    from perception.mapping import model_predictor, oracle_predictor
+
+    if model == "oracle":
+        return oracle_predictor
+    net, _, feed_hr = resolve(model)
+    if feed_hr:
+        raise ValueError(f"{model} reads HR RGB, which the survey does not render: not private")
+    return model_predictor(net)
+
+
+def predict_vertices(m, mapping: str, vertices: np.ndarray, refiner=None) -> np.ndarray:
+    """(V,) labels a map gives the vertices under a mapping (255: unlabelled)."""
+    from perception.mapping import transfer_to_vertices
+
+    labels = voxel_predictions(m, mapping, refiner)[0]
+    return transfer_to_vertices(m.centres(), labels, vertices, TRANSFER_VOXELS * m.voxel_size)
 
 
 def evaluate_rows(
@@ -68,16 +118,7 @@ def evaluate_rows(
     scene is rendered once and each 2D model maps it once, whatever rows share them."""
     from tqdm import tqdm
 
-    from envs.datagen import scene_for_seed
-    from perception.mapping import (
-        build_map,
-        model_predictor,
-        observed_vertices,
-        oracle_predictor,
-        render_survey,
-        transfer_to_vertices,
-    )
-    from sim.scenes.export import labelled_mesh
+    from perception.mapping import build_map
 
     for name, model, mapping in rows:
         if mapping not in MAPPINGS:
@@ -87,37 +128,20 @@ def evaluate_rows(
     if not seeds:
         raise ValueError("no scenes to evaluate")
     refiners = load_refiners(m for _, _, m in rows)
-    predictors = {}
-    for model in {r[1] for r in rows}:
-        if model == "oracle":
-            predictors[model] = oracle_predictor
-            continue
-        net, _, feed_hr = resolve(model)
-        if feed_hr:
-            raise ValueError(f"{model} reads HR RGB, which the survey does not render: not private")
-        predictors[model] = model_predictor(net)
+    predictors = {model: predictor_for(model) for model in {r[1] for r in rows}}
     cms = {name: ConfusionMatrix() for name, _, _ in rows}
     seconds = {name: 0.0 for name, _, _ in rows}
     for seed in tqdm(seeds, desc="eval3d", unit="scene", disable=not progress):
-        scene = scene_for_seed(seed)
-        frames = render_survey(scene)
-        mesh = labelled_mesh(scene, max_edge=VERTEX_SPACING)
-        vertices = np.asarray(mesh.vertices)
-        gt = np.asarray(mesh.vertex_attributes["label"]).astype(np.uint8)
-        seen = observed_vertices(
-            vertices, np.asarray(mesh.vertex_normals), np.asarray(mesh.vertex_attributes["instance"]), frames
-        )
+        truth = survey_scene(seed)
         maps, map_s = {}, {}
-        for model in {r[1] for r in rows}:
+        for model in predictors:
             t = time.perf_counter()
-            maps[model] = build_map(frames, predictors[model], voxel_size)
+            maps[model] = build_map(truth.frames, predictors[model], voxel_size)
             map_s[model] = time.perf_counter() - t
         for name, model, mapping in rows:
             t = time.perf_counter()
-            m = maps[model]
-            labels = vertex_labels(m, mapping, refiners.get(mapping))
-            pred = transfer_to_vertices(m.centres(), labels, vertices[seen], TRANSFER_VOXELS * voxel_size)
-            cms[name].update(pred, gt[seen])
+            pred = predict_vertices(maps[model], mapping, truth.vertices, refiners.get(mapping))
+            cms[name].update(pred, truth.labels)
             seconds[name] += map_s[model] + time.perf_counter() - t
     out = {}
     for name, model, mapping in rows:
@@ -234,3 +258,72 @@ def bench_mapping(seed: int = 2001, refiner: str = "refine3d") -> dict:
         "refine_s_per_scene": round(float(np.median(refine_times)), 3),
         "targets": {"integrate_ms_per_frame": 20, "refine_s_per_scene": 1.4},
     }
+
+
+def vertex_topdown(
+    vertices: np.ndarray, labels: np.ndarray, bounds: tuple[float, float, float, float], resolution: float
+) -> np.ndarray:
+    """RGB top-down image of labelled vertices: per cell the colour of the highest vertex
+    (ScanNet colours; unlabelled black, empty cells white); +y up as in an image."""
+    from sim.classes import colorize
+
+    x0, y0, x1, y1 = bounds
+    w, h = int(np.ceil((x1 - x0) / resolution)), int(np.ceil((y1 - y0) / resolution))
+    img = np.full((h, w, 3), 255, np.uint8)
+    col = np.clip(((vertices[:, 0] - x0) / resolution).astype(int), 0, w - 1)
+    row = np.clip(h - 1 - ((vertices[:, 1] - y0) / resolution).astype(int), 0, h - 1)
+    order = np.argsort(vertices[:, 2])  # higher vertices drawn last
+    colours = colorize(labels)
+    colours[labels == 255] = 0
+    img[row[order], col[order]] = colours[order]
+    return img
+
+
+def map_scene(seed: int, model: str, mapping: str | None, out: Path) -> dict:
+    """Map one surveyed scene and write what a user looks at: ``map.ply`` (voxel points,
+    ScanNet colours, ``label``), ``mesh.ply`` (open3d TSDF of the same depth frames),
+    ``vertices.png`` (ground truth | prediction on the observed vertices, top-down) and
+    ``result.json`` (the scene's 3D metrics)."""
+    import json
+
+    from perception.mapping import build_map
+    from perception.reconstruction import TSDFReconstruction, write_semantic_ply
+    from sim.scenes.export import atomic_write_bytes
+    from sim.viz import contact_sheet, write_png
+
+    mapping = mapping or default_mapping(model)
+    if mapping in REFINERS and model != "ours":
+        raise ValueError("the 3D refinement is trained on 'ours' 2D predictions only")
+    out = Path(out)
+    truth = survey_scene(seed)
+    m = build_map(truth.frames, predictor_for(model))
+    refiner = load_refiners([mapping]).get(mapping)
+    pred = predict_vertices(m, mapping, truth.vertices, refiner)
+    cm = ConfusionMatrix()
+    cm.update(pred, truth.labels)
+    write_semantic_ply(m.points(), voxel_predictions(m, mapping, refiner)[0], out / "map.ply")
+    tsdf = TSDFReconstruction()
+    for f in truth.frames:
+        tsdf.integrate(f.depth, f.K, f.pose, f.rgb_ulr)
+    tsdf.write_ply(out / "mesh.ply")
+    lo, hi = truth.vertices.min(0) - 0.1, truth.vertices.max(0) + 0.1
+    bounds = (lo[0], lo[1], hi[0], hi[1])
+    tiles = [vertex_topdown(truth.vertices, lab, bounds, 0.02) for lab in (truth.labels, pred)]
+    summary = cm.summary()
+    write_png(
+        out / "vertices.png",
+        contact_sheet(tiles, cols=2, labels=["ground truth (observed vertices)", f"{model} / {mapping}"]),
+    )
+    result = {
+        "seed": seed,
+        "model": model,
+        "mapping": mapping,
+        "miou": summary["miou"],
+        "macc": summary["macc"],
+        "per_class_iou": summary["per_class_iou"],
+        "voxels": len(m),
+        "frames": len(truth.frames),
+        "out": str(out),
+    }
+    atomic_write_bytes(out / "result.json", json.dumps(result, indent=1).encode())
+    return result

@@ -60,6 +60,15 @@ class TSDFReconstruction:
         exceeds ``weight_threshold`` (open3d's default of 3 drops surfaces seen once)."""
         return self.grid.extract_triangle_mesh(weight_threshold=weight_threshold).to_legacy()
 
+    def write_ply(self, path: Path, weight_threshold: float = 0.5) -> None:
+        """The fused mesh as a PLY file (written to a temporary file, then renamed)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp.ply")
+        if not _o3d().io.write_triangle_mesh(str(tmp), self.mesh(weight_threshold)):
+            raise OSError(f"open3d could not write {path}")
+        tmp.replace(path)
+
 
 def write_semantic_ply(
     points: np.ndarray, labels: np.ndarray, path: Path, instances: np.ndarray | None = None

@@ -33,9 +33,23 @@ CHECKPOINT_FORMAT = 1
 NORMAL_COLS = slice(NUM_CLASSES + 4, NUM_CLASSES + 7)  # the normal inside voxel_inputs' stats
 
 
+def _cache_dir(cache: Path, model2d: str) -> Path:
+    """The cache of one 2D checkpoint: named by its content, so a retrained model never
+    reads maps lifted from its predecessor's predictions."""
+    import hashlib
+
+    from perception.models import ASSET_DIR, PROTOCOLS
+
+    ckpt = ASSET_DIR / f"{PROTOCOLS[model2d][0]}.pt" if model2d in PROTOCOLS else Path(model2d)
+    if not ckpt.is_file():
+        raise FileNotFoundError(f"no 2D checkpoint for {model2d!r} at {ckpt}")
+    digest = hashlib.sha256(ckpt.read_bytes()).hexdigest()[:12]
+    return Path(cache) / f"{ckpt.stem}-{digest}"
+
+
 def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, np.ndarray]:
     """Refinement inputs and voxel targets of one surveyed scene, from the cache if there."""
-    path = None if cache is None else Path(cache) / model2d / f"scene_{seed:06d}.npz"
+    path = None if cache is None else _cache_dir(cache, model2d) / f"scene_{seed:06d}.npz"
     if path is not None and path.exists():
         with np.load(path) as z:
             return dict(z)
@@ -54,6 +68,25 @@ def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, n
         np.savez_compressed(buf, **out)
         atomic_write_bytes(path, buf.getvalue())
     return out
+
+
+def lift_scenes(seeds: list[int], model2d: str, cache: Path, progress: bool = True) -> dict:
+    """Survey and lift scenes into the cache (``privnav data lift``); resumable."""
+    from tqdm import tqdm
+
+    voxels = 0
+    for s in tqdm(seeds, desc=f"lifting ({model2d})", unit="scene", disable=not progress):
+        voxels += len(scene_map_inputs(s, model2d, cache)["coords"])
+    return {"scenes": len(seeds), "voxels": voxels, "cache": str(_cache_dir(cache, model2d))}
+
+
+def crop(v: dict[str, np.ndarray], size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """The voxels within a ``size`` x ``size`` voxel square (all heights) around a random voxel:
+    cheaper steps on big scenes, and more varied ones."""
+    xy = v["coords"][:, :2]
+    centre = xy[int(rng.integers(len(xy)))]
+    keep = np.all(np.abs(xy - centre) < size / 2, axis=1)
+    return {k: a[keep] for k, a in v.items()}
 
 
 def mirror(v: dict[str, np.ndarray], axis: int) -> dict[str, np.ndarray]:
@@ -76,6 +109,7 @@ class Train3DArgs:
     model2d: the frozen 2D model whose predictions are lifted (a protocol name or checkpoint).
     train_seeds, val_seeds: scene seeds (disjoint); cache: where lifted maps are kept.
     epochs, lr, weight_decay, width: optimisation and network size; seed: torch and shuffling.
+    crop: train on a random square of this many voxels per side of each scene (0: whole).
     """
 
     out: str
@@ -89,6 +123,7 @@ class Train3DArgs:
     weight_decay: float = 1e-4
     width: int = 32
     lovasz_weight: float = 1.0
+    crop: int = 80
     seed: int = 0
     threads: int = 2
 
@@ -157,7 +192,7 @@ def train3d(args: Train3DArgs, progress: bool = True) -> dict:
         net.train()
         total, t_epoch = 0.0, time.time()
         for i in tqdm(rng.permutation(len(train)), desc=f"epoch {epoch}", disable=not progress, leave=False):
-            v = train[i]
+            v = train[i] if args.crop <= 0 else crop(train[i], args.crop, rng)
             for axis in (0, 1):
                 if rng.random() < 0.5:
                     v = mirror(v, axis)
@@ -219,11 +254,30 @@ def load_refiner(path: Path) -> tuple[RefineNet, dict]:
 
 
 def export_refiner(run_dir: Path, dest: Path) -> dict:
-    """Strip a run's ``last.pt`` to weights and metadata (fp16) at ``dest``."""
+    """Strip a run's ``last.pt`` to weights and metadata (fp16) at ``dest`` and record it in
+    ``manifest.json`` beside it; returns that record."""
+    import json
+
     ckpt = torch.load(Path(run_dir) / "last.pt", map_location="cpu", weights_only=True)
     keep = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler")}
     keep["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
     buf = io.BytesIO()
     torch.save(keep, buf)
-    atomic_write_bytes(Path(dest), buf.getvalue())
-    return {"dest": str(dest), "epoch": ckpt["epoch"] + 1, "last": ckpt["history"][-1]}
+    dest = Path(dest)
+    atomic_write_bytes(dest, buf.getvalue())
+    args, last = ckpt["args"], ckpt["history"][-1]
+    record = {
+        "file": dest.name,
+        "bytes": dest.stat().st_size,
+        "epochs": ckpt["epoch"] + 1,
+        "args": args,
+        "train_seeds": f"{min(args['train_seeds'])}-{max(args['train_seeds'])}",
+        "val_miou": last.get("val_miou"),
+        "val_miou_input": last.get("val_miou_input"),
+        "train_minutes": round(sum(h["seconds"] for h in ckpt["history"]) / 60, 1),
+    }
+    manifest_path = dest.parent / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    manifest.setdefault("refiners", {})[dest.stem] = record
+    atomic_write_bytes(manifest_path, json.dumps(manifest, indent=1, sort_keys=True).encode())
+    return record

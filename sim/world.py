@@ -255,10 +255,11 @@ def _build_spec(scene: Scene, robot: RobotConfig) -> tuple[mujoco.MjSpec, dict[s
         names[gname] = obj.instance_id
     for obj in scene.objects:
         for j, (centre, half, yaw) in enumerate(obj.colliders()):
+            cylinder = obj.round  # a round table collides as its circle: its box corners are air
             spec.worldbody.add_geom(
                 name=f"col{obj.instance_id}_{j}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=half,
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER if cylinder else mujoco.mjtGeom.mjGEOM_BOX,
+                size=(half[0], half[2], 0.0) if cylinder else half,
                 pos=centre,
                 euler=(0, 0, yaw),
                 contype=1,

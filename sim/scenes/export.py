@@ -132,7 +132,7 @@ def topdown_labels(scene: Scene, resolution: float = 0.02) -> tuple[np.ndarray, 
             # doorway lintels do not reach the floor: keep the gap visible
             polys = [p for p, (c, half, _) in zip(polys, o.colliders(), strict=True) if c[2] - half[2] < 0.5]
         else:
-            polys = [o.footprint()]
+            polys = [o.outline()]
         labels[spec.rasterize(polys)] = o.class_id
     return labels[::-1], (spec.origin[0], spec.origin[1])
 

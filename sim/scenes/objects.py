@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from sim.classes import IGNORE, class_index
 from sim.scenes.meshes import Part, box, cylinder, merge, pose_matrix, wave_panel
@@ -71,6 +71,18 @@ class SceneObject:
         return Polygon(xy)
 
     @property
+    def round(self) -> bool:
+        """Round in plan (round tables): it collides and blocks as its circle, not its box."""
+        return bool(self.params.get("round", False))
+
+    def outline(self, grow: float = 0.0) -> Polygon:
+        """The floor-plane shape the object blocks: its circle if round, else its footprint
+        rectangle (placement keeps using the rectangle, a conservative cover)."""
+        if self.round:
+            return Point(self.position[:2]).buffer(self.size[0] / 2 + grow, 32)
+        return self.footprint(grow)
+
+    @property
     def z_range(self) -> tuple[float, float]:
         return (self.position[2], self.position[2] + self.size[2])
 
@@ -84,7 +96,8 @@ class SceneObject:
         """Collision boxes ``(centre, half_size, yaw)`` in world coordinates.
 
         Furniture collides as its bounding box: the base is taller than any gap
-        under a table, so the box is what it would hit. Walls collide per segment.
+        under a table, so the box is what it would hit (a round object's box is the
+        cylinder's; ``World`` makes it a cylinder). Walls collide per segment.
         """
         if self.kind == "wall":
             m = self.matrix

@@ -211,9 +211,7 @@ class Scene:
     def obstacles(self, spec: GridSpec) -> np.ndarray:
         """Cells covered by furniture that reaches below the robot's height."""
         polys = [
-            o.footprint()
-            for o in self.objects
-            if o.mount not in ("structure",) and o.z_range[0] < ROBOT_HEIGHT
+            o.outline() for o in self.objects if o.mount not in ("structure",) and o.z_range[0] < ROBOT_HEIGHT
         ]
         return spec.rasterize(polys)
 

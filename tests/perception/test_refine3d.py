@@ -10,7 +10,15 @@ import torch
 
 from perception.refine3d import Geometry, RefineNet, refine, voxel_inputs
 from perception.semantic_map import SemanticMap
-from perception.train3d import Train3DArgs, export_refiner, load_refiner, mirror, train3d
+from perception.train3d import (
+    Train3DArgs,
+    _cache_dir,
+    crop,
+    export_refiner,
+    load_refiner,
+    mirror,
+    train3d,
+)
 
 K = np.array([[577.870605, 0.0, 319.5], [0.0, 577.870605, 239.5], [0.0, 0.0, 1.0]])
 
@@ -53,12 +61,22 @@ def test_mirror_flips_coordinates_and_normals():
     Geometry(w["coords"])  # still a valid sparse structure
 
 
+def test_crop_keeps_one_square_of_every_per_voxel_array():
+    m, target = _noisy_map(0)
+    v = voxel_inputs(m) | {"target": target}
+    c = crop(v, 10, np.random.default_rng(0))
+    assert 0 < len(c["coords"]) < len(v["coords"])
+    assert all(len(a) == len(c["coords"]) for a in c.values())
+    span = c["coords"][:, :2].max(0) - c["coords"][:, :2].min(0)
+    assert (span < 10).all()
+
+
 def _write_cache(root, seeds):
     for s in seeds:
         m, target = _noisy_map(s)
         buf = io.BytesIO()
         np.savez_compressed(buf, **(voxel_inputs(m) | {"target": target}))
-        path = root / "ours" / f"scene_{s:06d}.npz"
+        path = _cache_dir(root, "ours") / f"scene_{s:06d}.npz"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(buf.getvalue())
 
@@ -86,7 +104,7 @@ def test_training_learns_resumes_and_exports(tmp_path):
     with pytest.raises(ValueError, match="other arguments"):
         train3d(Train3DArgs(**(args | {"lr": 1e-3})), progress=False)
     info = export_refiner(tmp_path / "run", tmp_path / "refine3d.pt")
-    assert info["epoch"] == 6
+    assert info["epochs"] == 6 and info["train_seeds"] == "1-2"
     net, meta = load_refiner(tmp_path / "refine3d.pt")
     assert meta["net"]["width"] == 8 and not net.training
 

@@ -1,0 +1,281 @@
+"""One closed-loop object-goal mission (``privnav navigate``): map, ground, go, score.
+
+1. Mapping: the base drives the survey route (the scripted stand points of
+   ``perception.mapping.survey_poses``, the deterministic default for benchmarks,
+   or frontier exploration), planning each leg on its own nav map (unknown space
+   allowed) and following it; at each stand it turns through the survey's
+   headings. Every frame is segmented by the chosen perception and lifted into
+   the semantic map (and fused, for the baselines' mapping); depth also updates
+   the nav map, while driving too.
+2. Grounding: for each queried class, goal candidates from the semantic map.
+3. Going: the base navigates to each candidate's goal in turn (planning on known
+   free space, replanning when stuck) and its stopping pose is recorded.
+4. Scoring against ground truth (``envs.scoring``): grounding precision / recall
+   per class, success and SPL of each query's first candidate, collisions.
+
+Only depth and the 16x12 RGB reach perception; the oracle perception reads
+ground-truth labels (experiments only, never a deployed robot).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nav.follower import FollowerConfig, turn_to
+from nav.goals import class_id, goal_candidates
+from nav.navigate import navigate_to
+from nav.navmap import NavMap, NavMapConfig
+from nav.planner import PlannerConfig
+from sim.world import BasePose, World
+
+DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """perception: ``oracle`` or a 2D model (``ours``, baselines). mapping: how frames become
+    voxel labels (default: the paper's for ``ours``, lifting for the oracle, fusion otherwise).
+    targets: queried classes. headings: views per survey stand. max_candidates: per class.
+    sense_every: control steps between nav-map updates while driving."""
+
+    perception: str = "oracle"
+    mapping: str | None = None
+    targets: tuple[str, ...] = DEFAULT_TARGETS
+    headings: int = 12
+    max_candidates: int = 8
+    sense_every: int = 3
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+    def __post_init__(self) -> None:
+        if not self.targets:
+            raise ValueError("targets: at least one class to look for")
+        for t in self.targets:
+            class_id(t)  # names the unknown class
+        if self.headings < 1 or self.max_candidates < 1:
+            raise ValueError("headings and max_candidates must be >= 1")
+
+
+@dataclass
+class CandidateRecord:
+    cls: str
+    goal: tuple[float, float, float] | None
+    stop: tuple[float, float, float] | None
+    size: int
+    confidence: float
+    status: str
+    driven: float
+    plan_ms: list[float]
+    path: np.ndarray
+    collisions: int = 0
+    valid: bool = False
+    matched: int | None = None
+
+
+@dataclass
+class MissionResult:
+    metrics: dict
+    candidates: list[CandidateRecord]
+    semantic_map: object
+    voxel_labels: np.ndarray
+    navmap: NavMap
+    frames: list  # SurveyFrame (depth, 16x12 RGB, pose; labels only for the oracle)
+    mapping_trajectory: np.ndarray
+
+
+def _stands(scene, headings: int) -> list[tuple[float, float]]:
+    from perception.mapping import survey_poses
+
+    seen, out = set(), []
+    for p in survey_poses(scene, headings):
+        if (p.x, p.y) not in seen:
+            seen.add((p.x, p.y))
+            out.append((p.x, p.y))
+    return out
+
+
+def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionResult:
+    """Run one mission in ``scene`` and score it."""
+    from tqdm import tqdm
+
+    from envs.scoring import FREE_SPACE_SLACK, Stop, grounding, scene_instances, spl
+    from perception.evaluate3d import default_mapping, load_refiners, predictor_for, voxel_predictions
+    from perception.mapping import SurveyFrame
+    from perception.semantic_map import SemanticMap
+    from sim.sensors import Sensor
+
+    t_start = time.time()
+    mapping = config.mapping or default_mapping(config.perception)
+    predictor = predictor_for(config.perception)
+    refiner = load_refiners([mapping]).get(mapping)
+    oracle = config.perception == "oracle"
+    world = World(scene)
+    stands = _stands(scene, config.headings)
+    world.reset(BasePose(stands[0][0], stands[0][1], 0.0))
+    navmap = NavMap(stands[0], NavMapConfig(robot_radius=world.robot.radius, robot_height=world.robot.height))
+    smap = SemanticMap()
+    frames: list[SurveyFrame] = []
+    trajectory = []
+    plan_ms: list[float] = []
+    collisions = 0
+
+    with Sensor(world) as sensor:
+        steps = [0]
+
+        def sense_while_driving(w: World) -> None:
+            steps[0] += 1
+            p = w.pose
+            trajectory.append((p.x, p.y, p.yaw))
+            navmap.mark_footprint(p.x, p.y)
+            if steps[0] % config.sense_every == 0:
+                obs = sensor.observe()
+                navmap.integrate(obs.depth, obs.K, obs.pose)
+
+        def capture() -> None:
+            obs = sensor.observe()
+            label = sensor.privileged_ground_truth().semantic if oracle else None
+            frame = SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, label, None)
+            probs, feats = predictor(frame)
+            smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
+            smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
+            navmap.integrate(obs.depth, obs.K, obs.pose)
+            frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
+
+        # 1. mapping
+        remaining = list(stands)
+        bar = tqdm(total=len(stands), desc="mapping", unit="stand", disable=not progress)
+        while remaining:
+            p = world.pose
+            j = int(np.argmin([math.hypot(x - p.x, y - p.y) for x, y in remaining]))
+            x, y = remaining.pop(j)
+            nav = navigate_to(
+                world,
+                navmap,
+                (x, y, p.yaw),
+                PlannerConfig(**{**config.planner.__dict__, "unknown_is_free": True}),
+                config.follower,
+                sense_while_driving,
+            )
+            plan_ms += nav.plan_ms
+            collisions += nav.collisions
+            navmap.mark_footprint(world.pose.x, world.pose.y)
+            for h in range(config.headings):
+                turn_to(world, -math.pi + 2 * math.pi * h / config.headings)
+                capture()
+            bar.update()
+        bar.close()
+        labels, probs = voxel_predictions(smap, mapping, refiner)
+
+        # 2-3. grounding and going
+        records: list[CandidateRecord] = []
+        first_of_query = {}
+        for cls in tqdm(config.targets, desc="goals", unit="class", disable=not progress):
+            p = world.pose
+            query_start = (p.x, p.y)
+            cands = goal_candidates(smap, navmap, cls, query_start, labels, probs)[: config.max_candidates]
+            for k, cand in enumerate(cands):
+                before = world.pose
+                if cand.goal is None:
+                    records.append(
+                        CandidateRecord(
+                            cls, None, None, cand.size, cand.confidence, "no_goal", 0.0, [], np.zeros((0, 3))
+                        )
+                    )
+                    continue
+                nav = navigate_to(
+                    world, navmap, cand.goal, config.planner, config.follower, sense_while_driving
+                )
+                turn_to(world, cand.goal[2])
+                s = world.pose
+                plan_ms += nav.plan_ms
+                collisions += nav.collisions
+                records.append(
+                    CandidateRecord(
+                        cls,
+                        cand.goal,
+                        (s.x, s.y, s.yaw),
+                        cand.size,
+                        cand.confidence,
+                        nav.status,
+                        nav.driven,
+                        nav.plan_ms,
+                        nav.trajectory,
+                        nav.collisions,
+                    )
+                )
+                if k == 0:
+                    first_of_query[cls] = (len(records) - 1, query_start, (before.x, before.y))
+
+    # 4. scoring
+    gt_spec, gt_free = scene.navigable()
+    _, stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)
+
+    def navigable(x: float, y: float) -> bool:
+        r, c = gt_spec.to_cell(np.array([x, y]))
+        return bool(0 <= r < stop_free.shape[0] and 0 <= c < stop_free.shape[1] and stop_free[r, c])
+
+    instances = scene_instances(scene, list(config.targets))
+    stops = [Stop(r.cls, None if r.stop is None else r.stop[:2]) for r in records]
+    score = grounding(stops, instances, list(config.targets), navigable)
+    for cls, matched in score.pop("matched").items():
+        for r, m in zip([r for r in records if r.cls == cls], matched, strict=True):
+            r.matched, r.valid = m, m is not None
+    successes, spls = [], []
+    for cls in config.targets:
+        if cls not in first_of_query or not any(i.cls == cls for i in instances):
+            continue
+        idx, start, _ = first_of_query[cls]
+        r = records[idx]
+        shortest = _shortest_to_class(scene, gt_spec, gt_free, start, [i for i in instances if i.cls == cls])
+        successes.append(float(r.valid))
+        spls.append(spl(r.valid, shortest, r.driven))
+    metrics = {
+        **score,
+        "success": float(np.mean(successes)) if successes else None,
+        "spl": float(np.mean(spls)) if spls else None,
+        "collisions": int(collisions),
+        "plan_ms_median": float(np.median(plan_ms)) if plan_ms else None,
+        "path_length": float(sum(r.driven for r in records)),
+        "perception": config.perception,
+        "mapping": mapping,
+        "targets": list(config.targets),
+        "frames": len(frames),
+        "voxels": len(smap),
+        "seconds": round(time.time() - t_start, 1),
+        "candidates": [
+            {
+                "class": r.cls,
+                "goal": None if r.goal is None else [round(v, 3) for v in r.goal],
+                "stop": None if r.stop is None else [round(v, 3) for v in r.stop],
+                "valid": r.valid,
+                "matched_instance": r.matched,
+                "status": r.status,
+                "size": r.size,
+                "confidence": round(r.confidence, 3),
+                "driven": round(r.driven, 3),
+                "collisions": r.collisions,
+            }
+            for r in records
+        ],
+    }
+    return MissionResult(metrics, records, smap, labels, navmap, frames, np.array(trajectory).reshape(-1, 3))
+
+
+def _shortest_to_class(scene, spec, free, start, instances) -> float:
+    """Geodesic (m) on the ground-truth grid from ``start`` to the nearest valid goal region."""
+    from envs.scoring import goal_region_mask
+    from sim.scenes.navigability import geodesic
+
+    region = goal_region_mask(spec, free, [i.footprint for i in instances])
+    cell = tuple(spec.to_cell(np.array(start)))
+    if not (0 <= cell[0] < free.shape[0] and 0 <= cell[1] < free.shape[1]) or not free[cell]:
+        # the robot stood off the grid's free cells (its own map is not ground truth): nearest free cell
+        rr, cc = np.nonzero(free)
+        k = int(np.argmin((rr - cell[0]) ** 2 + (cc - cell[1]) ** 2))
+        cell = (int(rr[k]), int(cc[k]))
+    dist = geodesic(free, spec, cell)[0]
+    return float(dist[region].min()) if region.any() and np.isfinite(dist[region]).any() else float("inf")

@@ -1,0 +1,145 @@
+"""Goal candidates: the voxels of a queried class as object hypotheses, each with a goal pose.
+
+Voxels labelled with the class are grouped into connected components (voxels
+within ``link`` voxels of each other are connected: a chair's legs and seat are
+one object even where a voxel between them was never seen), components smaller
+than ``min_voxels`` are dropped as noise. Each hypothesis's footprint (its
+voxels projected onto the navigation map) gets a goal pose: the reachable,
+known-free cell within ``approach`` of the footprint that is nearest to it
+(ties go to the cell nearer the robot), facing the hypothesis's centre.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from nav.navmap import NavMap
+from perception.sparse_conv import SparseIndex
+from sim.classes import CLASS_NAMES
+
+
+@dataclass
+class GoalCandidate:
+    """One object hypothesis of class ``cls`` and where to stop for it."""
+
+    cls: str
+    voxels: np.ndarray  # indices into the semantic map's voxels
+    centre: np.ndarray  # (3,) mean voxel centre, world
+    size: int  # voxels
+    confidence: float  # mean probability of the class over the voxels
+    goal: tuple[float, float, float] | None  # x, y, yaw; None when no reachable cell is near
+
+    @property
+    def reachable(self) -> bool:
+        return self.goal is not None
+
+
+def class_id(name: str) -> int:
+    """ScanNet class index of a class name; ValueError naming the known ones otherwise."""
+    if name not in CLASS_NAMES:
+        raise ValueError(f"unknown class {name!r}; known: {', '.join(CLASS_NAMES)}")
+    return CLASS_NAMES.index(name)
+
+
+def cluster_voxels(coords: np.ndarray, link: int = 2) -> np.ndarray:
+    """Component label per voxel (N,), voxels within ``link`` voxels (Chebyshev) connected."""
+    if len(coords) == 0:
+        return np.zeros(0, np.int64)
+    index = SparseIndex(coords)
+    src, dst = [], []
+    for offset in itertools.product(range(-link, link + 1), repeat=3):
+        if offset == (0, 0, 0):
+            continue
+        j = index.lookup(coords + np.asarray(offset))
+        hit = np.flatnonzero(j >= 0)
+        src.append(hit)
+        dst.append(j[hit])
+    n = len(coords)
+    src, dst = np.concatenate(src), np.concatenate(dst)
+    graph = coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def goal_candidates(
+    semantic_map,
+    navmap: NavMap,
+    cls: str,
+    robot_xy: tuple[float, float],
+    labels: np.ndarray | None = None,
+    probabilities: np.ndarray | None = None,
+    min_voxels: int = 40,
+    approach: float = 0.7,
+    link: int = 2,
+) -> list[GoalCandidate]:
+    """Object hypotheses of ``cls`` in the map, most confident first.
+
+    labels, probabilities: per-voxel labels (N,) and class probabilities (N, C) to use
+    (default: the map's lifted ones; pass refined ones to use the 3D network).
+    robot_xy: where the robot is: goals must be reachable from there on the nav map.
+    """
+    k = class_id(cls)
+    if approach <= 0:
+        raise ValueError(f"approach must be positive, got {approach}")
+    if len(semantic_map) == 0:
+        raise ValueError("the semantic map is empty: map the scene before asking for goals")
+    labels = semantic_map.labels() if labels is None else np.asarray(labels)
+    probs = semantic_map.probabilities() if probabilities is None else np.asarray(probabilities)
+    if len(labels) != len(semantic_map) or len(probs) != len(semantic_map):
+        raise ValueError(f"labels / probabilities must have one row per voxel ({len(semantic_map)})")
+    idx = np.flatnonzero(labels == k)
+    if len(idx) == 0:
+        return []
+    from perception.semantic_map import unpack
+
+    coords = unpack(semantic_map.keys[idx])
+    comp = cluster_voxels(coords, link)
+    centres = semantic_map.centres()
+    spec = navmap.spec
+    try:
+        reachable = navmap.reachable(*robot_xy)
+    except ValueError:
+        reachable = np.zeros(spec.shape, bool)
+    cell_xy = spec.cell_centres()
+    out = []
+    for c in np.unique(comp):
+        members = idx[comp == c]
+        if len(members) < min_voxels:
+            continue
+        centre = centres[members].mean(0)
+        footprint = np.zeros(spec.shape, bool)
+        cells = spec.to_cell(centres[members, :2])
+        inside = (
+            (cells[:, 0] >= 0)
+            & (cells[:, 0] < spec.shape[0])
+            & (cells[:, 1] >= 0)
+            & (cells[:, 1] < spec.shape[1])
+        )
+        footprint[cells[inside, 0], cells[inside, 1]] = True
+        goal = None
+        if footprint.any():
+            dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
+            ok = reachable & (dist <= approach)
+            if ok.any():
+                r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
+                score = np.where(ok, dist + 0.05 * r_xy, np.inf)
+                r, col = np.unravel_index(int(np.argmin(score)), score.shape)
+                x, y = cell_xy[r, col]
+                goal = (float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
+        out.append(
+            GoalCandidate(
+                cls=cls,
+                voxels=members,
+                centre=centre,
+                size=len(members),
+                confidence=float(probs[members, k].mean()),
+                goal=goal,
+            )
+        )
+    return sorted(out, key=lambda g: -g.confidence)

@@ -1,0 +1,91 @@
+"""Going somewhere: plan on the robot's nav map, follow, replan when stuck or blocked."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from nav.follower import FollowerConfig, follow_path
+from nav.navmap import NavMap
+from nav.planner import Planner, PlannerConfig
+from sim.world import World
+
+
+@dataclass
+class NavigationResult:
+    """status: ``reached``, or the last failure (a planner status, ``stuck``, ``collision``,
+    ``max_steps``, ``max_replans``). plans: every planned path; plan_ms: their planning times."""
+
+    status: str
+    driven: float = 0.0
+    collisions: int = 0
+    plans: list[np.ndarray] = field(default_factory=list)
+    plan_ms: list[float] = field(default_factory=list)
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    reason: str = ""
+
+    @property
+    def reached(self) -> bool:
+        return self.status == "reached"
+
+
+def navigate_to(
+    world: World,
+    navmap: NavMap,
+    goal: tuple[float, float, float],
+    planner: PlannerConfig | None = None,
+    follower: FollowerConfig | None = None,
+    on_step: Callable[[World], None] | None = None,
+    max_replans: int = 4,
+) -> NavigationResult:
+    """Drive to ``goal`` (x, y, yaw). Each attempt plans on the map as it is now (``on_step``
+    may keep updating it from the sensors), with unknown cells as the planner config says;
+    if no plan exists on known free space, unknown space is tried once before giving up."""
+    planner = planner or PlannerConfig()
+    result = NavigationResult("max_replans")
+    trajs = []
+    for attempt in range(max_replans + 1):
+        p = world.pose
+        start = (p.x, p.y, p.yaw)
+        if math.hypot(goal[0] - p.x, goal[1] - p.y) <= (follower or FollowerConfig()).goal_tolerance:
+            result.status = "reached"
+            break
+        plan = _plan(navmap, planner, start, goal)
+        if not plan.ok and not planner.unknown_is_free:
+            plan = _plan(navmap, replace(planner, unknown_is_free=True), start, goal)
+        result.plan_ms.append(plan.plan_ms)
+        if not plan.ok:
+            result.status, result.reason = plan.status, plan.reason
+            break
+        result.plans.append(plan.path)
+        # contacts are counted, not fatal: the base slides along, and being stuck replans
+        f = follow_path(world, plan.path, follower, on_step, stop_on_collision=False)
+        result.driven += f.distance
+        result.collisions += f.collisions
+        trajs.append(f.trajectory)
+        if f.reached:
+            result.status = "reached"
+            break
+        result.status, result.reason = f.status, f"attempt {attempt + 1}: {f.status}"
+        for _ in range(3):  # back off before replanning
+            world.step(-0.2, 0.0)
+    if trajs:
+        result.trajectory = np.concatenate([t.reshape(-1, 3) for t in trajs])
+    return result
+
+
+def _plan(navmap: NavMap, config: PlannerConfig, start, goal):
+    """Plan from ``start``, or, when the base stands inside an obstacle's inflation (it
+    brushed past it), from the nearest traversable cell, with the base's own position
+    prepended to the path."""
+    near = navmap.nearest_traversable(start[0], start[1], unknown_is_free=config.unknown_is_free)
+    planner = Planner(navmap, config)
+    if near is None or near == (start[0], start[1]):
+        return planner.plan(start, goal)
+    plan = planner.plan((near[0], near[1], start[2]), goal)
+    if plan.ok:
+        plan.path = np.vstack([[start[0], start[1], start[2]], plan.path])
+    return plan

@@ -1,0 +1,210 @@
+"""The robot's own 2D navigation map: free / occupied / unknown, from its depth frames.
+
+Never from ground truth (that map is for scoring only). Per frame:
+
+* occupied: depth hits inside the height band the base can hit (just above the
+  floor up to its height plus a margin);
+* free: along each image column, the floor up to the first in-band hit (or to
+  the farthest floor hit when the column has none), within ``max_range``. The
+  camera is level (``sim.world.BASE_TO_CAMERA``), so a column is one azimuth,
+  and a ray that reaches the floor beyond a table in the same column does not
+  free the cells under the table top;
+* the footprint of every pose the base has occupied is free.
+
+Occupied is sticky (scenes are static). ``traversable`` inflates obstacles by the
+robot radius; unknown cells count as free or occupied, as configured.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from sim.scenes.navigability import GridSpec, geodesic
+
+FREE, OCCUPIED, UNKNOWN = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class NavMapConfig:
+    """resolution: cell size (m). extent: side of the square map centred on the start (m).
+    floor_margin: hits below this height are floor. robot_radius, robot_height: the base.
+    safety_margin: obstacles are inflated by the radius plus this (the follower cuts corners).
+    max_range: depth beyond this is not used (m). column_step, row_step: pixel subsampling."""
+
+    resolution: float = 0.05
+    extent: float = 30.0
+    floor_margin: float = 0.05
+    robot_radius: float = 0.18
+    robot_height: float = 1.0
+    safety_margin: float = 0.08
+    max_range: float = 5.0
+    column_step: int = 4
+    row_step: int = 4
+
+    def __post_init__(self) -> None:
+        if self.resolution <= 0 or self.extent <= self.resolution:
+            raise ValueError(f"need 0 < resolution < extent, got {self.resolution}, {self.extent}")
+        if self.robot_radius <= 0 or self.max_range <= 0:
+            raise ValueError("robot_radius and max_range must be positive")
+
+
+class NavMap:
+    """A square occupancy grid centred on ``centre`` (world xy); ``grid[row, col]`` with rows
+    along +y, as ``sim.scenes.navigability.GridSpec``."""
+
+    def __init__(self, centre: tuple[float, float], config: NavMapConfig | None = None, floor_z: float = 0.0):
+        self.config = c = config or NavMapConfig()
+        n = int(np.ceil(c.extent / c.resolution))
+        origin = (float(centre[0]) - n * c.resolution / 2, float(centre[1]) - n * c.resolution / 2)
+        self.spec = GridSpec(origin, c.resolution, (n, n))
+        self._grid = np.full((n, n), UNKNOWN, np.uint8)
+        self.floor_z = floor_z
+        self._traversable: dict[bool, np.ndarray] = {}
+
+    @property
+    def grid(self) -> np.ndarray:
+        """(rows, cols) FREE / OCCUPIED / UNKNOWN, read-only (write with ``set_cells``)."""
+        view = self._grid.view()
+        view.flags.writeable = False
+        return view
+
+    # ------------------------------------------------------------------ updates
+    def set_cells(self, mask: np.ndarray, value: int) -> None:
+        """Set the cells of a boolean mask to FREE, OCCUPIED or UNKNOWN (hand-built maps)."""
+        if value not in (FREE, OCCUPIED, UNKNOWN):
+            raise ValueError(f"value must be FREE (0), OCCUPIED (1) or UNKNOWN (2), got {value}")
+        self._grid[np.asarray(mask, bool)] = value
+        self._traversable.clear()
+
+    def integrate(self, depth: np.ndarray, K: np.ndarray, pose: np.ndarray) -> None:
+        """Add one depth frame (H, W) m with intrinsics K and camera-to-world pose."""
+        c = self.config
+        d = depth[:: c.row_step, :: c.column_step].astype(np.float64)
+        h, w = depth.shape
+        v, u = np.mgrid[0 : h : c.row_step, 0 : w : c.column_step].astype(np.float64)
+        cam = np.stack([(u - K[0, 2]) / K[0, 0] * d, (v - K[1, 2]) / K[1, 1] * d, d], -1)
+        world = cam @ pose[:3, :3].T + pose[:3, 3]
+        origin = pose[:3, 3]
+        rng = np.linalg.norm(world[..., :2] - origin[:2], axis=-1)
+        height = world[..., 2] - self.floor_z
+        valid = (d > 0) & (rng <= c.max_range)
+        floor = valid & (height < c.floor_margin)
+        band = valid & (height >= c.floor_margin) & (height <= c.robot_height + c.floor_margin)
+        # per column: free up to the nearest in-band hit, else to the farthest floor hit
+        obstacle = np.where(band, rng, np.inf).min(0)
+        floor_far = np.where(floor, rng, 0.0).max(0)
+        reach = np.where(np.isfinite(obstacle), obstacle - c.resolution, floor_far)
+        # the column's azimuth: its ray at the principal row
+        ray = np.stack([(u[0] - K[0, 2]) / K[0, 0], np.zeros_like(u[0]), np.ones_like(u[0])], -1)
+        direction = (ray @ pose[:3, :3].T)[:, :2]
+        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
+        steps = np.arange(0.0, c.max_range, c.resolution / 2)
+        along = steps[None, :] <= reach[:, None]
+        pts = origin[:2] + direction[:, None, :] * steps[None, :, None]
+        self._mark(pts[along], FREE)
+        self._mark(world[band][:, :2], OCCUPIED)
+
+    def mark_footprint(self, x: float, y: float) -> None:
+        """The base stood at (x, y): its footprint is free."""
+        r = self.config.robot_radius
+        centres = self.spec.cell_centres()
+        disc = np.hypot(centres[..., 0] - x, centres[..., 1] - y) <= r
+        self._grid[disc & (self._grid != OCCUPIED)] = FREE
+        self._traversable.clear()
+
+    def _mark(self, xy: np.ndarray, value: int) -> None:
+        if len(xy) == 0:
+            return
+        cells = self.spec.to_cell(xy)
+        inside = (
+            (cells[:, 0] >= 0)
+            & (cells[:, 0] < self.spec.shape[0])
+            & (cells[:, 1] >= 0)
+            & (cells[:, 1] < self.spec.shape[1])
+        )
+        r, col = cells[inside, 0], cells[inside, 1]
+        if value == FREE:
+            keep = self._grid[r, col] != OCCUPIED  # occupied is sticky
+            r, col = r[keep], col[keep]
+        self._grid[r, col] = value
+        self._traversable.clear()
+
+    # ------------------------------------------------------------------ queries
+    def traversable(self, unknown_is_free: bool = False) -> np.ndarray:
+        """Cells where the base's centre may be: farther than its radius plus the safety margin
+        from every occupied cell, and from every unknown cell unless ``unknown_is_free``."""
+        if unknown_is_free not in self._traversable:
+            blocked = self._grid == OCCUPIED
+            if not unknown_is_free:
+                blocked |= self._grid == UNKNOWN
+            clearance = ndimage.distance_transform_edt(~blocked) * self.config.resolution
+            c = self.config
+            self._traversable[unknown_is_free] = clearance > c.robot_radius + c.safety_margin
+        return self._traversable[unknown_is_free]
+
+    def cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of a world point; ValueError outside the map."""
+        r, c = self.spec.to_cell(np.array([x, y]))
+        if not (0 <= r < self.spec.shape[0] and 0 <= c < self.spec.shape[1]):
+            raise ValueError(f"({x:.2f}, {y:.2f}) lies outside the navigation map")
+        return int(r), int(c)
+
+    def is_traversable(self, x: float, y: float, unknown_is_free: bool = False) -> bool:
+        try:
+            r, c = self.cell(x, y)
+        except ValueError:
+            return False
+        return bool(self.traversable(unknown_is_free)[r, c])
+
+    def nearest_traversable(
+        self, x: float, y: float, max_distance: float = 0.5, unknown_is_free: bool = False
+    ) -> tuple[float, float] | None:
+        """(x, y) itself if traversable, else the nearest traversable cell centre within
+        ``max_distance`` (a base that brushed an obstacle stands inside its inflation), else None."""
+        free = self.traversable(unknown_is_free)
+        r, c = self.cell(x, y)
+        if free[r, c]:
+            return (x, y)
+        n = int(np.ceil(max_distance / self.config.resolution))
+        r0, c0 = max(r - n, 0), max(c - n, 0)
+        window = free[r0 : r + n + 1, c0 : c + n + 1]
+        rr, cc = np.nonzero(window)
+        if len(rr) == 0:
+            return None
+        d = np.hypot(rr + r0 - r, cc + c0 - c)
+        k = int(np.argmin(d))
+        if d[k] * self.config.resolution > max_distance:
+            return None
+        cx, cy = self.spec.cell_centres()[rr[k] + r0, cc[k] + c0]
+        return (float(cx), float(cy))
+
+    def reachable(self, x: float, y: float, unknown_is_free: bool = False) -> np.ndarray:
+        """Traversable cells connected to (x, y), or to the nearest traversable cell if (x, y)
+        is inside an obstacle's inflation (8-connectivity); empty if none is near."""
+        free = self.traversable(unknown_is_free)
+        near = self.nearest_traversable(x, y, unknown_is_free=unknown_is_free)
+        if near is None:
+            return np.zeros_like(free)
+        labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+        r, c = self.cell(*near)
+        return labels == labels[r, c]
+
+    def geodesic_from(self, x: float, y: float, unknown_is_free: bool = False) -> np.ndarray:
+        """Grid geodesic distance (m) from (x, y) over traversable cells (inf: unreachable)."""
+        free = self.traversable(unknown_is_free)
+        return geodesic(free, self.spec, self.cell(x, y))[0]
+
+    def counts(self) -> dict[str, int]:
+        return {
+            "free": int((self.grid == FREE).sum()),
+            "occupied": int((self.grid == OCCUPIED).sum()),
+            "unknown": int((self.grid == UNKNOWN).sum()),
+        }
+
+    def image(self) -> np.ndarray:
+        """RGB picture: free white, occupied black, unknown grey; +y up."""
+        colours = np.array([[255, 255, 255], [30, 30, 30], [150, 150, 150]], np.uint8)
+        return colours[self.grid[::-1]]

@@ -1,0 +1,174 @@
+"""Path planning on the navigation map with OMPL (the ``ompl`` 2.x wheel, nanobind API).
+
+The state space is SE2 (a differential-drive base: position and heading; Dubins
+or Reeds-Shepp for car-like bases), bounded by the map. A state is valid where
+the inflated map lets the base's centre be. The objective is path length; the
+solution is simplified (shortcutting, smoothing) and densified. Every outcome is
+a ``PlanResult`` whose ``status`` names what happened: a failure is a status
+with its reason, never an exception out of OMPL.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nav.navmap import NavMap
+
+PLANNERS = ("rrtconnect", "rrtstar", "prmstar", "bitstar", "informedrrtstar")
+SPACES = ("se2", "dubins", "reedsshepp")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """planner: one of PLANNERS. space: one of SPACES (turning_radius for the car-like ones).
+    time_limit: seconds per query. unknown_is_free: plan through unknown cells (exploration).
+    check_resolution: motion validity check step, as a fraction of the space's extent.
+    simplify: shortcut and smooth the solution. waypoint_spacing: densified path spacing (m)."""
+
+    planner: str = "rrtconnect"
+    space: str = "se2"
+    turning_radius: float = 0.3
+    time_limit: float = 0.5
+    unknown_is_free: bool = False
+    check_resolution: float = 0.002
+    simplify: bool = True
+    waypoint_spacing: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise ValueError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
+        if self.space not in SPACES:
+            raise ValueError(f"space must be one of {SPACES}, got {self.space!r}")
+        if self.time_limit <= 0:
+            raise ValueError(f"time_limit must be positive, got {self.time_limit}")
+
+
+@dataclass
+class PlanResult:
+    """status: ``solved``, or why not: ``invalid_start``, ``invalid_goal``, ``unreachable``
+    (start and goal in different free components), ``timeout``. path: (N, 3) x, y, yaw."""
+
+    status: str
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    length: float = 0.0
+    plan_ms: float = 0.0
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "solved"
+
+
+def _quiet_ompl() -> None:
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_WARN)
+
+
+def path_length(xy: np.ndarray) -> float:
+    """Length (m) of a polyline (N, 2+)."""
+    return float(np.linalg.norm(np.diff(np.asarray(xy)[:, :2], axis=0), axis=1).sum()) if len(xy) > 1 else 0.0
+
+
+class Planner:
+    """Plans on one NavMap; build it again (cheap) when the map changes."""
+
+    def __init__(self, navmap: NavMap, config: PlannerConfig | None = None):
+        from ompl import base as ob
+        from ompl import geometric as og
+
+        _quiet_ompl()
+        self.navmap, self.config = navmap, config or PlannerConfig()
+        c = self.config
+        self.free = navmap.traversable(c.unknown_is_free)
+        from scipy import ndimage
+
+        self._components = ndimage.label(self.free, structure=np.ones((3, 3)))[0]
+        spec = navmap.spec
+        if c.space == "se2":
+            space = ob.SE2StateSpace()
+        elif c.space == "dubins":
+            space = ob.DubinsStateSpace(c.turning_radius)
+        else:
+            space = ob.ReedsSheppStateSpace(c.turning_radius)
+        bounds = ob.RealVectorBounds(2)
+        bounds.setLow(0, spec.origin[0])
+        bounds.setHigh(0, spec.origin[0] + spec.shape[1] * spec.resolution)
+        bounds.setLow(1, spec.origin[1])
+        bounds.setHigh(1, spec.origin[1] + spec.shape[0] * spec.resolution)
+        space.setBounds(bounds)
+        self._space = space
+        self._ss = og.SimpleSetup(space)
+        self._ss.setStateValidityChecker(self._valid)
+        si = self._ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(c.check_resolution)
+        self._ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+        self._ss.setPlanner(self._make_planner(og, si))
+        self._si = si
+
+    def _make_planner(self, og, si):
+        name = self.config.planner
+        return {
+            "rrtconnect": og.RRTConnect,
+            "rrtstar": og.RRTstar,
+            "prmstar": og.PRMstar,
+            "bitstar": og.BITstar,
+            "informedrrtstar": og.InformedRRTstar,
+        }[name](si)
+
+    def _cell_free(self, x: float, y: float) -> bool:
+        spec = self.navmap.spec
+        c = int(math.floor((x - spec.origin[0]) / spec.resolution))
+        r = int(math.floor((y - spec.origin[1]) / spec.resolution))
+        return 0 <= r < spec.shape[0] and 0 <= c < spec.shape[1] and bool(self.free[r, c])
+
+    def _valid(self, state) -> bool:
+        return self._cell_free(state.getX(), state.getY())
+
+    def _state(self, x: float, y: float, yaw: float):
+        s = self._space.allocState()
+        s.setX(float(x))
+        s.setY(float(y))
+        s.setYaw(float(yaw))
+        return s
+
+    def plan(self, start: tuple[float, float, float], goal: tuple[float, float, float]) -> PlanResult:
+        """A collision-free path from start (x, y, yaw) to goal (x, y, yaw)."""
+        t0 = time.perf_counter()
+
+        def done(status: str, reason: str = "", path=None) -> PlanResult:
+            p = np.zeros((0, 3)) if path is None else path
+            return PlanResult(status, p, path_length(p), 1000 * (time.perf_counter() - t0), reason)
+
+        for name, (x, y, yaw) in (("start", start), ("goal", goal)):
+            if not all(math.isfinite(v) for v in (x, y, yaw)):
+                raise ValueError(f"{name} must be finite, got {(x, y, yaw)}")
+        if not self._cell_free(start[0], start[1]):
+            return done("invalid_start", f"start ({start[0]:.2f}, {start[1]:.2f}) is not traversable")
+        if not self._cell_free(goal[0], goal[1]):
+            return done("invalid_goal", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is not traversable")
+        a, b = self.navmap.cell(*start[:2]), self.navmap.cell(*goal[:2])
+        if self._components[a] != self._components[b]:
+            return done("unreachable", "start and goal lie in different free regions of the map")
+        ss = self._ss
+        ss.clear()
+        ss.setStartAndGoalStates(self._state(*start), self._state(*goal))
+        solved = ss.solve(self.config.time_limit)
+        if not ss.haveExactSolutionPath():
+            return done("timeout", f"no exact solution in {self.config.time_limit} s ({solved})")
+        if self.config.simplify:
+            ss.simplifySolution()
+        path = ss.getSolutionPath()
+        corners = _states(path)
+        path.interpolate(max(2, int(math.ceil(path_length(corners) / self.config.waypoint_spacing)) + 1))
+        return done("solved", path=_states(path))
+
+
+def _states(path) -> np.ndarray:
+    """(N, 3) x, y, yaw of an OMPL geometric path."""
+    states = [path.getState(i) for i in range(path.getStateCount())]
+    return np.array([[s.getX(), s.getY(), s.getYaw()] for s in states])
