@@ -262,6 +262,59 @@ def cmd_bench_mapping(args: argparse.Namespace) -> dict:
     return bench_mapping(args.seed)
 
 
+def _mission_scene(args: argparse.Namespace):
+    from sim.scenes import generate_from_seed, preset
+
+    if (args.scene_seed is None) == (args.preset is None):
+        raise ValueError("give exactly one of --scene-seed S or --preset NAME")
+    if args.preset:
+        return generate_from_seed(preset(args.preset), args.seed)
+    from envs.datagen import scene_for_seed
+
+    return scene_for_seed(args.scene_seed)
+
+
+def cmd_navigate(args: argparse.Namespace) -> dict:
+    from envs.mission import MissionConfig, run_mission
+    from envs.report import write_run
+    from nav.planner import PlannerConfig
+
+    targets = tuple(t.strip() for t in args.targets.split(",") if t.strip())
+    config = MissionConfig(
+        perception=args.perception,
+        mapping=args.mapping,
+        targets=targets,
+        planner=PlannerConfig(planner=args.planner),
+    )
+    scene = _mission_scene(args)
+    result = run_mission(scene, config)
+    if args.out:
+        result.metrics["report"] = str(write_run(result, Path(args.out), scene))
+    return result.metrics
+
+
+def cmd_demo(args: argparse.Namespace) -> dict:
+    from envs.mission import DEFAULT_TARGETS, MissionConfig, run_mission
+    from envs.report import format_table, write_run
+    from sim.scenes import generate_from_seed, preset
+
+    scene = generate_from_seed(preset("lab"), 0)
+    result = run_mission(scene, MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS))
+    report = write_run(result, Path(args.out), scene)
+    print(format_table(result.metrics), file=sys.stderr)
+    print(f"report: {report}", file=sys.stderr)
+    m = result.metrics
+    return {k: m[k] for k in ("grounding_precision", "grounding_recall", "success", "spl", "seconds")} | {
+        "report": str(report)
+    }
+
+
+def cmd_bench_planner(args: argparse.Namespace) -> dict:
+    from nav.bench import bench_planner
+
+    return bench_planner(args.pairs, planner=args.planner)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -402,6 +455,25 @@ def build_parser() -> argparse.ArgumentParser:
     x3.add_argument("--json", action="store_true")
     x3.set_defaults(func=cmd_export3d)
 
+    nv = sub.add_parser("navigate", help="one closed-loop object-goal mission, scored against ground truth")
+    nv.add_argument("--scene-seed", type=int, help="a generated scene (1 + seed %% 4 rooms)")
+    nv.add_argument("--preset", help="a scene preset, e.g. lab (with --seed)")
+    nv.add_argument("--seed", type=int, default=0, help="scene seed for --preset")
+    nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
+    nv.add_argument("--perception", default="oracle", help="oracle, ours or a 2D baseline")
+    nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    nv.add_argument(
+        "--planner", default="rrtconnect", help="rrtconnect, rrtstar, prmstar, bitstar, informedrrtstar"
+    )
+    nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
+    nv.add_argument("--json", action="store_true")
+    nv.set_defaults(func=cmd_navigate)
+    dm = sub.add_parser("demo", help="the lab mission with the shipped perception; prints the table")
+    dm.add_argument("--perception", default="ours")
+    dm.add_argument("--out", default="out/demo")
+    dm.add_argument("--json", action="store_true")
+    dm.set_defaults(func=cmd_demo)
+
     bench = sub.add_parser("bench", help="performance measurements").add_subparsers(
         dest="action", required=True
     )
@@ -422,6 +494,11 @@ def build_parser() -> argparse.ArgumentParser:
     bm.add_argument("--seed", type=int, default=2001, help="scene seed of the survey")
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mapping)
+    bl = bench.add_parser("planner", help="OMPL plan time and length vs the grid geodesic, generated scenes")
+    bl.add_argument("--pairs", type=int, default=100)
+    bl.add_argument("--planner", default="rrtconnect")
+    bl.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    bl.set_defaults(func=cmd_bench_planner)
     return parser
 
 

@@ -58,7 +58,11 @@ class NavMap:
     def __init__(self, centre: tuple[float, float], config: NavMapConfig | None = None, floor_z: float = 0.0):
         self.config = c = config or NavMapConfig()
         n = int(np.ceil(c.extent / c.resolution))
-        origin = (float(centre[0]) - n * c.resolution / 2, float(centre[1]) - n * c.resolution / 2)
+        # cell edges on multiples of the resolution, as the semantic map's voxel edges: a
+        # voxel centre is then a cell centre, never on an edge that rounding sends either way
+        origin = tuple(
+            float(np.floor((v - n * c.resolution / 2) / c.resolution) * c.resolution) for v in centre
+        )
         self.spec = GridSpec(origin, c.resolution, (n, n))
         self._grid = np.full((n, n), UNKNOWN, np.uint8)
         self.floor_z = floor_z

@@ -394,13 +394,13 @@ class SemanticMap:
         write_semantic_ply(self.points(), self.labels(source), path)
 
     def topdown(
-        self, resolution: float = 0.05, source: str = "lifted"
+        self, resolution: float = 0.05, source: str = "lifted", max_height: float = 2.0
     ) -> tuple[np.ndarray, tuple[float, float]]:
         """Top-down class map for navigation: per cell the label of the highest labelled
-        voxel; rows run from +y (top) to -y as in an image. Returns (labels, xy of the
-        lower-left cell's corner)."""
+        voxel below ``max_height`` above the floor (the ceiling would cover everything); rows
+        run from +y (top) to -y as in an image. Returns (labels, xy of the lower-left corner)."""
         lab = self.labels(source)
-        keep = lab != IGNORE
+        keep = (lab != IGNORE) & (self.centres()[:, 2] < self.floor_z + max_height)
         if not keep.any():
             return np.full((1, 1), IGNORE, np.uint8), (0.0, 0.0)
         c, lab = self.centres()[keep], lab[keep]

@@ -1,0 +1,232 @@
+"""A mission's run folder: metrics.json, the semantic map PLY, pictures and report.html.
+
+The pictures use only what the robot built (its semantic map and nav map) and
+its public frames (depth, 16x12 RGB enlarged); the ground-truth goal regions are
+drawn for scoring, as outlines.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from sim.classes import CLASS_NAMES, IGNORE, PALETTE, colorize
+from sim.scenes.export import atomic_write_bytes
+from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+
+SCALE = 4  # pixels per nav-map cell in the pictures
+
+
+def semantic_topdown(result, max_height: float = 2.0) -> np.ndarray:
+    """(rows, cols) class of the highest labelled voxel below ``max_height`` (the ceiling is
+    not part of the picture) per nav-map cell (255: none)."""
+    spec = result.navmap.spec
+    labels = result.voxel_labels
+    centres = result.semantic_map.centres()
+    keep = (labels != IGNORE) & (centres[:, 2] < result.navmap.floor_z + max_height)
+    c = centres[keep]
+    lab = labels[keep]
+    out = np.full(spec.shape, IGNORE, np.uint8)
+    cells = spec.to_cell(c[:, :2])
+    inside = (
+        (cells[:, 0] >= 0)
+        & (cells[:, 0] < spec.shape[0])
+        & (cells[:, 1] >= 0)
+        & (cells[:, 1] < spec.shape[1])
+    )
+    order = np.argsort(c[inside, 2])
+    out[cells[inside][order, 0], cells[inside][order, 1]] = lab[inside][order]
+    return out
+
+
+def _crop(result) -> tuple[int, int, int, int]:
+    """Rows and columns of the nav map the robot knows something about, with a margin."""
+    known = np.argwhere(result.navmap.grid != 2)
+    (r0, c0), (r1, c1) = known.min(0) - 4, known.max(0) + 5
+    h, w = result.navmap.grid.shape
+    return max(r0, 0), min(r1, h), max(c0, 0), min(c1, w)
+
+
+def mission_picture(result, scene=None) -> np.ndarray:
+    """Top-down picture: the semantic map over the nav map (unknown grey, occupied dark),
+    the mapping route (blue), candidate paths (orange), goals (rings), stops (green valid,
+    red invalid), and the ground-truth goal regions of the queried classes (thin outlines)."""
+    spec = result.navmap.spec
+    r0, r1, c0, c1 = _crop(result)
+    grid = result.navmap.grid
+    base = np.full((*grid.shape, 3), 255, np.uint8)
+    base[grid == 2] = (200, 200, 200)
+    base[grid == 1] = (90, 90, 90)
+    sem = semantic_topdown(result)
+    base[sem != IGNORE] = colorize(sem[sem != IGNORE])
+    img = Image.fromarray(np.ascontiguousarray(base[r0:r1, c0:c1][::-1])).resize(
+        ((c1 - c0) * SCALE, (r1 - r0) * SCALE), Image.NEAREST
+    )
+    draw = ImageDraw.Draw(img)
+    height = (r1 - r0) * SCALE
+
+    def px(x: float, y: float) -> tuple[float, float]:
+        return (
+            ((x - spec.origin[0]) / spec.resolution - c0) * SCALE,
+            height - ((y - spec.origin[1]) / spec.resolution - r0) * SCALE,
+        )
+
+    if scene is not None:
+        from envs.scoring import SUCCESS_DISTANCE, scene_instances
+
+        for inst in scene_instances(scene, list(result.metrics["targets"])):
+            ring = inst.footprint.buffer(SUCCESS_DISTANCE).exterior.coords
+            colour = tuple(int(v) for v in PALETTE[CLASS_NAMES.index(inst.cls)])
+            draw.line([px(x, y) for x, y in ring], fill=colour, width=1)
+    if len(result.mapping_trajectory) > 1:
+        draw.line([px(x, y) for x, y, _ in result.mapping_trajectory], fill=(40, 90, 255), width=2)
+    for r in result.candidates:
+        if len(r.path) > 1:
+            draw.line([px(x, y) for x, y, _ in r.path], fill=(255, 140, 0), width=2)
+    for r in result.candidates:
+        if r.goal is not None:
+            gx, gy = px(*r.goal[:2])
+            draw.ellipse([gx - 6, gy - 6, gx + 6, gy + 6], outline=(0, 0, 0), width=2)
+        if r.stop is not None:
+            sx, sy = px(*r.stop[:2])
+            colour = (0, 170, 0) if r.valid else (220, 0, 0)
+            draw.ellipse([sx - 4, sy - 4, sx + 4, sy + 4], fill=colour, outline=(0, 0, 0))
+            draw.text((sx + 6, sy - 6), r.cls, fill=(0, 0, 0))
+    return np.asarray(img)
+
+
+def frame_thumbnails(result, n: int = 8) -> np.ndarray:
+    """Depth and enlarged 16x12 RGB of ``n`` frames spread over the mission."""
+    frames = result.frames
+    pick = np.linspace(0, len(frames) - 1, min(n, len(frames))).astype(int)
+    tiles = [
+        np.concatenate([depth_to_rgb(frames[i].depth[::4, ::4]), enlarge(frames[i].rgb_ulr, 10)], axis=1)
+        for i in pick
+    ]
+    return contact_sheet(tiles, cols=2, labels=[f"frame {i}: depth | 16x12 RGB" for i in pick])
+
+
+def _png_b64(rgb: np.ndarray) -> str:
+    buf = io.BytesIO()
+    Image.fromarray(rgb).save(buf, format="PNG")
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def class_table(metrics: dict) -> list[list[str]]:
+    """Rows of the Table IV-style summary: class, gt, generated, valid, covered."""
+    rows = []
+    for cls, s in metrics["per_class"].items():
+        rows.append(
+            [cls, str(s["gt"]), str(s["generated"]), f"{s['valid']}/{s['generated']}", str(s["covered"])]
+        )
+    return rows
+
+
+def format_table(metrics: dict) -> str:
+    """The per-class table and totals as plain text (what ``privnav demo`` prints)."""
+    head = ["class", "gt", "generated", "valid", "covered"]
+    rows = class_table(metrics)
+    widths = [max(len(head[i]), *(len(r[i]) for r in rows)) for i in range(len(head))]
+    line = "  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))
+    out = [line, "-" * len(line)]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    out.append(
+        f"precision {_pct(metrics['grounding_precision'])}  recall {_pct(metrics['grounding_recall'])}  "
+        f"success {_pct(metrics['success'])}  SPL {_num(metrics['spl'])}"
+    )
+    return "\n".join(out)
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.3f}"
+
+
+def write_run(result, out: Path, scene=None) -> Path:
+    """Write the run folder; returns the path of report.html."""
+    from perception.reconstruction import write_semantic_ply
+
+    out = Path(out)
+    m = result.metrics
+    atomic_write_bytes(out / "metrics.json", json.dumps(m, indent=1).encode())
+    write_semantic_ply(result.semantic_map.points(), result.voxel_labels, out / "semantic_map.ply")
+    picture = mission_picture(result, scene)
+    write_png(out / "map.png", picture)
+    r0, r1, c0, c1 = _crop(result)
+    navmap = np.repeat(np.repeat(result.navmap.image()[::-1][r0:r1, c0:c1][::-1], SCALE, 0), SCALE, 1)
+    write_png(out / "navmap.png", np.ascontiguousarray(navmap))
+    thumbs = frame_thumbnails(result)
+    write_png(out / "frames.png", thumbs)
+    rows = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in class_table(m)
+    )
+    cand_rows = "".join(
+        "<tr>"
+        + "".join(
+            f"<td>{html.escape(str(v))}</td>"
+            for v in (
+                c["class"],
+                c["goal"],
+                c["stop"],
+                c["status"],
+                "yes" if c["valid"] else "no",
+                c["matched_instance"],
+            )
+        )
+        + "</tr>"
+        for c in m["candidates"]
+    )
+    legend = "".join(
+        f'<span class="sw" style="background:rgb{tuple(int(v) for v in PALETTE[k])}"></span>{html.escape(n)} '
+        for k, n in enumerate(CLASS_NAMES)
+    )
+
+    page = f"""<!doctype html>
+<html><head><meta charset="utf-8"><title>privnav mission: {html.escape(m["perception"])}</title>
+<style>
+body {{ font-family: sans-serif; margin: 24px; color: #222; }}
+table {{ border-collapse: collapse; margin: 8px 0 16px; }}
+td, th {{ border: 1px solid #bbb; padding: 3px 8px; text-align: right; }}
+td:first-child, th:first-child {{ text-align: left; }}
+.kpi {{ display: inline-block; margin-right: 24px; font-size: 20px; }}
+.sw {{ display: inline-block; width: 12px; height: 12px; margin: 0 3px 0 8px; border: 1px solid #666; }}
+img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
+</style></head><body>
+<h1>Object-goal mission: perception <code>{html.escape(m["perception"])}</code>, mapping
+<code>{html.escape(m["mapping"])}</code></h1>
+<p><span class="kpi">precision <b>{_pct(m["grounding_precision"])}</b></span>
+<span class="kpi">recall <b>{_pct(m["grounding_recall"])}</b></span>
+<span class="kpi">success <b>{_pct(m["success"])}</b></span>
+<span class="kpi">SPL <b>{"-" if m["spl"] is None else f"{m['spl']:.3f}"}</b></span>
+<span class="kpi">collisions <b>{m["collisions"]}</b></span></p>
+<p>{m["frames"]} frames (640x480 depth + 16x12 RGB), {m["voxels"]} voxels, median plan
+{"-" if m["plan_ms_median"] is None else f"{m['plan_ms_median']:.1f} ms"}, path {m["path_length"]:.1f} m,
+{m["seconds"]} s.</p>
+<h2>Per class (valid / generated, as in the paper's Table IV)</h2>
+<table><tr><th>class</th><th>gt</th><th>generated</th><th>valid</th><th>covered</th></tr>{rows}</table>
+<h2>Semantic map, nav map, route and candidates</h2>
+<p>Robot's semantic map (top-down) over its nav map (grey unknown, dark occupied). Blue: mapping route;
+orange: paths to candidates; rings: goals; dots: stops (green valid, red invalid); thin outlines:
+ground-truth goal regions (1.0 m).</p>
+<img src="data:image/png;base64,{_png_b64(picture)}" alt="semantic top-down map">
+<p>{legend}</p>
+<h2>Navigation map</h2>
+<img src="data:image/png;base64,{_png_b64(np.ascontiguousarray(navmap))}" alt="navigation map">
+<h2>Candidates</h2>
+<table><tr><th>class</th><th>goal</th><th>stop</th><th>status</th><th>valid</th><th>instance</th></tr>{cand_rows}</table>
+<h2>What the robot sensed</h2>
+<img src="data:image/png;base64,{_png_b64(thumbs)}" alt="depth and 16x12 RGB frames">
+</body></html>
+"""
+    path = out / "report.html"
+    atomic_write_bytes(path, page.encode())
+    return path
