@@ -30,8 +30,10 @@ $(STAMP): pyproject.toml
 	$(PIP) install -q --no-deps pyrender==0.1.45
 	touch $(STAMP)
 
+# The main job: the lab preset mapped with the shipped perception, then chair, sofa, table
+# and door grounded, reached and scored; prints the Table IV-style table and the report path.
 demo: setup
-	$(PY) -m envs.cli scene tour --seed 0 --out out/demo
+	.venv/bin/privnav demo --out out/demo
 
 lint: setup
 	.venv/bin/ruff check .

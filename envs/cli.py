@@ -284,6 +284,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         perception=args.perception,
         mapping=args.mapping,
         targets=targets,
+        exploration=args.exploration,
         planner=PlannerConfig(planner=args.planner),
     )
     scene = _mission_scene(args)
@@ -465,6 +466,7 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument(
         "--planner", default="rrtconnect", help="rrtconnect, rrtstar, prmstar, bitstar, informedrrtstar"
     )
+    nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
     nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
     nv.add_argument("--json", action="store_true")
     nv.set_defaults(func=cmd_navigate)

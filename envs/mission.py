@@ -40,7 +40,9 @@ class MissionConfig:
     """perception: ``oracle`` or a 2D model (``ours``, baselines). mapping: how frames become
     voxel labels (default: the paper's for ``ours``, lifting for the oracle, fusion otherwise).
     targets: queried classes. headings: views per survey stand. max_candidates: per class.
-    sense_every: control steps between nav-map updates while driving."""
+    sense_every: control steps between nav-map updates while driving. exploration: ``survey``
+    (the scripted stand points, deterministic: the benchmark default) or ``frontier``
+    (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals)."""
 
     perception: str = "oracle"
     mapping: str | None = None
@@ -48,6 +50,8 @@ class MissionConfig:
     headings: int = 12
     max_candidates: int = 8
     sense_every: int = 3
+    exploration: str = "survey"
+    max_frontiers: int = 20
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
@@ -58,6 +62,8 @@ class MissionConfig:
             class_id(t)  # names the unknown class
         if self.headings < 1 or self.max_candidates < 1:
             raise ValueError("headings and max_candidates must be >= 1")
+        if self.exploration not in ("survey", "frontier"):
+            raise ValueError(f"exploration must be 'survey' or 'frontier', got {self.exploration!r}")
 
 
 @dataclass
@@ -146,19 +152,12 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
 
         # 1. mapping
-        remaining = list(stands)
-        bar = tqdm(total=len(stands), desc="mapping", unit="stand", disable=not progress)
-        while remaining:
-            p = world.pose
-            j = int(np.argmin([math.hypot(x - p.x, y - p.y) for x, y in remaining]))
-            x, y = remaining.pop(j)
+        explore = PlannerConfig(**{**config.planner.__dict__, "unknown_is_free": True})
+
+        def go_and_look(x: float, y: float) -> None:
+            nonlocal plan_ms, collisions
             nav = navigate_to(
-                world,
-                navmap,
-                (x, y, p.yaw),
-                PlannerConfig(**{**config.planner.__dict__, "unknown_is_free": True}),
-                config.follower,
-                sense_while_driving,
+                world, navmap, (x, y, world.pose.yaw), explore, config.follower, sense_while_driving
             )
             plan_ms += nav.plan_ms
             collisions += nav.collisions
@@ -166,7 +165,30 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             for h in range(config.headings):
                 turn_to(world, -math.pi + 2 * math.pi * h / config.headings)
                 capture()
-            bar.update()
+
+        if config.exploration == "survey":
+            remaining = list(stands)
+            bar = tqdm(total=len(stands), desc="mapping (survey)", unit="stand", disable=not progress)
+            while remaining:
+                p = world.pose
+                j = int(np.argmin([math.hypot(x - p.x, y - p.y) for x, y in remaining]))
+                go_and_look(*remaining.pop(j))
+                bar.update()
+        else:
+            from nav.explore import next_frontier
+
+            bar = tqdm(
+                total=config.max_frontiers, desc="mapping (frontiers)", unit="goal", disable=not progress
+            )
+            go_and_look(*stands[0])
+            visited = [stands[0]]
+            for _ in range(config.max_frontiers):
+                goal = next_frontier(navmap, (world.pose.x, world.pose.y), visited)
+                if goal is None:
+                    break
+                visited.append(goal)
+                go_and_look(*goal)
+                bar.update()
         bar.close()
         labels, probs = voxel_predictions(smap, mapping, refiner)
 

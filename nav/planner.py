@@ -26,7 +26,8 @@ SPACES = ("se2", "dubins", "reedsshepp")
 class PlannerConfig:
     """planner: one of PLANNERS. space: one of SPACES (turning_radius for the car-like ones).
     time_limit: seconds per query. unknown_is_free: plan through unknown cells (exploration).
-    check_resolution: motion validity check step, as a fraction of the space's extent.
+    check_step: motion validity check step (m; a tenth of a cell: a segment cuts no more of a
+    blocked cell's corner than that).
     simplify: shortcut and smooth the solution. waypoint_spacing: densified path spacing (m)."""
 
     planner: str = "rrtconnect"
@@ -34,7 +35,7 @@ class PlannerConfig:
     turning_radius: float = 0.3
     time_limit: float = 0.5
     unknown_is_free: bool = False
-    check_resolution: float = 0.002
+    check_step: float = 0.005
     simplify: bool = True
     waypoint_spacing: float = 0.1
 
@@ -105,7 +106,7 @@ class Planner:
         self._ss = og.SimpleSetup(space)
         self._ss.setStateValidityChecker(self._valid)
         si = self._ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(c.check_resolution)
+        si.setStateValidityCheckingResolution(c.check_step / space.getMaximumExtent())
         self._ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
         self._ss.setPlanner(self._make_planner(og, si))
         self._si = si

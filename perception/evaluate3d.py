@@ -216,7 +216,7 @@ def report3d(seeds: list[int], out: Path, progress: bool = True) -> dict:
     return results
 
 
-def bench_mapping(seed: int = 2001, refiner: str = "refine3d") -> dict:
+def bench_mapping(seed: int = 2001, refiner: str = "refine3d", rounds: int = 3) -> dict:
     """Median ``SemanticMap.integrate`` time per frame (full-resolution probabilities and
     features of the shipped ``ours`` model over a survey), and the time of the 3D
     refinement of the whole map (inputs, sparse structure, network)."""
@@ -232,12 +232,13 @@ def bench_mapping(seed: int = 2001, refiner: str = "refine3d") -> dict:
     frames = render_survey(scene_for_seed(seed), labels=False)
     predict = model_predictor(resolve("ours")[0])
     outputs = [predict(f) for f in frames]
-    m = SemanticMap()
     times = []
-    for f, (probs, feats) in zip(frames, outputs, strict=True):
-        t = time.perf_counter()
-        m.integrate(f.depth, f.K, f.pose, probs, feats, f.rgb_ulr)
-        times.append(time.perf_counter() - t)
+    for _ in range(rounds):  # a fresh map each round: the median over every frame of every round
+        m = SemanticMap()
+        for f, (probs, feats) in zip(frames, outputs, strict=True):
+            t = time.perf_counter()
+            m.integrate(f.depth, f.K, f.pose, probs, feats, f.rgb_ulr)
+            times.append(time.perf_counter() - t)
     net = load_refiner(ASSET_DIR / REFINERS[refiner])[0]
     refine(net, m)  # warm-up
     refine_times = []
@@ -249,6 +250,7 @@ def bench_mapping(seed: int = 2001, refiner: str = "refine3d") -> dict:
         "benchmark": "mapping",
         "scene_seed": seed,
         "frames": len(frames),
+        "rounds": rounds,
         "voxels": len(m),
         "voxel_size": m.voxel_size,
         "stride": m.stride,

@@ -56,8 +56,8 @@ def depth_normals(depth: np.ndarray, rays: np.ndarray, valid: np.ndarray, K: np.
     a = (zu * rx + z / np.float32(K[0, 0]), zu * ry, zu)  # dP/du
     b = (zv * rx, zv * ry + z / np.float32(K[1, 1]), zv)  # dP/dv
     n = np.stack([b[1] * a[2] - b[2] * a[1], b[2] * a[0] - b[0] * a[2], b[0] * a[1] - b[1] * a[0]], 1)
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-    facing = (n * np.stack([rx, ry, np.ones_like(rx)], 1)).sum(1) > 0
+    n /= np.maximum(np.sqrt(np.einsum("ij,ij->i", n, n)), 1e-12)[:, None]
+    facing = n[:, 0] * rx + n[:, 1] * ry + n[:, 2] > 0  # n . ray, ray = (rx, ry, 1)
     n[facing] *= -1
     return n
 
@@ -202,7 +202,7 @@ class SemanticMap:
         # Sum the frame's pixels per voxel first (sort by voxel, then segment sums over
         # channel-major rows), and only then add the few thousand voxel rows to the map:
         # building a pixels x fields matrix instead costs several times more memory traffic.
-        order = np.argsort(keys, kind="stable")
+        order = np.argsort(keys)  # grouping only: no need for a stable sort
         sorted_keys = keys[order]
         starts = np.flatnonzero(np.r_[True, sorted_keys[1:] != sorted_keys[:-1]])
         voxel = np.cumsum(np.r_[0, sorted_keys[1:] != sorted_keys[:-1]])  # per sorted pixel
@@ -227,10 +227,10 @@ class SemanticMap:
             by, bx = h // rgb_ulr.shape[0], w // rgb_ulr.shape[1]
             colour = seg(rgb_ulr[v[order] // by, u[order] // bx].T.astype(np.float32) / 255.0)
         cam, normals = cam[order], normals[order]
-        ray = cam / np.linalg.norm(cam, axis=1, keepdims=True)
+        ray_len = np.sqrt(np.einsum("ij,ij->i", cam, cam))
         geometry = np.concatenate(
             [
-                np.abs((normals * ray).sum(1))[None],  # viewing-angle cosine
+                np.abs(np.einsum("ij,ij->i", normals, cam) / ray_len)[None],  # viewing-angle cosine
                 cam[:, 2][None],  # distance along the optical axis
                 (normals @ pose[:3, :3].T.astype(np.float32)).T,  # world-frame normal
             ]

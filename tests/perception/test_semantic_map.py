@@ -92,7 +92,7 @@ def test_memory_grows_with_the_observed_surface_not_the_room():
     far.integrate(_plane_depth(pose, 20.0), K, pose, _onehot(0))
     # the wall 20 m away is 100x larger in area than the one at 2 m: the map grows with it,
     # but never past one voxel per integrated pixel, and never with the 20 m of free space
-    assert len(near) < len(far) <= (480 // far.stride) * (640 // far.stride)
+    assert len(near) < len(far) <= len(range(0, 480, far.stride)) * len(range(0, 640, far.stride))
     width, height = 20.0 * 640 / K[0, 0], 20.0 * 480 / K[1, 1]
     volume_voxels = (20.0 / 0.05) * (width / 0.05) * (height / 0.05)
     assert len(far) < volume_voxels / 100

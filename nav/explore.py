@@ -1,0 +1,79 @@
+"""Frontier-based exploration (Yamauchi 1997) on the robot's own nav map.
+
+A frontier is a free cell next to unknown space; 8-connected frontier cells form
+a frontier region, and regions smaller than ``min_cells`` are ignored (gaps
+between observed floor cells, not openings). The next goal is the nearest
+region (grid geodesic over space the base may enter, unknown counted as free) at
+its cell nearest to its centroid; the robot drives there with the same planner
+as everywhere, looks around, and repeats until no region is left or the budget
+is spent.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from nav.navmap import FREE, UNKNOWN, NavMap
+from sim.scenes.navigability import GridSpec, geodesic
+
+
+def frontier_regions(navmap: NavMap, min_cells: int = 8) -> list[np.ndarray]:
+    """(K, 2) (row, col) cells of each frontier region of at least ``min_cells`` cells."""
+    grid = navmap.grid
+    near_unknown = ndimage.binary_dilation(grid == UNKNOWN, structure=np.ones((3, 3)))
+    frontier = (grid == FREE) & near_unknown
+    labels, n = ndimage.label(frontier, structure=np.ones((3, 3)))
+    regions = [np.argwhere(labels == k) for k in range(1, n + 1)]
+    return [r for r in regions if len(r) >= min_cells]
+
+
+def next_frontier(
+    navmap: NavMap,
+    robot_xy: tuple[float, float],
+    visited: list[tuple[float, float]] = (),
+    min_cells: int = 8,
+    visited_radius: float = 0.75,
+    margin: int = 10,
+) -> tuple[float, float] | None:
+    """World xy of the next frontier goal, or None when every reachable frontier is explored.
+    Frontier cells within ``visited_radius`` of an earlier goal are skipped: looking from there
+    did not uncover them (floor hidden under furniture, or too close to a level camera)."""
+    regions = frontier_regions(navmap, min_cells)
+    if not regions:
+        return None
+    free = navmap.traversable(unknown_is_free=True)
+    start = navmap.nearest_traversable(*robot_xy, unknown_is_free=True)
+    if start is None:
+        return None
+    # geodesics on the known part of the map only (plus a margin): the rest is unknown anyway
+    known = np.argwhere(navmap.grid != UNKNOWN)
+    (r0, c0), (r1, c1) = np.maximum(known.min(0) - margin, 0), known.max(0) + margin + 1
+    window = free[r0:r1, c0:c1]
+    spec = navmap.spec
+    sub = GridSpec(
+        (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution),
+        spec.resolution,
+        window.shape,
+    )
+    sr, sc = navmap.cell(*start)
+    dist = geodesic(window, sub, (sr - r0, sc - c0))[0]
+    best, best_d = None, np.inf
+    centres = spec.cell_centres()
+    for cells in regions:
+        ok = free[cells[:, 0], cells[:, 1]]
+        xy = centres[cells[:, 0], cells[:, 1]]
+        for vx, vy in visited:
+            ok &= np.hypot(xy[:, 0] - vx, xy[:, 1] - vy) > visited_radius
+        cells = cells[ok]
+        if len(cells) == 0:
+            continue
+        centroid = cells.mean(0)
+        target = cells[int(np.argmin(np.linalg.norm(cells - centroid, axis=1)))]
+        d = dist[target[0] - r0, target[1] - c0] if r0 <= target[0] < r1 and c0 <= target[1] < c1 else np.inf
+        if d < best_d:
+            best, best_d = target, d
+    if best is None or not np.isfinite(best_d):
+        return None
+    x, y = centres[best[0], best[1]]
+    return float(x), float(y)

@@ -1,0 +1,185 @@
+"""nav/: the nav map from depth, goal candidates, OMPL planning, the follower."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nav.follower import FollowerConfig, follow_path
+from nav.goals import cluster_voxels, goal_candidates
+from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig
+from nav.planner import Planner, PlannerConfig
+from perception.semantic_map import SemanticMap
+from sim.classes import CLASS_NAMES
+from sim.world import BasePose, RobotConfig, camera_pose
+
+K = np.array([[577.870605, 0.0, 319.5], [0.0, 577.870605, 239.5], [0.0, 0.0, 1.0]])
+CHAIR = CLASS_NAMES.index("chair")
+
+
+def _open_map(extent: float = 6.0) -> NavMap:
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=extent))
+    m.set_cells(np.ones(m.spec.shape, bool), FREE)
+    return m
+
+
+def _wall_depth(pose: np.ndarray, x_wall: float) -> np.ndarray:
+    v, u = np.mgrid[0:480, 0:640]
+    rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u, float)], -1)
+    dirs = rays @ pose[:3, :3].T
+    t = (x_wall - pose[0, 3]) / dirs[..., 0]
+    return np.where(t > 0, t, 0.0).astype(np.float32)
+
+
+def test_a_wall_in_view_is_occupied_with_free_floor_before_it_and_unknown_behind():
+    pose = camera_pose(BasePose(0.0, 0.0, 0.0), RobotConfig())
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    m.integrate(_wall_depth(pose, 2.0), K, pose)
+
+    def at(x, y):
+        return m.grid[m.cell(x, y)]
+
+    assert at(2.0, 0.0) == OCCUPIED
+    assert at(1.0, 0.0) == FREE and at(0.2, 0.0) == FREE
+    assert at(2.5, 0.0) == UNKNOWN  # behind the wall
+    assert at(-1.0, 0.0) == UNKNOWN  # behind the camera
+    assert not m.is_traversable(1.9, 0.0)  # inflated by the robot radius
+    m.mark_footprint(-1.0, 0.0)
+    assert at(-1.0, 0.0) == FREE
+
+
+def _chair_map() -> SemanticMap:
+    """Two chair-shaped boxes of voxels (class chair), 1.5 m apart, on an open floor."""
+    m = SemanticMap(stride=1)
+    keys = []
+    for x0 in (0.0, 1.5):
+        xs, ys, zs = np.meshgrid(
+            np.arange(x0, x0 + 0.45, 0.05),
+            np.arange(0.0, 0.45, 0.05),
+            np.arange(0.0, 0.9, 0.05),
+            indexing="ij",
+        )
+        keys.append(np.stack([xs.ravel(), ys.ravel(), zs.ravel()], 1) + 0.025)
+    points = np.concatenate(keys)
+    # lift each voxel centre as the one pixel of a 3x3 frame seen from 0.5 m below it
+    for p in points:
+        pose = np.eye(4)
+        pose[:3, 3] = p - (0, 0, 0.5)
+        depth = np.zeros((3, 3), np.float32)
+        depth[1, 1] = 0.5
+        probs = np.zeros((20, 3, 3), np.float32)
+        probs[CHAIR] = 1.0
+        m.integrate(depth, np.array([[1.0, 0, 1], [0, 1.0, 1], [0, 0, 1]]), pose, probs)
+    return m
+
+
+def test_two_separate_chairs_give_two_reachable_candidates():
+    smap = _chair_map()
+    navmap = _open_map()
+    cands = goal_candidates(smap, navmap, "chair", robot_xy=(0.7, -2.0))
+    assert len(cands) == 2
+    for c in cands:
+        assert c.reachable and navmap.is_traversable(*c.goal[:2])
+        # the goal is within the approach distance of the chair and faces it
+        d = np.hypot(*(np.asarray(c.goal[:2]) - c.centre[:2]))
+        assert d < 0.7 + 0.35
+        bearing = np.arctan2(c.centre[1] - c.goal[1], c.centre[0] - c.goal[0])
+        assert abs(np.angle(np.exp(1j * (bearing - c.goal[2])))) < 1e-6
+    assert {round(c.centre[0]) for c in cands} == {0, 2}
+    assert goal_candidates(smap, navmap, "sofa", robot_xy=(0.7, -2.0)) == []
+
+
+def test_cluster_linking_bridges_small_gaps_only():
+    a = np.array([[0, 0, 0], [1, 0, 0], [3, 0, 0], [9, 0, 0]])
+    assert len(set(cluster_voxels(a, link=2).tolist())) == 2  # 0-1-3 linked across one gap; 9 alone
+
+
+def test_bad_goal_queries_are_named():
+    navmap = _open_map()
+    with pytest.raises(ValueError, match="unknown class 'chiar'"):
+        goal_candidates(_chair_map(), navmap, "chiar", robot_xy=(0.0, 0.0))
+    with pytest.raises(ValueError, match="empty"):
+        goal_candidates(SemanticMap(), navmap, "chair", robot_xy=(0.0, 0.0))
+
+
+def test_planner_avoids_an_inflated_obstacle():
+    m = _open_map()
+    c = m.spec.cell_centres()
+    m.set_cells((np.abs(c[..., 0]) < 0.1) & (c[..., 1] < 1.5), OCCUPIED)  # a wall from below
+    result = Planner(m).plan((-1.5, -1.5, 0.0), (1.5, -1.5, 0.0))
+    assert result.ok, result.reason
+    assert all(m.is_traversable(x, y) for x, y, _ in result.path)
+    # around the wall's end: the path climbs past y = 1.5 + radius
+    assert result.path[:, 1].max() > 1.5 + m.config.robot_radius
+    assert result.length > 6.0
+
+
+@pytest.mark.parametrize("planner", ["rrtstar", "prmstar", "bitstar", "informedrrtstar"])
+def test_every_planner_solves_an_open_map(planner):
+    m = _open_map()
+    r = Planner(m, PlannerConfig(planner=planner, time_limit=0.1)).plan((-1.0, -1.0, 0.0), (1.0, 1.0, 0.0))
+    assert r.ok and r.length == pytest.approx(2 * np.sqrt(2), rel=0.1)
+
+
+def test_unreachable_goal_and_start_inside_an_obstacle_are_statuses():
+    m = _open_map()
+    c = m.spec.cell_centres()
+    m.set_cells(np.abs(c[..., 0]) < 0.1, OCCUPIED)  # a wall across the whole map
+    p = Planner(m)
+    assert p.plan((-1.5, 0.0, 0.0), (1.5, 0.0, 0.0)).status == "unreachable"
+    r = p.plan((0.0, 0.0, 0.0), (1.5, 0.0, 0.0))
+    assert r.status == "invalid_start" and "not traversable" in r.reason
+    assert p.plan((-1.5, 0.0, 0.0), (0.05, 0.0, 0.0)).status == "invalid_goal"
+    assert p.plan((-1.5, 0.0, 0.0), (50.0, 0.0, 0.0)).status == "invalid_goal"  # off the map
+    with pytest.raises(ValueError, match="finite"):
+        p.plan((np.nan, 0.0, 0.0), (1.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="planner must be one of"):
+        PlannerConfig(planner="astar")
+
+
+def test_follower_reaches_a_goal_in_the_mujoco_world():
+    from nav.bench import ground_truth_navmap
+    from sim.scenes import generate_from_seed, preset
+    from sim.world import World
+
+    scene = generate_from_seed(preset("lab"), 0)
+    world = World(scene)
+    navmap = ground_truth_navmap(scene)
+    free = navmap.spec.cell_centres()[navmap.traversable()]
+    rng = np.random.default_rng(0)
+    start, goal = free[rng.integers(len(free))], None
+    for _ in range(100):  # a goal at least 2 m away
+        g = free[rng.integers(len(free))]
+        if np.hypot(*(g - start)) > 2.0:
+            goal = g
+            break
+    world.reset(BasePose(float(start[0]), float(start[1]), 0.0))
+    plan = Planner(navmap).plan((start[0], start[1], 0.0), (goal[0], goal[1], 0.0))
+    assert plan.ok
+    config = FollowerConfig()
+    result = follow_path(world, plan.path, config)
+    assert result.reached, result.status
+    end = world.pose
+    assert np.hypot(end.x - goal[0], end.y - goal[1]) <= config.goal_tolerance + 0.05
+    assert result.collisions == 0
+    assert result.distance == pytest.approx(plan.length, rel=0.25)
+
+
+def test_frontiers_are_free_cells_next_to_unknown_space():
+    from nav.explore import frontier_regions, next_frontier
+
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=6.0))
+    c = m.spec.cell_centres()
+    m.set_cells((np.abs(c[..., 0]) < 1.0) & (np.abs(c[..., 1]) < 1.0), FREE)  # a known 2 m square
+    m.set_cells((c[..., 0] > 0.8) & (np.abs(c[..., 1]) < 1.0), OCCUPIED)  # its east side is a wall
+    regions = frontier_regions(m)
+    assert len(regions) == 1  # the open west, north and south edges form one region
+    xy = c[regions[0][:, 0], regions[0][:, 1]]
+    assert (xy[:, 0] < 0.8).all()
+    goal = next_frontier(m, (0.0, 0.0))
+    assert goal is not None and max(abs(goal[0]), abs(goal[1])) > 0.8
+    # once looked at from there, the region's cells near that goal are not proposed again
+    again = next_frontier(m, (0.0, 0.0), visited=[goal])
+    assert again is None or np.hypot(again[0] - goal[0], again[1] - goal[1]) > 0.75
+    m.set_cells(np.ones(m.spec.shape, bool), FREE)
+    assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
