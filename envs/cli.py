@@ -285,6 +285,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         mapping=args.mapping,
         targets=targets,
         exploration=args.exploration,
+        seed=args.plan_seed,
         planner=PlannerConfig(planner=args.planner),
     )
     scene = _mission_scene(args)
@@ -467,6 +468,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--planner", default="rrtconnect", help="rrtconnect, rrtstar, prmstar, bitstar, informedrrtstar"
     )
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
+    nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
     nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
     nv.add_argument("--json", action="store_true")
     nv.set_defaults(func=cmd_navigate)

@@ -29,7 +29,7 @@ from nav.follower import FollowerConfig, turn_to
 from nav.goals import class_id, goal_candidates
 from nav.navigate import navigate_to
 from nav.navmap import NavMap, NavMapConfig
-from nav.planner import PlannerConfig
+from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
@@ -42,7 +42,8 @@ class MissionConfig:
     targets: queried classes. headings: views per survey stand. max_candidates: per class.
     sense_every: control steps between nav-map updates while driving. exploration: ``survey``
     (the scripted stand points, deterministic: the benchmark default) or ``frontier``
-    (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals)."""
+    (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals).
+    seed: seeds the planners' sampling, so that a mission repeats exactly."""
 
     perception: str = "oracle"
     mapping: str | None = None
@@ -52,6 +53,7 @@ class MissionConfig:
     sense_every: int = 3
     exploration: str = "survey"
     max_frontiers: int = 20
+    seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
@@ -115,6 +117,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     from sim.sensors import Sensor
 
     t_start = time.time()
+    seed_ompl(config.seed)
     mapping = config.mapping or default_mapping(config.perception)
     predictor = predictor_for(config.perception)
     refiner = load_refiners([mapping]).get(mapping)

@@ -45,6 +45,9 @@ def bench_planner(
 ) -> dict:
     from envs.datagen import scene_for_seed
 
+    from nav.planner import seed_ompl
+
+    seed_ompl(seed)
     rng = np.random.default_rng(seed)
     times, ratios, failures = [], [], 0
     per_scene = int(np.ceil(pairs / len(seeds)))

@@ -67,7 +67,16 @@ class PlanResult:
 def _quiet_ompl() -> None:
     from ompl import util as ou
 
-    ou.setLogLevel(ou.LOG_WARN)
+    ou.setLogLevel(ou.LOG_ERROR)
+
+
+def seed_ompl(seed: int) -> None:
+    """Seed OMPL's generator of per-planner seeds: every planner made after this samples the
+    same sequence, so a run that builds its planners in the same order repeats exactly."""
+    from ompl import util as ou
+
+    _quiet_ompl()  # OMPL warns when seeding after its first planner; reseeding is what we want
+    ou.RNG.setSeed(int(seed))
 
 
 def path_length(xy: np.ndarray) -> float:
