@@ -44,7 +44,6 @@ def bench_planner(
     pairs: int = 100, seeds=(0, 1, 2, 3, 4), planner: str = "rrtconnect", seed: int = 0
 ) -> dict:
     from envs.datagen import scene_for_seed
-
     from nav.planner import seed_ompl
 
     seed_ompl(seed)
