@@ -143,7 +143,7 @@ class Planner:
         s = self._space.allocState()
         s.setX(float(x))
         s.setY(float(y))
-        s.setYaw(float(yaw))
+        s.setYaw(float((yaw + math.pi) % (2 * math.pi) - math.pi))  # OMPL's SO2 bounds are [-pi, pi)
         return s
 
     def plan(self, start: tuple[float, float, float], goal: tuple[float, float, float]) -> PlanResult:

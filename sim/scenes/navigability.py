@@ -112,14 +112,9 @@ def _shift(d: int, n: int) -> tuple[slice, slice]:
     return slice(max(0, -d), n - max(0, d)), slice(max(0, d), n - max(0, -d))
 
 
-def geodesic(free: np.ndarray, spec: GridSpec, start_cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest 8-connected path lengths (m) over ``free`` from ``start_cell``, and predecessors.
-
-    Returns the distance grid (inf where unreachable) and the predecessor grid
-    of flat cell indices (for ``path_to``). scipy's Dijkstra does the work.
-    """
+def _grid_graph(free: np.ndarray, spec: GridSpec):
+    """The 8-connected graph of ``free`` cells (edge weights in metres), as a CSR matrix."""
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
 
     rows, cols = free.shape
     idx = np.arange(rows * cols).reshape(rows, cols)
@@ -131,9 +126,32 @@ def geodesic(free: np.ndarray, spec: GridSpec, start_cell: tuple[int, int]) -> t
         dst.append(idx[tr, tc][both])
         w.append(np.full(int(both.sum()), np.hypot(dr, dc) * spec.resolution))
     n = rows * cols
-    graph = coo_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
-    dist, pred = dijkstra(graph.tocsr(), indices=int(idx[start_cell]), return_predecessors=True)
+    return coo_matrix((np.concatenate(w), (np.concatenate(src), np.concatenate(dst))), shape=(n, n)).tocsr()
+
+
+def geodesic(free: np.ndarray, spec: GridSpec, start_cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest 8-connected path lengths (m) over ``free`` from ``start_cell``, and predecessors.
+
+    Returns the distance grid (inf where unreachable) and the predecessor grid
+    of flat cell indices (for ``path_to``). scipy's Dijkstra does the work.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols = free.shape
+    start = int(start_cell[0] * cols + start_cell[1])
+    dist, pred = dijkstra(_grid_graph(free, spec), indices=start, return_predecessors=True)
     return dist.reshape(rows, cols), pred.reshape(rows, cols)
+
+
+def geodesic_to(free: np.ndarray, spec: GridSpec, targets: np.ndarray) -> np.ndarray:
+    """Shortest 8-connected path length (m) over ``free`` from every cell to the nearest cell of
+    ``targets`` (inf where none is reachable), by one multi-source Dijkstra."""
+    from scipy.sparse.csgraph import dijkstra
+
+    sources = np.flatnonzero(targets & free)
+    if len(sources) == 0:
+        return np.full(free.shape, np.inf)
+    return dijkstra(_grid_graph(free, spec), indices=sources, min_only=True).reshape(free.shape)
 
 
 def path_to(pred: np.ndarray, goal_cell: tuple[int, int]) -> list[tuple[int, int]]:

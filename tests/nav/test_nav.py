@@ -121,6 +121,15 @@ def test_every_planner_solves_an_open_map(planner):
     assert r.ok and r.length == pytest.approx(2 * np.sqrt(2), rel=0.1)
 
 
+@pytest.mark.parametrize("space", ["dubins", "reedsshepp"])
+def test_car_like_spaces_plan_with_a_turning_radius(space):
+    m = _open_map()
+    # facing away from the goal: a car-like base must loop round, so the path is longer
+    r = Planner(m, PlannerConfig(space=space, turning_radius=0.4)).plan((-1.0, 0.0, np.pi), (1.0, 0.0, 0.0))
+    assert r.ok and r.length > 2.0
+    assert all(m.is_traversable(x, y) for x, y, _ in r.path)
+
+
 def test_unreachable_goal_and_start_inside_an_obstacle_are_statuses():
     m = _open_map()
     c = m.spec.cell_centres()

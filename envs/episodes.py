@@ -1,0 +1,160 @@
+"""ObjectNav episode datasets in Habitat's layout (``privnav episodes gen``).
+
+A file (``.json.gz``) holds ``episodes`` (episode_id, scene_id, scene_seed,
+start_position, start_rotation, object_category, info.geodesic_distance,
+info.euclidean_distance) and ``goals_by_category`` (``"<scene_id>_<class>"`` -> goals
+with object_id, object_category, position and view_points), as Habitat's ObjectNav
+datasets. The scene is given by its privnav spec: ``scene_seed`` for
+``envs.datagen.scene_for_seed``. Coordinates are privnav's z-up world frame:
+positions are (x, y) on the floor in metres, rotations are yaws in radians about +z
+(Habitat's y-up quaternions are not used).
+
+Sampling follows Habitat's generator: a class present in the scene, a start on the
+navigable floor whose geodesic distance to the class's nearest goal region is within
+[1, 30] m, and not trivially straight (geodesic / euclidean >= 1.05, waived after
+many tries: some rooms only have straight paths).
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+MIN_GEODESIC, MAX_GEODESIC, MIN_RATIO = 1.0, 30.0, 1.05
+FORMAT = "privnav-objectnav-1"
+
+
+def sample_episode(scene, spec, free, targets, rng: np.random.Generator, region_fn, tries: int = 200) -> dict:
+    """One episode dict in ``scene`` (the caller names its ``episode_id`` and ``scene_id``).
+
+    region_fn(cls) -> (goal region mask, geodesic distance to it) on ``spec``."""
+    present = [t for t in targets if scene.objects_of(t)]
+    if not present:
+        raise ValueError(f"scene has none of the target classes {', '.join(targets)}")
+    cells = np.argwhere(free)
+    centres = spec.cell_centres()
+    for attempt in range(tries):
+        cls = present[int(rng.integers(len(present)))]
+        region, dist = region_fn(cls)
+        r, c = cells[int(rng.integers(len(cells)))]
+        d = float(dist[r, c])
+        if not (MIN_GEODESIC <= d <= MAX_GEODESIC):
+            continue
+        x, y = centres[r, c]
+        euclid = float(np.min(np.hypot(centres[region][:, 0] - x, centres[region][:, 1] - y)))
+        if euclid > 0 and d / euclid < MIN_RATIO and attempt < tries // 2:
+            continue
+        return {
+            "episode_id": "0",
+            "scene_id": None,
+            "start_position": [float(x), float(y)],
+            "start_rotation": float(rng.uniform(-math.pi, math.pi)),
+            "object_category": cls,
+            "info": {"geodesic_distance": d, "euclidean_distance": euclid},
+        }
+    raise ValueError(f"no start within [{MIN_GEODESIC}, {MAX_GEODESIC}] m of a goal in {tries} tries")
+
+
+def _goals(scene, scene_id: str, cls: str, spec, region) -> list[dict]:
+    centres = spec.cell_centres()
+    goals = []
+    for o in scene.objects_of(cls):
+        from shapely import contains_xy
+
+        near = region & contains_xy(o.outline().buffer(1.0), centres[..., 0], centres[..., 1])
+        views = centres[near][:: max(1, int(near.sum()) // 20)]
+        goals.append(
+            {
+                "object_id": o.instance_id,
+                "object_category": cls,
+                "position": [float(v) for v in o.position],
+                "view_points": [
+                    {
+                        "agent_state": {
+                            "position": [float(vx), float(vy)],
+                            "rotation": float(math.atan2(o.position[1] - vy, o.position[0] - vx)),
+                        }
+                    }
+                    for vx, vy in views
+                ],
+            }
+        )
+    return goals
+
+
+def generate_episodes(
+    scene_seeds: list[int], per_scene: int, targets, seed: int = 0, progress: bool = True
+) -> dict:
+    """The dataset dict for scenes ``scene_seeds``, ``per_scene`` episodes each."""
+    from tqdm import tqdm
+
+    from envs.datagen import scene_for_seed
+    from envs.scoring import FREE_SPACE_SLACK, goal_region_mask
+    from sim.scenes.navigability import geodesic_to
+
+    if per_scene < 1:
+        raise ValueError(f"--per-scene must be >= 1, got {per_scene}")
+    episodes, goals_by_category = [], {}
+    for s in tqdm(scene_seeds, desc="episodes", unit="scene", disable=not progress):
+        scene = scene_for_seed(s)
+        spec, free = scene.navigable()
+        stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]
+        cache = {}
+
+        def region_fn(cls, scene=scene, spec=spec, stop_free=stop_free, cache=cache):
+            if cls not in cache:
+                region = goal_region_mask(spec, stop_free, [o.outline() for o in scene.objects_of(cls)])
+                cache[cls] = (region, geodesic_to(stop_free, spec, region))
+            return cache[cls]
+
+        rng = np.random.default_rng([seed, s])
+        scene_id = f"privnav_{s}"
+        for k in range(per_scene):
+            ep = sample_episode(scene, spec, free, targets, rng, region_fn)
+            ep["episode_id"] = f"{s}_{k}"
+            ep["scene_id"] = scene_id
+            ep["scene_seed"] = s
+            episodes.append(ep)
+            key = f"{scene_id}_{ep['object_category']}"
+            if key not in goals_by_category:
+                goals_by_category[key] = _goals(
+                    scene, scene_id, ep["object_category"], spec, region_fn(ep["object_category"])[0]
+                )
+    return {
+        "format": FORMAT,
+        "coordinate_frame": "privnav world: z up, metres; positions (x, y) on the floor, rotations yaw (rad) about +z",
+        "episodes": episodes,
+        "goals_by_category": goals_by_category,
+    }
+
+
+def write_episodes(data: dict, path: Path) -> None:
+    """Write a dataset (gzip JSON, atomically)."""
+    from sim.scenes.export import atomic_write_bytes
+
+    atomic_write_bytes(Path(path), gzip.compress(json.dumps(data).encode(), mtime=0))
+
+
+def load_episodes(path) -> list[dict]:
+    """The episodes of a dataset file, checked for the fields the environments need."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no episode file at {path}")
+    try:
+        data = json.loads(gzip.decompress(path.read_bytes()))
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not a gzip JSON episode file ({e})") from None
+    if data.get("format") != FORMAT:
+        raise ValueError(f"{path}: format {data.get('format')!r} is not {FORMAT!r}")
+    need = ("episode_id", "scene_seed", "start_position", "start_rotation", "object_category")
+    for ep in data["episodes"]:
+        missing = [k for k in need if k not in ep]
+        if missing:
+            raise ValueError(f"{path}: episode {ep.get('episode_id')!r} lacks {', '.join(missing)}")
+    if not data["episodes"]:
+        raise ValueError(f"{path}: no episodes")
+    return data["episodes"]

@@ -1,0 +1,353 @@
+"""Gymnasium ObjectNav environments (Habitat's ObjectNav conventions) on the MuJoCo base.
+
+``privnav/ObjectNav-v0``: discrete actions STOP=0, MOVE_FORWARD=1 (0.25 m), TURN_LEFT=2,
+TURN_RIGHT=3 (30 degrees), each executed by driving the base with velocity commands
+(closed loop on its pose, never teleported). ``privnav/ObjectNavContinuous-v0``: Box
+actions in [-1, 1]^3 (linear and angular velocity as fractions of the base's limits, stop)
+for one 0.1 s control step; the episode stops when the third component is positive.
+
+Observations: ``depth`` (480, 640, 1) float32 metres (or divided by the sensor's maximum
+range with ``normalize_depth``), ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md),
+``objectgoal`` the ScanNet class index, ``compass`` the heading and ``gps`` the position
+relative to the episode start, in the start's frame (x forward, y left), as Habitat.
+
+Reward: reduction of the geodesic distance to the nearest goal region, +2.5 on success,
+-0.01 per step. Terminated on STOP, truncated after ``max_steps``. A goal region is the
+navigable space within 1.0 m of an instance of the goal class (``envs.scoring``). ``info``:
+success, spl, soft_spl, distance_to_goal, collisions, episode_id, scene_seed.
+
+Coordinates are privnav's: world frame z up, metres; yaw counter-clockwise from +x.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sim.classes import CLASS_NAMES, NUM_CLASSES
+
+STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
+FORWARD_STEP = 0.25
+TURN_ANGLE = math.radians(30)
+SUCCESS_REWARD, SLACK_REWARD = 2.5, -0.01
+DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet", "bookshelf")
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class ObjectNavEnv(gym.Env):
+    """Find an instance of a class and STOP within 1.0 m of it.
+
+    Scene: ``scene_seed`` (a generated scene, ``envs.datagen.scene_for_seed``), ``preset``
+    (with ``preset_seed``), or ``episodes`` (a file of ``privnav episodes gen``, played in
+    order); with none of them, every reset draws a scene seed from the env's generator.
+    targets: classes an episode may ask for (those present in the scene).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        scene_seed: int | None = None,
+        preset: str | None = None,
+        preset_seed: int = 0,
+        episodes: str | None = None,
+        targets: tuple[str, ...] = DEFAULT_TARGETS,
+        continuous: bool = False,
+        depth_noise: bool = False,
+        normalize_depth: bool = False,
+        max_steps: int = 500,
+        render_mode: str | None = None,
+    ):
+        if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
+            raise ValueError("give at most one of scene_seed, preset, episodes")
+        for t in targets:
+            if t not in CLASS_NAMES:
+                raise ValueError(f"unknown target class {t!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.scene_seed, self.preset, self.preset_seed = scene_seed, preset, preset_seed
+        self.targets, self.continuous = tuple(targets), continuous
+        self.depth_noise, self.normalize_depth = depth_noise, normalize_depth
+        self.max_steps, self.render_mode = max_steps, render_mode
+        self._episodes = None
+        if episodes is not None:
+            from envs.episodes import load_episodes
+
+            self._episodes = load_episodes(episodes)
+            self._next_episode = 0
+        from sim.sensors import SensorConfig
+
+        self._max_depth = SensorConfig().max_depth
+        high = 1.0 if normalize_depth else self._max_depth
+        self.observation_space = spaces.Dict(
+            {
+                "depth": spaces.Box(0.0, high, (480, 640, 1), np.float32),
+                "rgb": spaces.Box(0, 255, (12, 16, 3), np.uint8),
+                "objectgoal": spaces.Box(0, NUM_CLASSES - 1, (1,), np.int64),
+                "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
+                "gps": spaces.Box(-100.0, 100.0, (2,), np.float32),  # metres; scenes are smaller
+            }
+        )
+        if continuous:
+            self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        else:
+            self.action_space = spaces.Discrete(4)
+        self._loaded_seed = None
+        self._world = self._sensor = None
+
+    # ------------------------------------------------------------------ scene and episode
+    def _load_scene(self, key, scene) -> None:
+        """Build the world, sensor and ground-truth grids of a scene (kept while it stays)."""
+        from envs.scoring import FREE_SPACE_SLACK
+        from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
+        from sim.world import World
+
+        if self._loaded_seed == key:
+            return
+        self.close()
+        self.scene = scene
+        self._world = World(scene)
+        config = SensorConfig(noise=DepthNoiseConfig() if self.depth_noise else None)
+        self._noise_rng = np.random.default_rng(0)
+        self._sensor = Sensor(self._world, config, rng=self._noise_rng)
+        self._spec, self._free = scene.navigable()
+        self._stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]
+        self._regions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._loaded_seed = key
+
+    def _region(self, cls: str) -> tuple[np.ndarray, np.ndarray]:
+        """(goal region mask, geodesic distance to it) on the ground-truth grid."""
+        if cls not in self._regions:
+            from envs.scoring import goal_region_mask
+            from sim.scenes.navigability import geodesic_to
+
+            region = goal_region_mask(
+                self._spec, self._stop_free, [o.outline() for o in self.scene.objects_of(cls)]
+            )
+            self._regions[cls] = (region, geodesic_to(self._stop_free, self._spec, region))
+        return self._regions[cls]
+
+    def _distance_to_goal(self, x: float, y: float) -> float:
+        r, c = self._spec.to_cell(np.array([x, y]))
+        if not (0 <= r < self._spec.shape[0] and 0 <= c < self._spec.shape[1]):
+            return float("inf")
+        return float(self._region(self.episode["object_category"])[1][r, c])
+
+    def _episode_scene(self):
+        from envs.datagen import scene_for_seed
+        from sim.scenes import generate_from_seed, preset
+
+        if self._episodes is not None:
+            ep = self._episodes[self._next_episode % len(self._episodes)]
+            self._next_episode += 1
+            return ("episode", ep["scene_seed"]), scene_for_seed(ep["scene_seed"]), ep
+        if self.preset is not None:
+            return ("preset", self.preset), generate_from_seed(preset(self.preset), self.preset_seed), None
+        seed = self.scene_seed if self.scene_seed is not None else int(self.np_random.integers(0, 10_000))
+        return ("seed", seed), scene_for_seed(seed), None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """A new episode; ``options`` may fix its ``start_position`` [x, y], ``start_rotation``
+        (yaw) and ``object_category`` in the episode's scene."""
+        super().reset(seed=seed)
+        from envs.episodes import sample_episode
+
+        key, scene, ep = self._episode_scene()
+        self._load_scene(key, scene)
+        if seed is not None:
+            self._noise_rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+        if ep is None:
+            ep = sample_episode(scene, self._spec, self._free, self.targets, self.np_random, self._region)
+            ep["scene_seed"] = key[1] if key[0] != "preset" else None
+        overrides = dict(options or {})
+        unknown = set(overrides) - {"start_position", "start_rotation", "object_category"}
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)}; known: start_position, start_rotation, object_category"
+            )
+        if "object_category" in overrides and not scene.objects_of(overrides["object_category"]):
+            raise ValueError(f"the scene has no {overrides['object_category']!r}")
+        self.episode = {**ep, **overrides}
+        from sim.world import BasePose
+
+        ep = self.episode
+        x, y = ep["start_position"]
+        self._world.reset(BasePose(float(x), float(y), float(ep["start_rotation"])))
+        self._steps, self._path_length, self._collisions = 0, 0.0, 0
+        self._start = (float(x), float(y), float(ep["start_rotation"]))
+        self._start_distance = self._distance_to_goal(x, y)
+        self._last_distance = self._start_distance
+        self._trajectory = [(float(x), float(y))]
+        self._stopped = False
+        return self._observation(), self._info()
+
+    # ------------------------------------------------------------------ stepping
+    def _check_action(self, action):
+        if self.continuous:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (3,) or not np.all(np.isfinite(a)):
+                raise ValueError(f"action must be 3 finite numbers (linear, angular, stop), got {action!r}")
+            lo, hi = self.action_space.low, self.action_space.high
+            if np.any(a < lo - 1e-6) or np.any(a > hi + 1e-6):
+                raise ValueError(f"action {a.tolist()} outside [{lo.tolist()}, {hi.tolist()}]")
+            return a
+        try:
+            a = int(action)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be an integer 0..3, got {action!r}") from None
+        if a != action or not 0 <= a <= 3:
+            raise ValueError(
+                f"action must be STOP=0, MOVE_FORWARD=1, TURN_LEFT=2 or TURN_RIGHT=3, got {action!r}"
+            )
+        return a
+
+    def _drive(self, linear: float, angular: float) -> None:
+        w = self._world
+        before = w.pose
+        self._collisions += int(w.step(linear, angular))
+        after = w.pose
+        self._path_length += math.hypot(after.x - before.x, after.y - before.y)
+
+    def _move_forward(self) -> None:
+        w = self._world
+        p0 = w.pose
+        for _ in range(12):  # 0.25 m at up to 0.5 m/s, closed loop on the distance travelled
+            p = w.pose
+            left = FORWARD_STEP - math.hypot(p.x - p0.x, p.y - p0.y)
+            if left <= 0.01:
+                break
+            self._drive(min(0.5, left / w.robot.control_dt), 0.0)
+        self._drive(0.0, 0.0)  # come to rest
+
+    def _turn(self, angle: float) -> None:
+        w = self._world
+        target = _wrap(w.pose.yaw + angle)
+        for _ in range(12):
+            err = _wrap(target - w.pose.yaw)
+            if abs(err) <= math.radians(1.0):
+                break
+            self._drive(0.0, float(np.clip(err / w.robot.control_dt, -1.5, 1.5)))
+        self._drive(0.0, 0.0)
+
+    def step(self, action):
+        if self._world is None:
+            raise RuntimeError("call reset() before step()")
+        a = self._check_action(action)
+        if self.continuous:
+            stop = a[2] > 0.0
+            if not stop:
+                r = self._world.robot
+                self._drive(float(a[0]) * r.max_linear, float(a[1]) * r.max_angular)
+        else:
+            stop = a == STOP
+            if a == MOVE_FORWARD:
+                self._move_forward()
+            elif a == TURN_LEFT:
+                self._turn(TURN_ANGLE)
+            elif a == TURN_RIGHT:
+                self._turn(-TURN_ANGLE)
+        self._steps += 1
+        p = self._world.pose
+        self._trajectory.append((p.x, p.y))
+        distance = self._distance_to_goal(p.x, p.y)
+        reward = SLACK_REWARD
+        if np.isfinite(distance) and np.isfinite(self._last_distance):
+            reward += self._last_distance - distance
+        self._last_distance = distance
+        self._stopped = bool(stop)
+        info = self._info()
+        if stop and info["success"]:
+            reward += SUCCESS_REWARD
+        truncated = not stop and self._steps >= self.max_steps
+        return self._observation(), float(reward), bool(stop), bool(truncated), info
+
+    # ------------------------------------------------------------------ observation and info
+    def _observation(self) -> dict:
+        obs = self._sensor.observe()
+        p = self._world.pose
+        x0, y0, yaw0 = self._start
+        dx, dy = p.x - x0, p.y - y0
+        c, s = math.cos(yaw0), math.sin(yaw0)
+        depth = obs.depth / self._max_depth if self.normalize_depth else obs.depth
+        return {
+            "depth": np.clip(depth, 0.0, self.observation_space["depth"].high[0, 0, 0])[..., None].astype(
+                np.float32
+            ),
+            "rgb": obs.rgb.copy(),
+            "objectgoal": np.array([CLASS_NAMES.index(self.episode["object_category"])], np.int64),
+            "compass": np.array([_wrap(p.yaw - yaw0)], np.float32),
+            "gps": np.array([c * dx + s * dy, -s * dx + c * dy], np.float32),
+        }
+
+    def _info(self) -> dict:
+        from envs.scoring import spl
+
+        p = self._world.pose
+        d = self._distance_to_goal(p.x, p.y)
+        success = bool(self._stopped and d == 0.0)
+        shortest = self._start_distance
+        soft = max(0.0, 1.0 - d / shortest) if shortest > 0 and np.isfinite(d) else float(d == 0.0)
+        ratio = shortest / max(shortest, self._path_length) if shortest > 0 else 1.0
+        return {
+            "success": float(success),
+            "spl": spl(success, shortest, self._path_length),
+            "soft_spl": float(soft * ratio),
+            "distance_to_goal": d,
+            "collisions": self._collisions,
+            "episode_id": self.episode["episode_id"],
+            "scene_seed": self.episode.get("scene_seed"),
+            "object_category": self.episode["object_category"],
+            "path_length": self._path_length,
+        }
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        """Top-down ground-truth map with the goal regions, the agent's path and pose (never the
+        camera's image)."""
+        if self.render_mode != "rgb_array":
+            return None
+        from PIL import Image, ImageDraw
+
+        from sim.classes import colorize
+        from sim.scenes.export import topdown_labels
+
+        if not hasattr(self, "_topdown"):
+            self._topdown = topdown_labels(self.scene, resolution=self._spec.resolution)
+        labels, origin = self._topdown
+        img = colorize(labels).copy()
+        region = self._region(self.episode["object_category"])[0][::-1]
+        img[region] = (0.6 * img[region] + 0.4 * np.array([255, 215, 0])).astype(np.uint8)
+        scale = 4
+        pic = Image.fromarray(img).resize((img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST)
+        draw = ImageDraw.Draw(pic)
+        h = img.shape[0] * scale
+
+        def px(x, y):
+            return (
+                (x - origin[0]) / self._spec.resolution * scale,
+                h - (y - origin[1]) / self._spec.resolution * scale,
+            )
+
+        if len(self._trajectory) > 1:
+            draw.line([px(x, y) for x, y in self._trajectory], fill=(30, 60, 255), width=2)
+        p = self._world.pose
+        ax, ay = px(p.x, p.y)
+        draw.ellipse([ax - 6, ay - 6, ax + 6, ay + 6], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+        draw.line(
+            [(ax, ay), px(p.x + 0.3 * math.cos(p.yaw), p.y + 0.3 * math.sin(p.yaw))], fill=(0, 0, 0), width=2
+        )
+        return np.asarray(pic)
+
+    def close(self) -> None:
+        if self._sensor is not None:
+            self._sensor.close()
+        self._world = self._sensor = None
+        self._loaded_seed = None
+        if hasattr(self, "_topdown"):
+            del self._topdown

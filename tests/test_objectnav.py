@@ -1,0 +1,163 @@
+"""The Gymnasium environments: API conformance, determinism, success and SPL, bad actions."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs  # noqa: F401  (registers the ids)
+from envs.objectnav import MOVE_FORWARD, STOP, TURN_LEFT
+
+IDS = ["privnav/ObjectNav-v0", "privnav/ObjectNavContinuous-v0"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes_without_warnings(env_id):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id, scene_seed=3)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=False)
+    assert [str(w.message) for w in caught] == []
+    env.close()
+
+
+def test_module_form_of_the_id_registers_too():
+    env = gym.make("envs:privnav/ObjectNav-v0", scene_seed=3)
+    assert env.spec.id == "privnav/ObjectNav-v0"
+    env.close()
+
+
+def _rollout(seed: int, steps: int = 50):
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_noise=True)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out = [obs["depth"].sum(), obs["gps"].copy()]
+    for _ in range(steps):
+        a = env.action_space.sample()
+        a = MOVE_FORWARD if a == STOP else a  # keep the episode going
+        obs, reward, term, trunc, info = env.step(a)
+        out += [obs["depth"].sum(), obs["gps"].copy(), reward]
+    env.close()
+    return out
+
+
+def test_same_seed_same_rollout_and_a_new_seed_a_new_episode():
+    a, b = _rollout(7), _rollout(7)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    env = gym.make("privnav/ObjectNav-v0")
+    _, i1 = env.reset(seed=1)
+    _, i2 = env.reset(seed=2)
+    assert (i1["scene_seed"], i1["object_category"], i1["distance_to_goal"]) != (
+        i2["scene_seed"],
+        i2["object_category"],
+        i2["distance_to_goal"],
+    )
+    env.close()
+
+
+def test_stop_near_the_goal_succeeds_with_spl_by_hand():
+    """A straight drive into a goal region, then STOP: success 1, SPL = shortest / driven."""
+    env = gym.make("privnav/ObjectNav-v0", preset="lab").unwrapped
+    env.reset(seed=0)
+    region, dist = env._region(env.episode["object_category"])
+    spec = env._spec
+    centres = spec.cell_centres()
+    # a start 0.5 m (two forward steps) straight from a goal cell at its edge, clear of everything
+    free = env._free
+    edge = np.argwhere(region & (np.abs(dist) == 0))
+    found = None
+    for r, c in edge[:: max(1, len(edge) // 200)]:
+        gx, gy = centres[r, c]
+        for k in range(8):
+            yaw = k * math.pi / 4
+            sx, sy = gx - 0.5 * math.cos(yaw), gy - 0.5 * math.sin(yaw)
+            rr, cc = spec.to_cell(np.array([sx, sy]))
+            line = [
+                spec.to_cell(np.array([sx + t * math.cos(yaw), sy + t * math.sin(yaw)]))
+                for t in np.linspace(0, 0.6, 13)
+            ]
+            if free[rr, cc] and not region[rr, cc] and all(free[a, b] for a, b in line):
+                found = (sx, sy, yaw)
+                break
+        if found:
+            break
+    assert found is not None
+    cls = env.episode["object_category"]
+    env.reset(
+        options={"start_position": [found[0], found[1]], "start_rotation": found[2], "object_category": cls}
+    )
+    shortest = env._start_distance
+    assert 0 < shortest <= 0.55
+    env.step(MOVE_FORWARD)
+    env.step(MOVE_FORWARD)
+    _, reward, terminated, _, info = env.step(STOP)
+    assert terminated and info["success"] == 1.0
+    assert info["spl"] == pytest.approx(shortest / max(shortest, info["path_length"]))
+    assert reward > 2.0  # the success bonus
+    env.close()
+
+
+def test_bad_actions_raise():
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3).unwrapped
+    env.reset(seed=0)
+    for bad in (7, -1, 1.5, float("nan"), "left"):
+        with pytest.raises(ValueError):
+            env.step(bad)
+    env.step(TURN_LEFT)
+    cont = gym.make("privnav/ObjectNavContinuous-v0", scene_seed=3).unwrapped
+    cont.reset(seed=0)
+    for bad in ([np.nan, 0, 0], [1.5, 0, 0], [0, 0]):
+        with pytest.raises(ValueError):
+            cont.step(np.array(bad, np.float32))
+    env.close()
+    cont.close()
+
+
+def test_render_is_the_top_down_map_never_the_camera():
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.shape[:2] != (480, 640)
+    env.close()
+
+
+def _make():
+
+    return gym.make("privnav/ObjectNav-v0", scene_seed=3)
+
+
+def test_async_vector_env_with_two_workers_steps():
+    # spawn, not fork: a forked worker inherits the parent's GL and OpenMP state and can hang
+    vec = gym.vector.AsyncVectorEnv([_make] * 2, context="spawn")
+    obs, _ = vec.reset(seed=[0, 1])
+    assert obs["rgb"].shape == (2, 12, 16, 3)
+    obs, reward, term, trunc, info = vec.step(np.array([MOVE_FORWARD, TURN_LEFT]))
+    assert obs["depth"].shape == (2, 480, 640, 1) and reward.shape == (2,)
+    vec.close()
+
+
+def test_episode_file_round_trips(tmp_path):
+    from envs.episodes import generate_episodes, load_episodes, write_episodes
+
+    data = generate_episodes([3], per_scene=3, targets=("chair", "sofa", "table", "door"), progress=False)
+    path = tmp_path / "eps.json.gz"
+    write_episodes(data, path)
+    eps = load_episodes(path)
+    assert eps == data["episodes"] and len(eps) == 3
+    for ep in eps:
+        assert 1.0 <= ep["info"]["geodesic_distance"] <= 30.0
+        assert f"{ep['scene_id']}_{ep['object_category']}" in data["goals_by_category"]
+    env = gym.make("privnav/ObjectNav-v0", episodes=str(path))
+    _, info = env.reset()
+    assert info["episode_id"] == eps[0]["episode_id"]
+    assert info["distance_to_goal"] == pytest.approx(eps[0]["info"]["geodesic_distance"], abs=0.01)
+    env.close()
+    (tmp_path / "bad.json.gz").write_bytes(b"not gzip")
+    with pytest.raises(ValueError, match="not a gzip JSON"):
+        load_episodes(tmp_path / "bad.json.gz")
