@@ -26,6 +26,7 @@ import numpy as np
 
 MIN_GEODESIC, MAX_GEODESIC, MIN_RATIO = 1.0, 30.0, 1.05
 FORMAT = "privnav-objectnav-1"
+COORDINATE_FRAME = "privnav world: z up, metres; positions (x, y) on the floor, rotations yaw (rad) about +z"
 
 
 def sample_episode(scene, spec, free, targets, rng: np.random.Generator, region_fn, tries: int = 200) -> dict:
@@ -126,7 +127,7 @@ def generate_episodes(
                 )
     return {
         "format": FORMAT,
-        "coordinate_frame": "privnav world: z up, metres; positions (x, y) on the floor, rotations yaw (rad) about +z",
+        "coordinate_frame": COORDINATE_FRAME,
         "episodes": episodes,
         "goals_by_category": goals_by_category,
     }
