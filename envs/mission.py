@@ -139,6 +139,9 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             steps[0] += 1
             p = w.pose
             trajectory.append((p.x, p.y, p.yaw))
+            bumps = w.contact_points()
+            if len(bumps):  # the bumper felt an obstacle the camera missed (too low, too close)
+                navmap.mark_occupied(bumps[:, :2])
             navmap.mark_footprint(p.x, p.y)
             if steps[0] % config.sense_every == 0:
                 obs = sensor.observe()

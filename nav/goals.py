@@ -6,7 +6,8 @@ one object even where a voxel between them was never seen), components smaller
 than ``min_voxels`` are dropped as noise. Each hypothesis's footprint (its
 voxels projected onto the navigation map) gets a goal pose: the reachable,
 known-free cell within ``approach`` of the footprint that is nearest to it
-(ties go to the cell nearer the robot), facing the hypothesis's centre.
+(ties go to the cell nearer the robot), facing the hypothesis's centre; failing
+that, a cell 0.2 m farther, then one reached across unknown space.
 """
 
 from __future__ import annotations
@@ -104,8 +105,11 @@ def goal_candidates(
     spec = navmap.spec
     try:
         reachable = navmap.reachable(*robot_xy)
+        # where known free space does not reach an object, a goal across unknown (never seen,
+        # never hit) space is the next best: the robot maps it on the way
+        reachable_unknown = navmap.reachable(*robot_xy, unknown_is_free=True)
     except ValueError:
-        reachable = np.zeros(spec.shape, bool)
+        reachable = reachable_unknown = np.zeros(spec.shape, bool)
     cell_xy = spec.cell_centres()
     out = []
     for c in np.unique(comp):
@@ -126,6 +130,10 @@ def goal_candidates(
         if footprint.any():
             dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
             ok = reachable & (dist <= approach)
+            if not ok.any():  # crowded objects (a chair at a desk): accept a farther goal
+                ok = reachable & (dist <= approach + 0.2)
+            if not ok.any():
+                ok = reachable_unknown & (dist <= approach)
             if ok.any():
                 r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
                 score = np.where(ok, dist + 0.05 * r_xy, np.inf)

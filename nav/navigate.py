@@ -61,8 +61,9 @@ def navigate_to(
             result.status, result.reason = plan.status, plan.reason
             break
         result.plans.append(plan.path)
-        # contacts are counted, not fatal: the base slides along, and being stuck replans
-        f = follow_path(world, plan.path, follower, on_step, stop_on_collision=False)
+        # a bump ends the attempt: ``on_step`` may have put the obstacle on the map, so the
+        # next plan goes round it
+        f = follow_path(world, plan.path, follower, on_step, stop_on_collision=True)
         result.driven += f.distance
         result.collisions += f.collisions
         trajs.append(f.trajectory)
@@ -80,8 +81,12 @@ def navigate_to(
 def _plan(navmap: NavMap, config: PlannerConfig, start, goal):
     """Plan from ``start``, or, when the base stands inside an obstacle's inflation (it
     brushed past it), from the nearest traversable cell, with the base's own position
-    prepended to the path."""
+    prepended to the path; likewise to the nearest traversable cell of ``goal``."""
     near = navmap.nearest_traversable(start[0], start[1], unknown_is_free=config.unknown_is_free)
+    # the map may have grown round the goal since it was chosen: go to the nearest free cell
+    goal_near = navmap.nearest_traversable(goal[0], goal[1], 0.3, unknown_is_free=config.unknown_is_free)
+    if goal_near is not None:
+        goal = (goal_near[0], goal_near[1], goal[2])
     planner = Planner(navmap, config)
     if near is None or near == (start[0], start[1]):
         return planner.plan(start, goal)

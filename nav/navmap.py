@@ -111,6 +111,10 @@ class NavMap:
         self._mark(pts[along], FREE)
         self._mark(world[band][:, :2], OCCUPIED)
 
+    def mark_occupied(self, xy: np.ndarray) -> None:
+        """Obstacles felt rather than seen (a bump): the cells of these world points (N, 2)."""
+        self._mark(np.asarray(xy, dtype=np.float64).reshape(-1, 2), OCCUPIED)
+
     def mark_footprint(self, x: float, y: float) -> None:
         """The base stood at (x, y): its footprint is free."""
         r = self.config.robot_radius

@@ -127,6 +127,15 @@ class World:
         g = self.data.contact.geom[:n]
         return bool(np.any(g == self._base_geom))
 
+    def contact_points(self) -> np.ndarray:
+        """(K, 3) world positions where the base touches the scene now (a bump sensor's reading)."""
+        n = self.data.ncon
+        if n == 0:
+            return np.zeros((0, 3))
+        c = self.data.contact
+        hit = np.any(c.geom[:n] == self._base_geom, axis=1)
+        return np.array(c.pos[:n][hit]).reshape(-1, 3)
+
     def reset(self, pose: BasePose) -> None:
         """Place the base at ``pose`` at rest and zero the collision counter.
 
