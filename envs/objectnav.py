@@ -166,11 +166,9 @@ class ObjectNavEnv(gym.Env):
             ep = sample_episode(scene, self._spec, self._free, self.targets, self.np_random, self._region)
             ep["scene_seed"] = key[1] if key[0] != "preset" else None
         overrides = dict(options or {})
-        unknown = set(overrides) - {"start_position", "start_rotation", "object_category"}
-        if unknown:
-            raise ValueError(
-                f"unknown reset options {sorted(unknown)}; known: start_position, start_rotation, object_category"
-            )
+        known = {"start_position", "start_rotation", "object_category"}
+        if set(overrides) - known:
+            raise ValueError(f"unknown reset options {sorted(set(overrides) - known)}; known: {sorted(known)}")
         if "object_category" in overrides and not scene.objects_of(overrides["object_category"]):
             raise ValueError(f"the scene has no {overrides['object_category']!r}")
         self.episode = {**ep, **overrides}
