@@ -167,8 +167,9 @@ class ObjectNavEnv(gym.Env):
             ep["scene_seed"] = key[1] if key[0] != "preset" else None
         overrides = dict(options or {})
         known = {"start_position", "start_rotation", "object_category"}
-        if set(overrides) - known:
-            raise ValueError(f"unknown reset options {sorted(set(overrides) - known)}; known: {sorted(known)}")
+        extra = sorted(set(overrides) - known)
+        if extra:
+            raise ValueError(f"unknown reset options {extra}; known: {sorted(known)}")
         if "object_category" in overrides and not scene.objects_of(overrides["object_category"]):
             raise ValueError(f"the scene has no {overrides['object_category']!r}")
         self.episode = {**ep, **overrides}
