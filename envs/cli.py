@@ -317,6 +317,38 @@ def cmd_bench_planner(args: argparse.Namespace) -> dict:
     return bench_planner(args.pairs, planner=args.planner)
 
 
+def cmd_run(args: argparse.Namespace) -> dict:
+    from envs.runner import run_experiment
+
+    return run_experiment(
+        Path(args.experiment), Path(args.out), args.resume, args.workers, args.executor, args.ray_address
+    )
+
+
+def cmd_regress(args: argparse.Namespace) -> dict:
+    from envs.runner import regress
+
+    tolerances = {}
+    for t in args.tolerance or []:
+        metric, _, value = t.partition("=")
+        try:
+            tolerances[metric] = float(value)
+        except ValueError:
+            raise ValueError(f"--tolerance {t!r}: expected METRIC=VALUE") from None
+    docs = []
+    for p in (args.baseline, args.current):
+        if not Path(p).is_file():
+            raise FileNotFoundError(f"no summary at {p}")
+        docs.append(json.loads(Path(p).read_text()))
+    failures = regress(docs[0], docs[1], tolerances)
+    if failures:
+        print(f"{'model':<16}{'metric':<22}{'baseline':>10}{'current':>10}{'tolerance':>11}", file=sys.stderr)
+        for model, metric, b, c, tol in failures:
+            cur = "missing" if c is None else f"{c:.3f}"
+            print(f"{model:<16}{metric:<22}{b:>10.3f}{cur:>10}{tol:>11.3f}", file=sys.stderr)
+    return {"regressions": len(failures), "ok": not failures}
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -478,6 +510,22 @@ def build_parser() -> argparse.ArgumentParser:
     dm.add_argument("--json", action="store_true")
     dm.set_defaults(func=cmd_demo)
 
+    rn = sub.add_parser("run", help="an experiment sweep of closed-loop missions (resumable)")
+    rn.add_argument("experiment", help="EXPERIMENT.yaml")
+    rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")
+    rn.add_argument("--resume", action="store_true", help="run only the missions missing from results.jsonl")
+    rn.add_argument("--workers", type=int, default=1, help="local worker processes")
+    rn.add_argument("--executor", default="local", choices=("local", "ray"))
+    rn.add_argument("--ray-address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
+    rn.add_argument("--json", action="store_true")
+    rn.set_defaults(func=cmd_run)
+    rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
+    rg.add_argument("--baseline", required=True)
+    rg.add_argument("--current", required=True)
+    rg.add_argument("--tolerance", action="append", help="METRIC=VALUE (absolute; default 0.05)")
+    rg.add_argument("--json", action="store_true")
+    rg.set_defaults(func=cmd_regress)
+
     bench = sub.add_parser("bench", help="performance measurements").add_subparsers(
         dest="action", required=True
     )
@@ -517,6 +565,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps(result, indent=None, sort_keys=True))
     else:
         print(json.dumps(result, indent=1), file=sys.stderr)
+    if args.command == "regress" and not result["ok"]:
+        return 1
     return 0
 
 

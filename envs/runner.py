@@ -1,0 +1,322 @@
+"""Experiments (``privnav run``) and regression checks (``privnav regress``).
+
+An experiment YAML sweeps scenes x perception models x planners; each combination is one
+closed-loop mission (``envs.mission``) over the experiment's target classes:
+
+    name: small
+    scenes: {seeds: [2000, 2001], presets: [lab]}
+    targets: [chair, sofa, table, door]
+    perception: [oracle, ours]
+    planners: [rrtconnect]
+    exploration: survey      # or frontier
+    plan_seed: 0
+
+Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
+fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
+missions missing from it. At the end ``summary.json`` (per perception model and class:
+gt, generated, valid, covered; precision, recall, success, SPL) and ``report.html``.
+Missions run in this process, in ``--workers N`` local processes (spawned: each has its
+own GL context), or as Ray tasks (``--executor ray``, ``--ray-address``).
+"""
+
+from __future__ import annotations
+
+import html
+import itertools
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from sim.scenes.export import atomic_write_bytes
+
+METRICS = ("grounding_precision", "grounding_recall", "success", "spl")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """One cell of the sweep; ``key`` names it in results.jsonl."""
+
+    scene: str  # "seed:2000" or "preset:lab"
+    perception: str
+    planner: str
+    targets: tuple[str, ...]
+    exploration: str
+    plan_seed: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.scene}|{self.perception}|{self.planner}"
+
+
+def load_experiment(path: Path) -> tuple[str, list[Mission]]:
+    """(name, missions) of an experiment file; ValueError naming what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no experiment file at {path}")
+    spec = yaml.safe_load(path.read_text()) or {}
+    known = {"name", "scenes", "targets", "perception", "planners", "exploration", "plan_seed"}
+    extra = sorted(set(spec) - known)
+    if extra:
+        raise ValueError(f"{path}: unknown keys {extra}; known: {sorted(known)}")
+    scenes_spec = spec.get("scenes") or {}
+    scenes = [f"seed:{int(s)}" for s in scenes_spec.get("seeds", [])]
+    scenes += [f"preset:{p}" for p in scenes_spec.get("presets", [])]
+    if not scenes:
+        raise ValueError(f"{path}: scenes: give seeds and/or presets")
+    from nav.goals import class_id
+    from nav.planner import PLANNERS
+
+    targets = tuple(spec.get("targets") or ("chair", "sofa", "table", "door"))
+    for t in targets:
+        class_id(t)
+    planners = list(spec.get("planners") or ["rrtconnect"])
+    for p in planners:
+        if p not in PLANNERS:
+            raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
+    perception = list(spec.get("perception") or ["oracle"])
+    exploration = spec.get("exploration", "survey")
+    missions = [
+        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)))
+        for s, m, p in itertools.product(scenes, perception, planners)
+    ]
+    return str(spec.get("name", path.stem)), missions
+
+
+def run_one(mission: Mission) -> dict:
+    """Run one mission and return its results line (metrics without bulky fields)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    from envs.mission import MissionConfig, run_mission
+    from nav.planner import PlannerConfig
+    from sim.scenes import generate_from_seed, preset
+
+    kind, value = mission.scene.split(":", 1)
+    if kind == "preset":
+        scene = generate_from_seed(preset(value), 0)
+    else:
+        from envs.datagen import scene_for_seed
+
+        scene = scene_for_seed(int(value))
+    config = MissionConfig(
+        perception=mission.perception,
+        targets=mission.targets,
+        exploration=mission.exploration,
+        seed=mission.plan_seed,
+        planner=PlannerConfig(planner=mission.planner),
+    )
+    m = run_mission(scene, config, progress=False).metrics
+    return {
+        "key": mission.key,
+        "scene": mission.scene,
+        "perception": mission.perception,
+        "planner": mission.planner,
+    } | {
+        k: m[k]
+        for k in (
+            *METRICS,
+            "per_class",
+            "collisions",
+            "plan_ms_median",
+            "path_length",
+            "seconds",
+            "candidates",
+        )
+    }
+
+
+def read_results(path: Path) -> list[dict]:
+    """The finished missions of a results.jsonl (a torn last line, from a kill, is dropped)."""
+    out = []
+    if Path(path).exists():
+        for line in Path(path).read_text().splitlines():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return out
+
+
+def _append(path: Path, record: dict) -> None:
+    with open(path, "a") as f:
+        f.write(json.dumps(record) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def run_experiment(
+    experiment: Path,
+    out: Path,
+    resume: bool = False,
+    workers: int = 1,
+    executor: str = "local",
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> dict:
+    """Run (or resume) an experiment; returns its summary."""
+    from tqdm import tqdm
+
+    name, missions = load_experiment(experiment)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results_path = out / "results.jsonl"
+    finished = read_results(results_path)
+    done = {r["key"] for r in finished}
+    if done and not resume:
+        raise ValueError(f"{results_path} already holds {len(done)} missions: pass --resume, or a new --out")
+    if results_path.exists():  # drop a line torn by a kill before appending after it
+        atomic_write_bytes(results_path, "".join(json.dumps(r) + "\n" for r in finished).encode())
+    todo = [m for m in missions if m.key not in done]
+    bar = tqdm(
+        total=len(missions),
+        initial=len(missions) - len(todo),
+        desc=name,
+        unit="mission",
+        disable=not progress,
+    )
+    if executor == "ray":
+        _run_ray(todo, results_path, bar, ray_address)
+    elif executor != "local":
+        raise ValueError(f"--executor must be local or ray, got {executor!r}")
+    elif workers <= 1:
+        for m in todo:
+            _append(results_path, run_one(m))
+            bar.update()
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = [pool.submit(run_one, m) for m in todo]
+            for f in as_completed(futures):
+                _append(results_path, f.result())
+                bar.update()
+    bar.close()
+    keys = {m.key for m in missions}
+    results = [r for r in read_results(results_path) if r["key"] in keys]
+    summary = summarize(name, results)
+    atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
+    atomic_write_bytes(out / "report.html", experiment_html(summary).encode())
+    return summary
+
+
+def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("--executor ray needs the ray package (pip install 'ray[default]')") from None
+    address = address or os.environ.get("RAY_ADDRESS")
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(run_one)
+    pending = [remote.remote(m) for m in todo]
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        _append(results_path, ray.get(ready[0]))
+        bar.update()
+
+
+def summarize(name: str, results: list[dict]) -> dict:
+    """Per perception model: per class and total grounding, mean success and SPL."""
+    by_model: dict[str, dict] = {}
+    for r in sorted(results, key=lambda r: r["key"]):
+        s = by_model.setdefault(r["perception"], {"missions": 0, "per_class": {}, "success": [], "spl": []})
+        s["missions"] += 1
+        for cls, c in r["per_class"].items():
+            t = s["per_class"].setdefault(cls, {"gt": 0, "generated": 0, "valid": 0, "covered": 0})
+            for k in t:
+                t[k] += c[k]
+        for k in ("success", "spl"):
+            if r[k] is not None:
+                s[k].append(r[k])
+    models = {}
+    for model, s in by_model.items():
+        tot = {k: sum(c[k] for c in s["per_class"].values()) for k in ("gt", "generated", "valid", "covered")}
+        models[model] = {
+            "missions": s["missions"],
+            "per_class": s["per_class"],
+            "grounding_precision": tot["valid"] / tot["generated"] if tot["generated"] else None,
+            "grounding_recall": tot["covered"] / tot["gt"] if tot["gt"] else None,
+            "success": sum(s["success"]) / len(s["success"]) if s["success"] else None,
+            "spl": sum(s["spl"]) / len(s["spl"]) if s["spl"] else None,
+        }
+    return {"name": name, "missions": len(results), "models": models}
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f}"
+
+
+def experiment_html(summary: dict) -> str:
+    """Tables per model and class, and a precision / recall plot (inline SVG)."""
+    rows, points = [], []
+    for model, s in summary["models"].items():
+        rows.append(
+            f"<tr><td>{html.escape(model)}</td><td>{s['missions']}</td><td>{_pct(s['grounding_precision'])}</td>"
+            f"<td>{_pct(s['grounding_recall'])}</td><td>{_pct(s['success'])}</td><td>{_pct(s['spl'])}</td></tr>"
+        )
+        if s["grounding_precision"] is not None and s["grounding_recall"] is not None:
+            points.append((model, s["grounding_recall"], s["grounding_precision"]))
+    classes = sorted({c for s in summary["models"].values() for c in s["per_class"]})
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in classes)
+    cls_rows = "".join(
+        f"<tr><td>{html.escape(model)}</td>"
+        + "".join(
+            f"<td>{s['per_class'][c]['valid']}/{s['per_class'][c]['generated']} "
+            f"({s['per_class'][c]['covered']}/{s['per_class'][c]['gt']})</td>"
+            if c in s["per_class"]
+            else "<td>-</td>"
+            for c in classes
+        )
+        + "</tr>"
+        for model, s in summary["models"].items()
+    )
+    size, pad = 320, 40
+    inner = size - 2 * pad
+
+    def xy(recall: float, precision: float) -> tuple[float, float]:
+        return pad + recall * inner, size - pad - precision * inner
+
+    dots = "".join(
+        f'<circle cx="{xy(r, p)[0]:.1f}" cy="{xy(r, p)[1]:.1f}" r="5" fill="#2a6"/>'
+        f'<text x="{xy(r, p)[0] + 7:.1f}" y="{xy(r, p)[1] + 4:.1f}" font-size="12">{html.escape(m)}</text>'
+        for m, r, p in points
+    )
+    svg = (
+        f'<svg width="{size}" height="{size}" xmlns="http://www.w3.org/2000/svg">'
+        f'<rect x="{pad}" y="{pad}" width="{inner}" height="{inner}" fill="none" stroke="#888"/>'
+        f'<text x="{size / 2 - 20}" y="{size - 8}" font-size="12">recall</text>'
+        f'<text x="4" y="{size / 2}" font-size="12">precision</text>'
+        f'<text x="{pad - 8}" y="{size - pad + 14}" font-size="10">0</text>'
+        f'<text x="{size - pad - 4}" y="{size - pad + 14}" font-size="10">1</text>'
+        f'<text x="{pad - 14}" y="{pad + 4}" font-size="10">1</text>{dots}</svg>'
+    )
+    return f"""<!doctype html><html><head><meta charset="utf-8"><title>{html.escape(summary["name"])}</title>
+<style>body {{ font-family: sans-serif; margin: 24px; }}
+td, th {{ border: 1px solid #bbb; padding: 3px 8px; }}
+table {{ border-collapse: collapse; margin-bottom: 16px; }}</style></head><body>
+<h1>Experiment {html.escape(summary["name"])}: {summary["missions"]} missions</h1>
+<h2>Per model (%)</h2><table><tr><th>perception</th><th>missions</th><th>precision</th><th>recall</th>
+<th>success</th><th>SPL</th></tr>{"".join(rows)}</table>
+<h2>Per class: valid/generated (covered/gt)</h2><table><tr><th>perception</th>{head}</tr>{cls_rows}</table>
+<h2>Grounding precision and recall</h2>{svg}</body></html>
+"""
+
+
+def regress(baseline: dict, current: dict, tolerances: dict[str, float], default_tolerance: float = 0.05):
+    """Rows (model, metric, baseline, current, tolerance) where ``current`` fell below
+    ``baseline`` by more than the metric's tolerance (absolute), or lost a model."""
+    failures = []
+    for model, b in baseline["models"].items():
+        c = current["models"].get(model)
+        for metric in METRICS:
+            tol = tolerances.get(metric, default_tolerance)
+            bv = b.get(metric)
+            cv = None if c is None else c.get(metric)
+            if bv is None:
+                continue
+            if cv is None or cv < bv - tol:
+                failures.append((model, metric, bv, cv, tol))
+    return failures
