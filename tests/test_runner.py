@@ -75,7 +75,8 @@ def test_bad_experiments_are_named(tmp_path):
 def test_regress_fails_on_a_lowered_metric_and_passes_on_an_equal_one(tmp_path):
     from envs.cli import main
 
-    base = summarize("b", [_fake_result(runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "survey", 0))])
+    mission = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "survey", 0)
+    base = summarize("b", [_fake_result(mission)])
     lower = json.loads(json.dumps(base))
     lower["models"]["ours"]["grounding_recall"] = 0.3
     assert regress(base, base, {}) == []
@@ -86,7 +87,8 @@ def test_regress_fails_on_a_lowered_metric_and_passes_on_an_equal_one(tmp_path):
     c.write_text(json.dumps(lower))
     assert main(["regress", "--baseline", str(b), "--current", str(b)]) == 0
     assert main(["regress", "--baseline", str(b), "--current", str(c)]) == 1
-    assert main(["regress", "--baseline", str(b), "--current", str(c), "--tolerance", "grounding_recall=0.3"]) == 0
+    loose = ["--tolerance", "grounding_recall=0.3"]
+    assert main(["regress", "--baseline", str(b), "--current", str(c), *loose]) == 0
 
 
 def test_the_regression_experiment_holds_its_baseline(tmp_path):
