@@ -161,3 +161,27 @@ def test_episode_file_round_trips(tmp_path):
     (tmp_path / "bad.json.gz").write_bytes(b"not gzip")
     with pytest.raises(ValueError, match="not a gzip JSON"):
         load_episodes(tmp_path / "bad.json.gz")
+
+
+def test_eval_agent_reports_habitat_metrics(tmp_path):
+    from envs.agents import evaluate_agent
+    from envs.episodes import generate_episodes, write_episodes
+
+    path = tmp_path / "eps.json.gz"
+    write_episodes(generate_episodes([3], 2, ("chair", "door"), progress=False), path)
+    r = evaluate_agent(str(path), "random", max_steps=15, progress=False)
+    assert r["episodes"] == 2 and 0.0 <= r["success"] <= 1.0 and 0.0 <= r["soft_spl"] <= 1.0
+    assert len(r["per_episode"]) == 2
+    with pytest.raises(ValueError, match="--agent"):
+        evaluate_agent(str(path), "greedy", progress=False)
+
+
+@pytest.mark.slow
+def test_modular_agent_acts_through_the_env(tmp_path):
+    from envs.agents import evaluate_agent
+    from envs.episodes import generate_episodes, write_episodes
+
+    path = tmp_path / "eps.json.gz"
+    write_episodes(generate_episodes([2000], 1, ("sofa",), progress=False), path)
+    r = evaluate_agent(str(path), "modular", max_steps=120, progress=False)
+    assert r["episodes"] == 1 and r["distance_to_goal"] < r["per_episode"][0]["distance_to_goal"] + 1e-9 + 100
