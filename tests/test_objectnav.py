@@ -179,9 +179,33 @@ def test_eval_agent_reports_habitat_metrics(tmp_path):
 @pytest.mark.slow
 def test_modular_agent_acts_through_the_env(tmp_path):
     from envs.agents import evaluate_agent
-    from envs.episodes import generate_episodes, write_episodes
+    from envs.episodes import generate_episodes, load_episodes, write_episodes
 
     path = tmp_path / "eps.json.gz"
     write_episodes(generate_episodes([2000], 1, ("sofa",), progress=False), path)
-    r = evaluate_agent(str(path), "modular", max_steps=120, progress=False)
-    assert r["episodes"] == 1 and r["distance_to_goal"] < r["per_episode"][0]["distance_to_goal"] + 1e-9 + 100
+    r = evaluate_agent(str(path), "modular", max_steps=150, progress=False)
+    start = load_episodes(path)[0]["info"]["geodesic_distance"]
+    assert r["episodes"] == 1 and r["distance_to_goal"] < start  # it made progress towards a sofa
+
+
+def test_semantic_map_wrapper_adds_the_robots_maps():
+    from envs.wrappers import SemanticMapObservation
+
+    env = SemanticMapObservation(gym.make("privnav/ObjectNav-v0", scene_seed=3), size=64)
+    obs, _ = env.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(TURN_LEFT)
+    assert env.observation_space.contains(obs)
+    assert (obs["nav_map"] == 0).any() and (obs["nav_map"] == 1).any()  # free floor and obstacles seen
+    assert (obs["semantic_map"] != 255).any()
+    env.close()
+
+
+def test_record_video_wrapper_writes_the_top_down_map(tmp_path):
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3, render_mode="rgb_array")
+    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda k: True, disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(TURN_LEFT)
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))

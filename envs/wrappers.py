@@ -1,0 +1,68 @@
+"""Wrappers for agents built on privnav's modular pipeline."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sim.classes import IGNORE
+
+
+class SemanticMapObservation(gym.ObservationWrapper):
+    """Adds the perception stack's maps, egocentric around the agent, to the observation:
+    ``semantic_map`` (S, S) uint8 (class of the highest labelled voxel below 2 m per 5 cm cell,
+    255 none) and ``nav_map`` (S, S) uint8 (0 free, 1 occupied, 2 unknown), rows along the
+    agent's +y (left), columns along +x (forward) of the episode start frame, the agent at the
+    centre. The maps are built from the same depth and 16x12 RGB the agent sees, by a 2D model."""
+
+    def __init__(self, env: gym.Env, perception: str = "ours", size: int = 128):
+        super().__init__(env)
+        from envs.agents import ModularAgent
+
+        self.size = size
+        self._agent = ModularAgent(perception)
+        self.observation_space = spaces.Dict(
+            {
+                **env.observation_space.spaces,
+                "semantic_map": spaces.Box(0, 255, (size, size), np.uint8),
+                "nav_map": spaces.Box(0, 2, (size, size), np.uint8),
+            }
+        )
+
+    def reset(self, **kwargs):
+        self._agent.reset()
+        return super().reset(**kwargs)
+
+    def observation(self, obs: dict) -> dict:
+        a = self._agent
+        (x, y, _), pose = a._pose(obs)
+        a.navmap.mark_footprint(x, y)
+        a._integrate(obs, pose)
+        spec = a.navmap.spec
+        r, c = spec.to_cell(np.array([x, y]))
+        h = self.size // 2
+        sem = np.full(spec.shape, IGNORE, np.uint8)
+        labels = a.smap.labels("fused")
+        centres = a.smap.centres()
+        keep = (labels != IGNORE) & (centres[:, 2] < 2.0)
+        cells = spec.to_cell(centres[keep][:, :2])
+        inside = (
+            (cells[:, 0] >= 0)
+            & (cells[:, 0] < spec.shape[0])
+            & (cells[:, 1] >= 0)
+            & (cells[:, 1] < spec.shape[1])
+        )
+        order = np.argsort(centres[keep][inside, 2])
+        sem[cells[inside][order, 0], cells[inside][order, 1]] = labels[keep][inside][order]
+
+        def window(grid: np.ndarray, fill: int) -> np.ndarray:
+            out = np.full((self.size, self.size), fill, np.uint8)
+            r0, c0 = r - h, c - h
+            rs, cs = max(r0, 0), max(c0, 0)
+            re, ce = min(r0 + self.size, grid.shape[0]), min(c0 + self.size, grid.shape[1])
+            if rs < re and cs < ce:
+                out[rs - r0 : re - r0, cs - c0 : ce - c0] = grid[rs:re, cs:ce]
+            return out
+
+        return {**obs, "semantic_map": window(sem, IGNORE), "nav_map": window(a.navmap.grid, 2)}
