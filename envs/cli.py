@@ -326,11 +326,13 @@ def cmd_run(args: argparse.Namespace) -> dict:
 
 
 def cmd_regress(args: argparse.Namespace) -> dict:
-    from envs.runner import regress
+    from envs.runner import METRICS, regress
 
     tolerances = {}
     for t in args.tolerance or []:
         metric, _, value = t.partition("=")
+        if metric not in METRICS:
+            raise ValueError(f"--tolerance {t!r}: metric must be one of {', '.join(METRICS)}")
         try:
             tolerances[metric] = float(value)
         except ValueError:
@@ -563,7 +565,11 @@ def build_parser() -> argparse.ArgumentParser:
     rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
     rg.add_argument("--baseline", required=True)
     rg.add_argument("--current", required=True)
-    rg.add_argument("--tolerance", action="append", help="METRIC=VALUE (absolute; default 0.05)")
+    rg.add_argument(
+        "--tolerance",
+        action="append",
+        help="METRIC=VALUE (absolute; defaults: precision, recall 0.05, success 0.2, spl 0.15)",
+    )
     rg.add_argument("--json", action="store_true")
     rg.set_defaults(func=cmd_regress)
 

@@ -305,14 +305,20 @@ table {{ border-collapse: collapse; margin-bottom: 16px; }}</style></head><body>
 """
 
 
-def regress(baseline: dict, current: dict, tolerances: dict[str, float], default_tolerance: float = 0.05):
+#: absolute tolerances: grounding is what a regression must catch; success and SPL move with
+#: the sampled paths (OMPL's sampling repeats only within the same process history)
+DEFAULT_TOLERANCES = {"grounding_precision": 0.05, "grounding_recall": 0.05, "success": 0.2, "spl": 0.15}
+
+
+def regress(baseline: dict, current: dict, tolerances: dict[str, float]):
     """Rows (model, metric, baseline, current, tolerance) where ``current`` fell below
-    ``baseline`` by more than the metric's tolerance (absolute), or lost a model."""
+    ``baseline`` by more than the metric's tolerance (absolute; ``DEFAULT_TOLERANCES`` for
+    those not given), or lost a model."""
     failures = []
     for model, b in baseline["models"].items():
         c = current["models"].get(model)
         for metric in METRICS:
-            tol = tolerances.get(metric, default_tolerance)
+            tol = tolerances.get(metric, DEFAULT_TOLERANCES[metric])
             bv = b.get(metric)
             cv = None if c is None else c.get(metric)
             if bv is None:

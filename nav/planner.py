@@ -71,8 +71,9 @@ def _quiet_ompl() -> None:
 
 
 def seed_ompl(seed: int) -> None:
-    """Seed OMPL's generator of per-planner seeds: every planner made after this samples the
-    same sequence, so a run that builds its planners in the same order repeats exactly."""
+    """Seed OMPL's generator of per-planner seeds: in a fresh process, a run that builds its
+    planners in the same order then repeats exactly (OMPL hands each new planner a seed from
+    one process-wide generator, so what ran before in the process matters)."""
     from ompl import util as ou
 
     _quiet_ompl()  # OMPL warns when seeding after its first planner; reseeding is what we want
