@@ -373,6 +373,16 @@ def cmd_bench_env(args: argparse.Namespace) -> dict:
     return bench_env(args.steps)
 
 
+def cmd_privacy_audit(args: argparse.Namespace) -> dict:
+    from envs.privacy import audit, write_report
+
+    if args.out is None:
+        return audit(args.frames, args.seed)
+    result = audit(args.frames, args.seed, Path(args.out) / "inputs.png")
+    write_report(result, Path(args.out))
+    return result
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -553,6 +563,12 @@ def build_parser() -> argparse.ArgumentParser:
     ea.add_argument("--max-steps", type=int, default=500)
     ea.add_argument("--json", action="store_true")
     ea.set_defaults(func=cmd_eval_agent)
+    pa = sub.add_parser("privacy-audit", help="OCR on each input form of close views of private text")
+    pa.add_argument("--frames", type=int, default=8)
+    pa.add_argument("--seed", type=int, default=0)
+    pa.add_argument("--out", help="write privacy.json, privacy.md, report.html and inputs.png here")
+    pa.add_argument("--json", action="store_true")
+    pa.set_defaults(func=cmd_privacy_audit)
     rn = sub.add_parser("run", help="an experiment sweep of closed-loop missions (resumable)")
     rn.add_argument("experiment", help="EXPERIMENT.yaml")
     rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")

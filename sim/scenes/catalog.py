@@ -284,6 +284,21 @@ def picture(rng):
     )
 
 
+def poster(rng):
+    """A square poster with private text (a name, an ID and an account number): the content
+    the privacy audit tries to read back."""
+    w = _u(rng, (0.5, 0.7))
+    face = Material("text", (0.97, 0.96, 0.92), _seed(rng), round(w, 4))
+    return _obj(
+        "picture",
+        "picture",
+        (w, 0.02, w),
+        "wall",
+        {"frame": 0.02, "sensitive": True},
+        {"frame": material(rng, "plastic", *DARK), "face": face},
+    )
+
+
 def window(rng):
     w, h = _u(rng, (0.7, 1.6)), _u(rng, (0.9, 1.4))
     params = {

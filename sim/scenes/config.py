@@ -24,6 +24,7 @@ class SceneConfig:
     robot_radius: radius of the robot that must reach every room and object.
     reach_distance: an object counts as reachable when a free cell lies this close to it.
     clutter: at most this many "otherfurniture" items per room.
+    sensitive_posters: posters with private text (``catalog.poster``) hung in every room.
     grid_resolution: cell size of the navigability grid used to validate scenes.
     max_attempts: generation retries before giving up with the last reason.
     """
@@ -39,6 +40,7 @@ class SceneConfig:
     robot_radius: float = 0.18
     reach_distance: float = 1.0
     clutter: int = 2
+    sensitive_posters: int = 0
     grid_resolution: float = 0.05
     max_attempts: int = 30
 

@@ -425,6 +425,13 @@ def _furnish(scene: Scene, k: int, rng, ids) -> None:
         clutter = catalog.other(rng)
         if p.against_wall(clutter, tries=10) is None:
             p.free(clutter, tries=10, margin=0.2)
+    _hang_posters(p, rng, cfg.sensitive_posters)
+
+
+def _hang_posters(p, rng, count: int) -> None:
+    """Posters with private text at eye height (none unless asked for: no draws otherwise)."""
+    for _ in range(count):
+        p.against_wall(catalog.poster(rng), z=_r(rng.uniform(0.55, 0.7)), gap=0.0, tries=40)
 
 
 def _room_kinds(n: int, rng) -> list[str]:
@@ -545,6 +552,7 @@ def _lab(config: SceneConfig, rng, seed) -> Scene:
         clutter = catalog.other(rng)
         if p.against_wall(clutter, tries=10) is None:
             p.free(clutter, tries=10, margin=0.2)
+    _hang_posters(p, rng, config.sensitive_posters)
     return scene
 
 

@@ -1,0 +1,117 @@
+"""The privacy contract, enforced: what each input gives away, and where HR RGB may appear."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_edit_distance_and_scoring_by_hand():
+    from envs.privacy import edit_distance, score_readings
+
+    assert edit_distance("kitten", "sitting") == 3
+    exact, sim = score_readings(["ID 1234 5678", "KARO MI"], ["id12345678", "KARO M1"])
+    assert exact == 1  # whitespace and case do not matter
+    assert sim == pytest.approx(1.0 + (1 - 1 / 6))
+
+
+def test_audit_hr_rgb_is_read_and_the_private_inputs_are_not(tmp_path):
+    """A small audit: the OCR works on the HR reference, and recovers nothing exactly from
+    depth, 16x12 RGB or either SR; matched SR is not closer to the truth than shuffled SR."""
+    from envs.privacy import INPUTS, audit, write_report
+
+    r = audit(4, seed=0, figure=tmp_path / "inputs.png")
+    write_report(r, tmp_path)
+    assert "exact recovery" in (tmp_path / "privacy.md").read_text()
+    assert r["hr_rgb"]["exact"] >= 0.75 * r["hr_rgb"]["total"]
+    for k in ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr"):
+        assert r[k]["exact"] == 0, k
+        assert r[k]["char_similarity"] < 0.5, k
+    assert r["matched_sr"]["char_similarity"] <= r["shuffled_sr"]["char_similarity"] + 0.1
+    assert set(INPUTS) <= set(r) and (tmp_path / "inputs.png").stat().st_size > 0
+
+
+def test_every_gymnasium_observation_carries_at_most_16x12_rgb():
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    for env_id in ("privnav/ObjectNav-v0", "privnav/ObjectNavContinuous-v0"):
+        env = gym.make(env_id, scene_seed=3)
+        obs, _ = env.reset(seed=0)
+        for sample in (obs, env.observation_space.sample()):
+            for key, value in sample.items():
+                a = np.asarray(value)
+                if a.ndim == 3 and a.shape[-1] == 3:
+                    assert key == "rgb" and a.shape == (12, 16, 3)
+        env.close()
+
+
+def test_public_dataset_files_hold_no_image_above_16x12(tmp_path):
+    from envs.datagen import generate_dataset
+
+    generate_dataset(tmp_path, [5], 2, "public", privileged=False, progress=False)
+    for shard in tmp_path.glob("**/*.npz"):
+        with np.load(shard) as z:
+            for name in z.files:
+                a = z[name]
+                if a.ndim >= 3 and a.shape[-1] == 3 and a.shape[-2] > 3:  # an image, not K or a pose
+                    assert a.shape[-3:] == (12, 16, 3), (shard.name, name, a.shape)
+
+
+def test_report_thumbnails_carry_nothing_finer_than_16x12(tmp_path):
+    from PIL import Image
+
+    from envs.cli import main
+
+    assert main(["navigate", "--preset", "lab", "--targets", "door", "--out", str(tmp_path)]) == 0
+    sheet = np.asarray(Image.open(tmp_path / "frames.png").convert("RGB")).astype(int)
+    # contact sheet: 2 columns of (depth 160 | enlarged 16x12 RGB 160) x 120 tiles, pad 4, caption 14
+    for k in range(8):
+        r, c = divmod(k, 2)
+        x, y = 4 + c * (320 + 4) + 160, 4 + r * (120 + 4 + 14) + 14
+        rgb = sheet[y : y + 120, x : x + 160]
+        blocks = rgb.reshape(12, 10, 16, 10, 3)
+        assert (blocks == blocks[:, :1, :, :1]).all(), "an RGB thumbnail has detail below 16x12 blocks"
+
+
+# Who may reach high-resolution RGB: the sensor itself, ground truth for training targets and
+# the oracle, the audit's reference, the sensor benchmark's bare-render reference, and the input
+# of the non-private rgbd_hr reference model.
+ALLOWED = {
+    "sim/sensors.py",
+    "perception/models/nets.py",
+    "sim/bench.py",
+    "envs/datagen.py",
+    "envs/privacy.py",
+    "envs/mission.py",
+    "perception/mapping.py",
+}
+
+
+def test_the_privileged_call_is_the_only_way_to_hr_rgb():
+    from sim.sensors import Observation, Sensor
+
+    with pytest.raises(ValueError):
+        Observation(np.zeros((480, 640), np.float32), np.zeros((48, 64, 3), np.uint8), np.eye(4), np.eye(3))
+    public = {n for n in dir(Sensor) if not n.startswith("_")}
+    assert public == {"observe", "privileged_ground_truth", "renderer", "close"}
+    pattern = re.compile(r"privileged_ground_truth\(|\.renderer\b|rgb_hr")
+    offenders = []
+    for path in [
+        *ROOT.glob("sim/**/*.py"),
+        *ROOT.glob("perception/**/*.py"),
+        *ROOT.glob("nav/**/*.py"),
+        *ROOT.glob("envs/**/*.py"),
+    ]:
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith("sim/render/") or rel in ALLOWED:
+            continue
+        if pattern.search(path.read_text()):
+            offenders.append(rel)
+    assert offenders == []
