@@ -70,14 +70,29 @@ def _quiet_ompl() -> None:
     ou.setLogLevel(ou.LOG_ERROR)
 
 
-def seed_ompl(seed: int) -> None:
-    """Seed OMPL's generator of per-planner seeds: in a fresh process, a run that builds its
-    planners in the same order then repeats exactly (OMPL hands each new planner a seed from
-    one process-wide generator, so what ran before in the process matters)."""
+_next_seed: int | None = None
+
+
+def seed_ompl(seed: int | None) -> None:
+    """Make planning repeat exactly: after this, the k-th Planner built samples from seed
+    ``seed + k``, whatever ran before in the process (OMPL hands each new planner a seed from
+    one process-wide generator, which ``Planner`` reseeds just before building its own).
+    ``None`` returns to OMPL's own seeding."""
+    global _next_seed
+    _next_seed = None if seed is None else int(seed)
+
+
+def _reseed_ompl() -> None:
+    global _next_seed
+    if _next_seed is None:
+        return
     from ompl import util as ou
 
-    _quiet_ompl()  # OMPL warns when seeding after its first planner; reseeding is what we want
-    ou.RNG.setSeed(int(seed))
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)  # OMPL logs an error when reseeding after its first planner
+    ou.RNG.setSeed(_next_seed + 1)  # 0 would mean "random" to OMPL
+    ou.setLogLevel(level)
+    _next_seed += 1
 
 
 def path_length(xy: np.ndarray) -> float:
@@ -93,6 +108,7 @@ class Planner:
         from ompl import geometric as og
 
         _quiet_ompl()
+        _reseed_ompl()
         self.navmap, self.config = navmap, config or PlannerConfig()
         c = self.config
         self.free = navmap.traversable(c.unknown_is_free)
