@@ -64,8 +64,11 @@ def test_matches_spconv_forward():
         ref_conv.weight.copy_(conv.weight.view(3, 3, 3, 4, 6).permute(4, 0, 1, 2, 3))
     indices = torch.from_numpy(np.concatenate([np.zeros((len(coords), 1)), coords], 1).astype(np.int32))
     ref = ref_conv(spconv.SparseConvTensor(x, indices, [8, 8, 8], 1))
-    assert torch.equal(ref.indices, indices)  # submanifold: outputs at the inputs, same order
-    torch.testing.assert_close(ours, ref.features + conv.bias, atol=1e-5, rtol=1e-5)
+    # submanifold: outputs at exactly the input sites (match rows by coordinate, not by order)
+    out_coords = ref.indices[:, 1:].numpy()
+    assert sorted(map(tuple, out_coords)) == sorted(map(tuple, coords))
+    rows = SparseIndex(coords).lookup(out_coords)
+    torch.testing.assert_close(ours[torch.from_numpy(rows)], ref.features + conv.bias, atol=1e-5, rtol=1e-5)
 
 
 def test_down_and_up_match_dense_strided_convs():
