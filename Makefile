@@ -51,7 +51,8 @@ test-slow: setup
 
 # The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model
 # (two queues in parallel, one torch thread each: faster than one queue on 2 cores),
-# strip optimiser state, store fp16. About 55 min on a 2-core CPU.
+# strip optimiser state, store fp16. About 55 min on a 2-core CPU, then models3d (about 25 min:
+# the 3D refinements are trained on the new `ours`).
 DATA  := out/data
 RUNS  := out/runs
 TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 6 --batch-size 8 \
@@ -70,7 +71,7 @@ models: setup
 
 # The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`:
 # survey and lift 80 scenes the 2D models never saw (cached), then train both variants
-# in parallel. About 60 min on a 2-core CPU.
+# in parallel. About 25 min on a 2-core CPU (lifting 80 scenes about 10, training about 15).
 MAPS    := out/maps3d
 TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --cache $(MAPS) \
            --epochs 16 --seed 0 --threads 1
