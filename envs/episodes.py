@@ -94,8 +94,7 @@ def generate_episodes(
     from tqdm import tqdm
 
     from envs.datagen import scene_for_seed
-    from envs.scoring import FREE_SPACE_SLACK, goal_region_mask
-    from sim.scenes.navigability import geodesic_to
+    from envs.scoring import FREE_SPACE_SLACK, goal_field
 
     if per_scene < 1:
         raise ValueError(f"--per-scene must be >= 1, got {per_scene}")
@@ -108,8 +107,7 @@ def generate_episodes(
 
         def region_fn(cls, scene=scene, spec=spec, stop_free=stop_free, cache=cache):
             if cls not in cache:
-                region = goal_region_mask(spec, stop_free, [o.outline() for o in scene.objects_of(cls)])
-                cache[cls] = (region, geodesic_to(stop_free, spec, region))
+                cache[cls] = goal_field(spec, stop_free, [o.outline() for o in scene.objects_of(cls)])
             return cache[cls]
 
         rng = np.random.default_rng([seed, s])

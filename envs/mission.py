@@ -295,15 +295,13 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
 
 def _shortest_to_class(scene, spec, free, start, instances) -> float:
     """Geodesic (m) on the ground-truth grid from ``start`` to the nearest valid goal region."""
-    from envs.scoring import goal_region_mask
-    from sim.scenes.navigability import geodesic
+    from envs.scoring import goal_field
 
-    region = goal_region_mask(spec, free, [i.footprint for i in instances])
+    region, dist = goal_field(spec, free, [i.footprint for i in instances])
     cell = tuple(spec.to_cell(np.array(start)))
     if not (0 <= cell[0] < free.shape[0] and 0 <= cell[1] < free.shape[1]) or not free[cell]:
         # the robot stood off the grid's free cells (its own map is not ground truth): nearest free cell
         rr, cc = np.nonzero(free)
         k = int(np.argmin((rr - cell[0]) ** 2 + (cc - cell[1]) ** 2))
         cell = (int(rr[k]), int(cc[k]))
-    dist = geodesic(free, spec, cell)[0]
-    return float(dist[region].min()) if region.any() and np.isfinite(dist[region]).any() else float("inf")
+    return float(dist[cell])

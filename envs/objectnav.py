@@ -124,13 +124,10 @@ class ObjectNavEnv(gym.Env):
     def _region(self, cls: str) -> tuple[np.ndarray, np.ndarray]:
         """(goal region mask, geodesic distance to it) on the ground-truth grid."""
         if cls not in self._regions:
-            from envs.scoring import goal_region_mask
-            from sim.scenes.navigability import geodesic_to
+            from envs.scoring import goal_field
 
-            region = goal_region_mask(
-                self._spec, self._stop_free, [o.outline() for o in self.scene.objects_of(cls)]
-            )
-            self._regions[cls] = (region, geodesic_to(self._stop_free, self._spec, region))
+            outlines = [o.outline() for o in self.scene.objects_of(cls)]
+            self._regions[cls] = goal_field(self._spec, self._stop_free, outlines)
         return self._regions[cls]
 
     def _distance_to_goal(self, x: float, y: float) -> float:

@@ -26,23 +26,7 @@ SCALE = 4  # pixels per nav-map cell in the pictures
 def semantic_topdown(result, max_height: float = 2.0) -> np.ndarray:
     """(rows, cols) class of the highest labelled voxel below ``max_height`` (the ceiling is
     not part of the picture) per nav-map cell (255: none)."""
-    spec = result.navmap.spec
-    labels = result.voxel_labels
-    centres = result.semantic_map.centres()
-    keep = (labels != IGNORE) & (centres[:, 2] < result.navmap.floor_z + max_height)
-    c = centres[keep]
-    lab = labels[keep]
-    out = np.full(spec.shape, IGNORE, np.uint8)
-    cells = spec.to_cell(c[:, :2])
-    inside = (
-        (cells[:, 0] >= 0)
-        & (cells[:, 0] < spec.shape[0])
-        & (cells[:, 1] >= 0)
-        & (cells[:, 1] < spec.shape[1])
-    )
-    order = np.argsort(c[inside, 2])
-    out[cells[inside][order, 0], cells[inside][order, 1]] = lab[inside][order]
-    return out
+    return result.semantic_map.topdown_on(result.navmap.spec, result.voxel_labels, max_height)
 
 
 def _crop(result) -> tuple[int, int, int, int]:

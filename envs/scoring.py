@@ -108,6 +108,14 @@ def spl(success: bool, shortest: float, driven: float) -> float:
     return float(shortest / max(shortest, driven))
 
 
+def goal_field(spec, free: np.ndarray, footprints: list[Polygon]) -> tuple[np.ndarray, np.ndarray]:
+    """(goal region mask, geodesic distance (m) from every cell to it over ``free``)."""
+    from sim.scenes.navigability import geodesic_to
+
+    region = goal_region_mask(spec, free, footprints)
+    return region, geodesic_to(free, spec, region)
+
+
 def goal_region_mask(spec, free: np.ndarray, footprints: list[Polygon], distance: float = SUCCESS_DISTANCE):
     """Cells of ``free`` whose centre lies within ``distance`` of any footprint."""
     from shapely import contains_xy

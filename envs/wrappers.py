@@ -42,19 +42,7 @@ class SemanticMapObservation(gym.ObservationWrapper):
         spec = a.navmap.spec
         r, c = spec.to_cell(np.array([x, y]))
         h = self.size // 2
-        sem = np.full(spec.shape, IGNORE, np.uint8)
-        labels = a.smap.labels("fused")
-        centres = a.smap.centres()
-        keep = (labels != IGNORE) & (centres[:, 2] < 2.0)
-        cells = spec.to_cell(centres[keep][:, :2])
-        inside = (
-            (cells[:, 0] >= 0)
-            & (cells[:, 0] < spec.shape[0])
-            & (cells[:, 1] >= 0)
-            & (cells[:, 1] < spec.shape[1])
-        )
-        order = np.argsort(centres[keep][inside, 2])
-        sem[cells[inside][order, 0], cells[inside][order, 1]] = labels[keep][inside][order]
+        sem = a.smap.topdown_on(spec, a.smap.labels("fused"))
 
         def window(grid: np.ndarray, fill: int) -> np.ndarray:
             out = np.full((self.size, self.size), fill, np.uint8)

@@ -26,12 +26,7 @@ def ground_truth_navmap(scene, config: NavMapConfig | None = None) -> NavMap:
     centres = m.spec.cell_centres()
     spec, free = scene.traversable(config.resolution, radius=1e-6)  # free = not covered by anything
     cells = spec.to_cell(centres.reshape(-1, 2))
-    inside = (
-        (cells[:, 0] >= 0)
-        & (cells[:, 0] < spec.shape[0])
-        & (cells[:, 1] >= 0)
-        & (cells[:, 1] < spec.shape[1])
-    )
+    inside = spec.contains(cells)
     open_ = np.zeros(len(cells), bool)
     open_[inside] = free[cells[inside, 0], cells[inside, 1]]
     open_ = open_.reshape(m.spec.shape)

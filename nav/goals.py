@@ -119,12 +119,7 @@ def goal_candidates(
         centre = centres[members].mean(0)
         footprint = np.zeros(spec.shape, bool)
         cells = spec.to_cell(centres[members, :2])
-        inside = (
-            (cells[:, 0] >= 0)
-            & (cells[:, 0] < spec.shape[0])
-            & (cells[:, 1] >= 0)
-            & (cells[:, 1] < spec.shape[1])
-        )
+        inside = spec.contains(cells)
         footprint[cells[inside, 0], cells[inside, 1]] = True
         goal = None
         if footprint.any():

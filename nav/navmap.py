@@ -127,12 +127,7 @@ class NavMap:
         if len(xy) == 0:
             return
         cells = self.spec.to_cell(xy)
-        inside = (
-            (cells[:, 0] >= 0)
-            & (cells[:, 0] < self.spec.shape[0])
-            & (cells[:, 1] >= 0)
-            & (cells[:, 1] < self.spec.shape[1])
-        )
+        inside = self.spec.contains(cells)
         r, col = cells[inside, 0], cells[inside, 1]
         if value == FREE:
             keep = self._grid[r, col] != OCCUPIED  # occupied is sticky

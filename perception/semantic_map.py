@@ -399,15 +399,29 @@ class SemanticMap:
         """Top-down class map for navigation: per cell the label of the highest labelled
         voxel below ``max_height`` above the floor (the ceiling would cover everything); rows
         run from +y (top) to -y as in an image. Returns (labels, xy of the lower-left corner)."""
+        from sim.scenes.navigability import GridSpec
+
         lab = self.labels(source)
         keep = (lab != IGNORE) & (self.centres()[:, 2] < self.floor_z + max_height)
         if not keep.any():
             return np.full((1, 1), IGNORE, np.uint8), (0.0, 0.0)
-        c, lab = self.centres()[keep], lab[keep]
+        c = self.centres()[keep]
         x0, y0 = c[:, 0].min() - resolution / 2, c[:, 1].min() - resolution / 2
-        col = ((c[:, 0] - x0) / resolution).astype(int)
-        row = ((c[:, 1] - y0) / resolution).astype(int)
-        out = np.full((row.max() + 1, col.max() + 1), IGNORE, np.uint8)
-        order = np.argsort(c[:, 2])  # higher voxels written last win
-        out[row[order], col[order]] = lab[order]
-        return out[::-1], (float(x0), float(y0))
+        cols = int((c[:, 0].max() - x0) / resolution) + 1
+        rows = int((c[:, 1].max() - y0) / resolution) + 1
+        spec = GridSpec((float(x0), float(y0)), resolution, (rows, cols))
+        return self.topdown_on(spec, lab, max_height)[::-1], (float(x0), float(y0))
+
+    def topdown_on(self, spec, labels: np.ndarray | None = None, max_height: float = 2.0) -> np.ndarray:
+        """The same projection onto a given ``GridSpec`` (rows along +y), e.g. a nav map's, with
+        per-voxel ``labels`` (default: the lifted ones); 255 where no labelled voxel is."""
+        labels = self.labels() if labels is None else np.asarray(labels)
+        centres = self.centres()
+        keep = (labels != IGNORE) & (centres[:, 2] < self.floor_z + max_height)
+        c, lab = centres[keep], labels[keep]
+        cells = spec.to_cell(c[:, :2])
+        inside = spec.contains(cells)
+        order = np.argsort(c[inside, 2])  # higher voxels written last win
+        out = np.full(spec.shape, IGNORE, np.uint8)
+        out[cells[inside][order, 0], cells[inside][order, 1]] = lab[inside][order]
+        return out

@@ -55,8 +55,7 @@ class SubMConv3d(nn.Module):
         if kernel_size % 2 != 1:
             raise ValueError(f"kernel_size must be odd, got {kernel_size}")
         self.kernel_size = kernel_size
-        self.weight = nn.Parameter(torch.empty(kernel_size**3, cin, cout))
-        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+        self.weight = _kernel_weight(kernel_size**3, cin, cout)
         self.bias = nn.Parameter(torch.zeros(cout)) if bias else None
 
     def forward(self, x: torch.Tensor, maps: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
@@ -71,14 +70,23 @@ class SubMConv3d(nn.Module):
 
 class Downsample:
     """The coarser level of a sparse grid: voxel ``p`` goes to ``p // 2``; ``parent`` is the
-    coarse row of each fine voxel, ``child`` which of the 2^3 children it is."""
+    coarse row of each fine voxel, ``children[k]`` the fine rows at child position k of 2^3
+    (grouped once here: every down and up layer of a level reuses them)."""
 
     def __init__(self, coords: np.ndarray):
         coarse = np.floor_divide(coords, 2)
         self.coords, parent = np.unique(coarse, axis=0, return_inverse=True)
         rel = coords - 2 * coarse  # in {0, 1}^3
         self.parent = torch.from_numpy(parent.reshape(-1))
-        self.child = torch.from_numpy(rel[:, 0] * 4 + rel[:, 1] * 2 + rel[:, 2])
+        child = rel[:, 0] * 4 + rel[:, 1] * 2 + rel[:, 2]
+        self.children = [torch.from_numpy(np.flatnonzero(child == k)) for k in range(8)]
+
+
+def _kernel_weight(offsets: int, cin: int, cout: int) -> nn.Parameter:
+    """One (cin, cout) matrix per kernel offset, initialised as torch's Linear layers are."""
+    w = nn.Parameter(torch.empty(offsets, cin, cout))
+    nn.init.kaiming_uniform_(w.view(-1, cout).T, a=5**0.5)
+    return w
 
 
 class SparseDown(nn.Module):
@@ -87,15 +95,13 @@ class SparseDown(nn.Module):
 
     def __init__(self, cin: int, cout: int):
         super().__init__()
-        self.weight = nn.Parameter(torch.empty(8, cin, cout))
-        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+        self.weight = _kernel_weight(8, cin, cout)
 
     def forward(self, x: torch.Tensor, down: Downsample) -> torch.Tensor:
         out = x.new_zeros(len(down.coords), self.weight.shape[2])
-        for k in range(8):
-            sel = torch.nonzero(down.child == k).squeeze(1)
+        for w, sel in zip(self.weight, down.children, strict=True):
             if len(sel):
-                out = out.index_add(0, down.parent[sel], x[sel] @ self.weight[k])
+                out = out.index_add(0, down.parent[sel], x[sel] @ w)
         return out
 
 
@@ -105,13 +111,11 @@ class SparseUp(nn.Module):
 
     def __init__(self, cin: int, cout: int):
         super().__init__()
-        self.weight = nn.Parameter(torch.empty(8, cin, cout))
-        nn.init.kaiming_uniform_(self.weight.view(-1, cout).T, a=5**0.5)
+        self.weight = _kernel_weight(8, cin, cout)
 
     def forward(self, y: torch.Tensor, down: Downsample) -> torch.Tensor:
         out = y.new_zeros(len(down.parent), self.weight.shape[2])
-        for k in range(8):
-            sel = torch.nonzero(down.child == k).squeeze(1)
+        for w, sel in zip(self.weight, down.children, strict=True):
             if len(sel):
-                out = out.index_add(0, sel, y[down.parent[sel]] @ self.weight[k])
+                out = out.index_add(0, sel, y[down.parent[sel]] @ w)
         return out

@@ -44,6 +44,16 @@ class GridSpec:
         r = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(int)
         return np.stack([r, c], axis=-1)
 
+    def contains(self, cells: np.ndarray) -> np.ndarray:
+        """Whether each (…, 2) integer (row, col) lies on the grid."""
+        cells = np.asarray(cells)
+        return (
+            (cells[..., 0] >= 0)
+            & (cells[..., 0] < self.shape[0])
+            & (cells[..., 1] >= 0)
+            & (cells[..., 1] < self.shape[1])
+        )
+
     def cell_centres(self) -> np.ndarray:
         """(rows, cols, 2) world xy of every cell centre."""
         r, c = np.mgrid[0 : self.shape[0], 0 : self.shape[1]]
