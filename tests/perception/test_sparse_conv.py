@@ -63,7 +63,14 @@ def test_matches_spconv_forward():
     with torch.no_grad():  # spconv 2.x stores (cout, kx, ky, kz, cin)
         ref_conv.weight.copy_(conv.weight.view(3, 3, 3, 4, 6).permute(4, 0, 1, 2, 3))
     indices = torch.from_numpy(np.concatenate([np.zeros((len(coords), 1)), coords], 1).astype(np.int32))
-    ref = ref_conv(spconv.SparseConvTensor(x, indices, [8, 8, 8], 1))
+    # spconv's multi-threaded CPU path differs run to run on a few outputs here (a race; one
+    # thread is stable), so the reference runs on one thread
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        ref = ref_conv(spconv.SparseConvTensor(x, indices, [8, 8, 8], 1))
+    finally:
+        torch.set_num_threads(threads)
     # submanifold: outputs at exactly the input sites (match rows by coordinate, not by order)
     out_coords = ref.indices[:, 1:].numpy()
     assert sorted(map(tuple, out_coords)) == sorted(map(tuple, coords))
