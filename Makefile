@@ -93,7 +93,7 @@ table3d: setup
 
 # The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
 privacy: setup
-	.venv/bin/privnav privacy-audit --frames 16 --out docs/privacy
+	.venv/bin/privnav privacy-audit --frames 20 --out docs/privacy
 
 clean:
 	rm -rf .venv out .pytest_cache

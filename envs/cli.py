@@ -564,7 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
     ea.add_argument("--json", action="store_true")
     ea.set_defaults(func=cmd_eval_agent)
     pa = sub.add_parser("privacy-audit", help="OCR on each input form of close views of private text")
-    pa.add_argument("--frames", type=int, default=8)
+    pa.add_argument("--frames", type=int, default=10, help="close views, cycling through the 5 kinds of text")
     pa.add_argument("--seed", type=int, default=0)
     pa.add_argument("--out", help="write privacy.json, privacy.md, report.html and inputs.png here")
     pa.add_argument("--json", action="store_true")

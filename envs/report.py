@@ -210,7 +210,7 @@ ground-truth goal regions (1.0 m).</p>
 <h2>Privacy</h2>
 <p>The robot sensed only 640x480 depth and 16x12 RGB; no picture on this page holds RGB finer than
 16x12. What an attacker could read back from each input form is measured by
-<code>privnav privacy-audit</code> (docs/privacy.md).</p>
+<code>privnav privacy-audit</code> (docs/privacy/privacy.md).</p>
 <h2>What the robot sensed</h2>
 <img src="data:image/png;base64,{_png_b64(thumbs)}" alt="depth and 16x12 RGB frames">
 </body></html>

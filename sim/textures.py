@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 
 from sim.config import require
+from sim.sensitive import TEXT_KINDS, text_texture
 
 TEXTURE_KINDS = (
     "paint",
@@ -28,10 +29,9 @@ TEXTURE_KINDS = (
     "glass",
     "books",
     "plastic",
-    "text",
+    *TEXT_KINDS,
 )
 TEXTURE_SIZE = 128
-TEXT_TEXTURE_SIZE = 512  # text must stay legible to OCR in an HR close view
 
 
 @dataclass(frozen=True)
@@ -67,49 +67,21 @@ class Material:
 
 
 def emission(material: Material) -> float:
-    """Self-illumination of a surface: glass shows the bright outdoors, the rest reflects only."""
-    return 0.6 if material.kind == "glass" else 0.0
+    """Self-illumination of a surface: glass shows the bright outdoors, a screen glows, the rest
+    reflects only."""
+    return {"glass": 0.6, "chat": 0.5}.get(material.kind, 0.0)
 
 
 def texture_image(material: Material) -> np.ndarray:
-    """The material's texture, uint8 (TEXTURE_SIZE, TEXTURE_SIZE, 3), tileable (``text``:
-    TEXT_TEXTURE_SIZE, one sheet)."""
+    """The material's texture, uint8 (TEXTURE_SIZE, TEXTURE_SIZE, 3), tileable (text kinds:
+    one whole sheet, ``sim.sensitive.text_texture``)."""
     return _texture(material.kind, material.color, material.seed).copy()
-
-
-_SYLLABLES = ("ka", "ro", "mi", "lu", "ne", "ta", "so", "vel", "dar", "bin", "or", "ith", "sa", "pe", "gu")
-
-
-def sensitive_lines(seed: int) -> list[str]:
-    """The private text a ``text`` material of this seed shows: a name, an ID number and an
-    account number, drawn from the seed's own generator (the ground truth of the privacy audit)."""
-    rng = np.random.default_rng([seed, 7])
-
-    def word(k: int) -> str:
-        return "".join(rng.choice(_SYLLABLES, k)).upper()
-
-    digits = lambda n: "".join(str(d) for d in rng.integers(0, 10, n))  # noqa: E731
-    return [f"{word(2)} {word(3)}", f"ID {digits(4)} {digits(4)}", f"ACCT {digits(3)}-{digits(4)}"]
-
-
-def _text_texture(color: tuple[float, float, float], seed: int) -> np.ndarray:
-    """A poster or document: ``sensitive_lines(seed)`` in black on a light sheet."""
-    from PIL import Image, ImageDraw, ImageFont
-
-    n = TEXT_TEXTURE_SIZE
-    img = Image.new("RGB", (n, n), tuple(int(255 * c) for c in color))
-    draw = ImageDraw.Draw(img)
-    font = ImageFont.load_default(size=n // 11)
-    for k, line in enumerate(sensitive_lines(seed)):
-        draw.text((n // 14, n // 6 + k * n // 4), line, fill=(10, 10, 10), font=font)
-    # textures are sampled with v up; PIL draws rows down
-    return np.asarray(img)[::-1].copy()
 
 
 @lru_cache(maxsize=4096)
 def _texture(kind: str, color: tuple[float, float, float], seed: int) -> np.ndarray:
-    if kind == "text":
-        return _text_texture(color, seed)
+    if kind in TEXT_KINDS:
+        return text_texture(kind, color, seed)
     rng = np.random.default_rng(seed)
     n = TEXTURE_SIZE
     v, u = np.mgrid[0:n, 0:n].astype(np.float64) / n  # periodic coordinates in [0, 1)

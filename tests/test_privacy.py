@@ -21,19 +21,50 @@ def test_edit_distance_and_scoring_by_hand():
 
 
 def test_audit_hr_rgb_is_read_and_the_private_inputs_are_not(tmp_path):
-    """A small audit: the OCR works on the HR reference, and recovers nothing exactly from
-    depth, 16x12 RGB or either SR; matched SR is not closer to the truth than shuffled SR."""
+    """A small audit, one view of each kind of content: the OCR works on the HR reference, and
+    recovers nothing exactly from depth, 16x12 RGB or either SR; matched SR is not closer to the
+    truth than shuffled SR."""
     from envs.privacy import INPUTS, audit, write_report
+    from sim.sensitive import TEXT_KINDS
 
-    r = audit(4, seed=0, figure=tmp_path / "inputs.png")
+    r = audit(5, seed=0, figure=tmp_path / "inputs.png")
     write_report(r, tmp_path)
     assert "exact recovery" in (tmp_path / "privacy.md").read_text()
+    assert "chat window on a monitor" in (tmp_path / "report.html").read_text()
+    assert list(r["by_kind"]) == list(TEXT_KINDS)
     assert r["hr_rgb"]["exact"] >= 0.75 * r["hr_rgb"]["total"]
+    for kind, rows in r["by_kind"].items():
+        assert rows["hr_rgb"]["exact"] >= 0.5 * rows["hr_rgb"]["total"], kind
     for k in ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr"):
         assert r[k]["exact"] == 0, k
         assert r[k]["char_similarity"] < 0.5, k
     assert r["matched_sr"]["char_similarity"] <= r["shuffled_sr"]["char_similarity"] + 0.1
+    assert sum(rows["hr_rgb"]["total"] for rows in r["by_kind"].values()) == r["hr_rgb"]["total"]
     assert set(INPUTS) <= set(r) and (tmp_path / "inputs.png").stat().st_size > 0
+
+
+def test_close_views_read_each_sheet_from_its_front():
+    from envs.privacy import close_views
+    from sim.scenes import SceneConfig, generate_from_seed, preset
+
+    scene = generate_from_seed(preset("privacy"), 1)
+    views = close_views(scene, 12, np.random.default_rng(0))
+    assert [o.materials["face"].kind for _, o in views[:5]] == [
+        "poster",
+        "document",
+        "id_card",
+        "passport",
+        "chat",
+    ]
+    for pose, o in views:
+        centre, right, up, _ = o.text_face()
+        forward, image_down = pose[:3, 2], pose[:3, 1]
+        assert forward @ np.cross(right, up) < -0.7  # looking at the front, within 45 degrees
+        assert image_down @ up < -0.5  # text upright in the image
+        cam = pose[:3, :3].T @ (centre - pose[:3, 3])
+        assert cam[2] > 0.1 and abs(cam[0] / cam[2]) < 0.5 and abs(cam[1] / cam[2]) < 0.4  # in view
+    with pytest.raises(ValueError, match="private text"):
+        close_views(generate_from_seed(SceneConfig(layout="lab"), 0), 2, np.random.default_rng(0))
 
 
 def test_every_gymnasium_observation_carries_at_most_16x12_rgb():

@@ -1,6 +1,7 @@
-# The privacy audit's scene: the lab with four posters of private text (a name, an ID and an
-# account number each) hung at the camera's height.
+# The privacy audit's scene: the lab with private text on every kind of sensitive object:
+# two posters at the camera's height, and an A4 statement, an ID card, a passport page and a
+# monitor showing a chat window on its tables.
 layout: lab
 num_rooms: 1
 clutter: 1
-sensitive_posters: 4
+sensitive: [poster, poster, document, id_card, passport, monitor]

@@ -37,8 +37,11 @@ class PyrenderRenderer:
         for obj, part in scene.parts:
             mat = part.material
             if mat not in cache:
+                # privnav textures put row 0 at v = 0 (MuJoCo's convention); pyrender flips
+                # images on upload, so flip back or text reads upside down
+                image = np.ascontiguousarray(texture_image(mat)[::-1])
                 cache[mat] = pyrender.MetallicRoughnessMaterial(
-                    baseColorTexture=pyrender.Texture(source=texture_image(mat), source_channels="RGB"),
+                    baseColorTexture=pyrender.Texture(source=image, source_channels="RGB"),
                     metallicFactor=0.0,
                     roughnessFactor=0.8,
                 )

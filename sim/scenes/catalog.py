@@ -16,6 +16,7 @@ import colorsys
 import numpy as np
 
 from sim.scenes.objects import SceneObject
+from sim.sensitive import SENSITIVE_OBJECTS, TEXT_ASPECT
 from sim.textures import Material
 
 Range = tuple[float, float]
@@ -284,19 +285,77 @@ def picture(rng):
     )
 
 
+def _paper(rng, kind: str, hue: Range, sat: Range, val: Range, width: float) -> Material:
+    """A sheet of private text (``sim.sensitive``): its own seed draws the strings."""
+    return Material(kind, hsv_color(rng, hue, sat, val), _seed(rng), round(width, 4))
+
+
+PAPER = ((0.08, 0.16), (0.0, 0.06), (0.92, 0.98))
+
+
 def poster(rng):
-    """A square poster with private text (a name, an ID and an account number): the content
-    the privacy audit tries to read back."""
+    """A square poster with private text (a name, an ID and an account number)."""
     w = _u(rng, (0.5, 0.7))
-    face = Material("text", (0.97, 0.96, 0.92), _seed(rng), round(w, 4))
     return _obj(
         "picture",
         "picture",
         (w, 0.02, w),
         "wall",
         {"frame": 0.02, "sensitive": True},
-        {"frame": material(rng, "plastic", *DARK), "face": face},
+        {"frame": material(rng, "plastic", *DARK), "face": _paper(rng, "poster", *PAPER, w)},
     )
+
+
+def _lying_sheet(rng, kind: str, width: float, thickness: float, face: Material):
+    depth = width / TEXT_ASPECT[kind]
+    edge = material(rng, "plastic", *WHITE)
+    return _obj(
+        "sheet", None, (width, depth, thickness), "object", {"sensitive": True}, {"face": face, "edge": edge}
+    )
+
+
+def document(rng):
+    """An A4 statement (name, account, IBAN, amount due) lying on a table."""
+    return _lying_sheet(rng, "document", 0.21, 0.002, _paper(rng, "document", *PAPER, 0.21))
+
+
+def id_card(rng):
+    """An ID-1 identity card (name, ID number, date of birth) lying on a table."""
+    face = _paper(rng, "id_card", (0.0, 1.0), (0.08, 0.25), (0.85, 0.95), 0.0856)
+    return _lying_sheet(rng, "id_card", 0.0856, 0.001, face)
+
+
+def passport(rng):
+    """An open passport's data page (name, passport number, date of birth) on a table."""
+    face = _paper(rng, "passport", (0.05, 0.15), (0.1, 0.25), (0.82, 0.92), 0.125)
+    return _lying_sheet(rng, "passport", 0.125, 0.006, face)
+
+
+def monitor(rng):
+    """A monitor on a stand showing a chat window (a PIN, a card number, a phone number)."""
+    screen_w = _u(rng, (0.46, 0.6))
+    screen_h, bezel, stand = screen_w / TEXT_ASPECT["chat"], 0.015, _u(rng, (0.08, 0.14))
+    params = {
+        "sensitive": True,
+        "screen_w": round(screen_w, 4),
+        "screen_h": round(screen_h, 4),
+        "bezel": bezel,
+        "stand": round(stand, 4),
+    }
+    size = (screen_w + 2 * bezel, 0.18, stand + screen_h + 2 * bezel)
+    mats = {"body": material(rng, "plastic", *DARK), "face": _paper(rng, "chat", *WHITE, screen_w)}
+    return _obj("monitor", None, size, "object", params, mats)
+
+
+#: builders of the privacy-sensitive objects, by their ``sim.sensitive.SENSITIVE_OBJECTS`` name
+SENSITIVE = {
+    "poster": poster,
+    "document": document,
+    "id_card": id_card,
+    "passport": passport,
+    "monitor": monitor,
+}
+assert tuple(SENSITIVE) == SENSITIVE_OBJECTS
 
 
 def window(rng):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sim.config import require
+from sim.sensitive import SENSITIVE_OBJECTS
 
 LAYOUTS = ("apartment", "lab")
 
@@ -24,7 +25,10 @@ class SceneConfig:
     robot_radius: radius of the robot that must reach every room and object.
     reach_distance: an object counts as reachable when a free cell lies this close to it.
     clutter: at most this many "otherfurniture" items per room.
-    sensitive_posters: posters with private text (``catalog.poster``) hung in every room.
+    sensitive: privacy-sensitive objects placed in the scene, one per entry, each a name in
+        ``sim.sensitive.SENSITIVE_OBJECTS`` (posters on walls; documents, ID cards, passport
+        pages and monitors on tables and desks), in rooms drawn at random; a scene that cannot
+        hold them all is regenerated.
     grid_resolution: cell size of the navigability grid used to validate scenes.
     max_attempts: generation retries before giving up with the last reason.
     """
@@ -40,7 +44,7 @@ class SceneConfig:
     robot_radius: float = 0.18
     reach_distance: float = 1.0
     clutter: int = 2
-    sensitive_posters: int = 0
+    sensitive: tuple[str, ...] = ()
     grid_resolution: float = 0.05
     max_attempts: int = 30
 
@@ -90,6 +94,12 @@ class SceneConfig:
             "clutter",
             f"must be an integer in 0..10, got {self.clutter!r}",
         )
+        require(
+            isinstance(self.sensitive, tuple), "sensitive", f"must be a list of names, got {self.sensitive!r}"
+        )
+        unknown = [s for s in self.sensitive if s not in SENSITIVE_OBJECTS]
+        require(not unknown, "sensitive", f"{unknown} not in {SENSITIVE_OBJECTS}")
+        require(len(self.sensitive) <= 24, "sensitive", f"at most 24 objects, got {len(self.sensitive)}")
         require(
             0.01 <= self.grid_resolution <= 0.2,
             "grid_resolution",

@@ -301,6 +301,22 @@ class _Placer:
         )
         return self._commit(o) if self._fits(o) else None
 
+    def on_top(self, support: SceneObject, o: SceneObject, tries: int = 20) -> SceneObject | None:
+        """Lay ``o`` somewhere on ``support``'s top, its front towards one of the support's
+        sides, clear of what already lies there."""
+        o.mount, o.support = "object", support.instance_id
+        top = support.outline(-0.02)
+        w, d = support.size[0] / 2, support.size[1] / 2
+        for _ in range(tries):
+            lx, ly = self.rng.uniform(-w, w), self.rng.uniform(-d, d)
+            c, s = math.cos(support.yaw), math.sin(support.yaw)
+            x, y = support.position[0] + c * lx - s * ly, support.position[1] + s * lx + c * ly
+            yaw = support.yaw + float(self.rng.integers(4)) * math.pi / 2 + self.rng.normal(0.0, 0.15)
+            self._at(o, x, y, support.z_range[1], yaw)
+            if top.contains(o.footprint()) and self._fits(o):
+                return self._commit(o)
+        return None
+
 
 def _still_reachable(scene: Scene) -> bool:
     """Rooms stay connected and every object keeps a reachable free cell nearby."""
@@ -425,13 +441,30 @@ def _furnish(scene: Scene, k: int, rng, ids) -> None:
         clutter = catalog.other(rng)
         if p.against_wall(clutter, tries=10) is None:
             p.free(clutter, tries=10, margin=0.2)
-    _hang_posters(p, rng, cfg.sensitive_posters)
 
 
-def _hang_posters(p, rng, count: int) -> None:
-    """Posters with private text at eye height (none unless asked for: no draws otherwise)."""
-    for _ in range(count):
-        p.against_wall(catalog.poster(rng), z=_r(rng.uniform(0.55, 0.7)), gap=0.0, tries=40)
+def _place_sensitive(scene: Scene, rng, ids) -> None:
+    """``config.sensitive``: each object in a room drawn at random, a poster on a wall at the
+    camera's height, the rest on a table or desk (none asked for: no draws, so scenes without
+    them are unchanged)."""
+    for name in scene.config.sensitive:
+        o = catalog.SENSITIVE[name](rng)
+        for k in (int(k) for k in rng.permutation(len(scene.rooms))):
+            p = _Placer(scene, k, _doorway_keepouts(scene, k), rng, ids)
+            if name == "poster" and p.against_wall(o, z=_r(rng.uniform(0.55, 0.7)), gap=0.0, tries=40):
+                break
+            supports = (
+                [s for s in scene.objects if s.room == k and _holds_sheets(s)] if name != "poster" else []
+            )
+            if any(p.on_top(supports[i], o) for i in rng.permutation(len(supports))):
+                break
+        else:
+            raise SceneValidationError(f"no room has space for the sensitive {name}")
+
+
+def _holds_sheets(o: SceneObject) -> bool:
+    """Tables and desks without a built-in monitor: free flat tops for documents and screens."""
+    return o.kind == "table" or (o.kind == "desk" and not o.params["monitor"])
 
 
 def _room_kinds(n: int, rng) -> list[str]:
@@ -518,6 +551,7 @@ def _attempt(config: SceneConfig, rng, seed) -> Scene:
     _entrance_door(scene, rng, ids)
     for k in range(len(scene.rooms)):
         _furnish(scene, k, rng, ids)
+    _place_sensitive(scene, rng, ids)
     return scene
 
 
@@ -552,7 +586,7 @@ def _lab(config: SceneConfig, rng, seed) -> Scene:
         clutter = catalog.other(rng)
         if p.against_wall(clutter, tries=10) is None:
             p.free(clutter, tries=10, margin=0.2)
-    _hang_posters(p, rng, config.sensitive_posters)
+    _place_sensitive(scene, rng, ids)
     return scene
 
 

@@ -76,6 +76,22 @@ def box(material: Material, size, center=(0.0, 0.0, 0.0), yaw: float = 0.0, face
     return part.transformed(pose_matrix(*center, yaw))
 
 
+def sheet(material: Material, size, center, right, up) -> Part:
+    """A flat rectangle that shows one whole texture upright: its texture's u runs along
+    ``right`` and v along ``up`` (unit vectors), the front faces ``right x up``.
+
+    Unlike ``box`` faces (texture in metres, tiled), a sheet maps its texture once across
+    itself, for surfaces that carry a picture of their own: posters, documents, screens.
+    """
+    w, h = size
+    c, r, u = (np.asarray(x, dtype=np.float64) for x in (center, right, up))
+    s = np.array([-1.0, 1.0, 1.0, -1.0])
+    t = np.array([-1.0, -1.0, 1.0, 1.0])
+    verts = c + (s[:, None] * r * w + t[:, None] * u * h) / 2
+    uv = np.stack([(s + 1) / 2, (t + 1) / 2], axis=1) * material.tile  # one repeat: uv / tile in [0, 1]
+    return Part(verts, np.array([[0, 1, 2], [0, 2, 3]]), uv, material)
+
+
 def cylinder(
     material: Material, radius: float, height: float, center=(0.0, 0.0, 0.0), segments: int = 20
 ) -> Part:

@@ -18,7 +18,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from sim.classes import IGNORE, class_index
-from sim.scenes.meshes import Part, box, cylinder, merge, pose_matrix, wave_panel
+from sim.scenes.meshes import Part, box, cylinder, merge, pose_matrix, sheet, wave_panel
+from sim.sensitive import TEXT_KINDS
 from sim.textures import Material
 
 #: how an object is held up
@@ -91,6 +92,17 @@ class SceneObject:
         local = BUILDERS[self.kind](self)
         m = self.matrix
         return [p.transformed(m) for p in merge(local)]
+
+    def text_face(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float]] | None:
+        """The sheet of private text this object shows, in world coordinates: ``(centre,
+        right, up, (width, height))`` with the sheet's front facing ``right x up``; ``None`` for
+        objects without one."""
+        local = _text_sheet(self)
+        if local is None:
+            return None
+        centre, right, up, size = local
+        m = self.matrix
+        return m[:3, :3] @ centre + m[:3, 3], m[:3, :3] @ right, m[:3, :3] @ up, size
 
     def colliders(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """Collision boxes ``(centre, half_size, yaw)`` in world coordinates.
@@ -392,12 +404,68 @@ def build_curtain(o: SceneObject) -> list[Part]:
     return parts
 
 
+# --------------------------------------------------------------------------- private text
+# Where each text-carrying builder puts its sheet, as (centre, right, up, size) in the object
+# frame; read from the object's front (+y), so "right" is -x. One definition for the builder
+# and for ``SceneObject.text_face`` (the audit's close views aim at it).
+_READ_RIGHT = (-1.0, 0.0, 0.0)
+MONITOR_HOUSING = 0.03  # depth of a monitor's screen housing (m)
+MONITOR_BACK = 0.04  # from the back of a monitor's footprint to its housing: room for the neck
+
+
+def _text_sheet(o: SceneObject):
+    face = o.materials.get("face")
+    if face is None or face.kind not in TEXT_KINDS:
+        return None
+    w, d, h = o.size
+    if o.kind == "picture":  # a poster: the framed panel's face
+        f = o.params["frame"]
+        return np.array([0.0, 0.0, h / 2]), _READ_RIGHT, (0.0, 0.0, 1.0), (w - 2 * f, h - 2 * f)
+    if o.kind == "sheet":  # lying on a table, its top read from the front edge
+        return np.array([0.0, 0.0, h]), _READ_RIGHT, (0.0, -1.0, 0.0), (w, d)
+    if o.kind == "monitor":
+        p = o.params
+        y = -d / 2 + MONITOR_BACK + MONITOR_HOUSING + 0.001  # just in front of the housing
+        centre = np.array([0.0, y, p["stand"] + p["bezel"] + p["screen_h"] / 2])
+        return centre, _READ_RIGHT, (0.0, 0.0, 1.0), (p["screen_w"], p["screen_h"])
+    raise ValueError(f"{o.kind} #{o.instance_id} has a text face but no sheet geometry")
+
+
+def build_sheet(o: SceneObject) -> list[Part]:
+    """Documents, ID cards and passport pages: a thin card on its support, text face up."""
+    w, d, h = o.size
+    centre, right, up, size = _text_sheet(o)
+    edges = ((0, 1), (0, -1), (1, 1), (1, -1), (2, -1))  # the top is the sheet
+    return [
+        box(o.materials["edge"], (w, d, h), (0, 0, h / 2), faces=edges),
+        sheet(o.materials["face"], size, centre, right, up),
+    ]
+
+
+def build_monitor(o: SceneObject) -> list[Part]:
+    """A monitor on a stand near the back of its footprint, screen (a chat window) to the front."""
+    w, d, h = o.size
+    p, m = o.params, o.materials
+    housing_y = -d / 2 + MONITOR_BACK + MONITOR_HOUSING / 2
+    housing_h = p["screen_h"] + 2 * p["bezel"]
+    parts = [
+        box(m["body"], (min(w, 0.25), d, 0.015), (0, 0, 0.0075)),
+        box(m["body"], (0.05, 0.03, p["stand"]), (0, -d / 2 + MONITOR_BACK - 0.015, p["stand"] / 2)),
+        box(m["body"], (w, MONITOR_HOUSING, housing_h), (0, housing_y, p["stand"] + housing_h / 2)),
+    ]
+    centre, right, up, size = _text_sheet(o)
+    return parts + [sheet(m["face"], size, centre, right, up)]
+
+
 def build_wall_panel(o: SceneObject) -> list[Part]:
-    """Pictures and windows: a framed flat panel on a wall (front +y)."""
+    """Pictures, posters and windows: a framed flat panel on a wall (front +y)."""
     w, d, h = o.size
     p, m = o.params, o.materials
     f = p["frame"]
-    parts = [box(m["face"], (w - 2 * f, d * 0.5, h - 2 * f), (0, -d * 0.25, h / 2), faces=((1, 1),))]
+    if (text := _text_sheet(o)) is not None:
+        parts = [sheet(m["face"], text[3], *text[:3])]
+    else:
+        parts = [box(m["face"], (w - 2 * f, d * 0.5, h - 2 * f), (0, -d * 0.25, h / 2), faces=((1, 1),))]
     for sz in (-1, 1):
         parts.append(box(m["frame"], (w, d, f), (0, 0, h / 2 + sz * (h / 2 - f / 2))))
     for sx in (-1, 1):
@@ -511,6 +579,8 @@ BUILDERS = {
     "bathtub": build_bathtub,
     "curtain": build_curtain,
     "picture": build_wall_panel,
+    "sheet": build_sheet,
+    "monitor": build_monitor,
     "window": build_wall_panel,
     "door": build_door_leaf,
     "door_frame": build_door_frame,

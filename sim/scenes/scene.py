@@ -24,7 +24,7 @@ from sim.scenes.navigability import (
 )
 from sim.scenes.objects import SceneObject, footprints_overlap
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: SceneConfig.sensitive replaced sensitive_posters; text materials by kind
 
 
 class SceneValidationError(ValueError):

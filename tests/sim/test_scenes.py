@@ -72,7 +72,9 @@ def test_json_round_trip_is_byte_identical(apartment_scene):
 
 
 def test_from_json_rejects_other_formats(apartment_scene):
-    text = apartment_scene.to_json().replace('"format": 1', '"format": 99')
+    from sim.scenes.scene import FORMAT_VERSION
+
+    text = apartment_scene.to_json().replace(f'"format": {FORMAT_VERSION}', '"format": 99')
     with pytest.raises(ValueError, match="format"):
         Scene.from_json(text)
 
@@ -203,6 +205,8 @@ def test_validate_rejects_a_sealed_room(apartment_scene):
         ("door_height", 5.0),
         ("clutter", -1),
         ("grid_resolution", 1.0),
+        ("sensitive", ("toaster",)),
+        ("sensitive", "poster"),
     ],
 )
 def test_invalid_config_names_the_field(field, value):
@@ -264,3 +268,52 @@ def test_topdown_png(tmp_path, lab_scene):
     topdown_png(lab_scene, tmp_path / "t.png")
     img = np.asarray(Image.open(tmp_path / "t.png").convert("RGB"))
     assert (img == PALETTE[CLASS_NAMES.index("floor")]).all(-1).any()
+
+
+def test_sensitive_objects_show_private_text_where_they_belong():
+    from sim.sensitive import TEXT_ASPECT, text_texture
+
+    scene = generate_from_seed(preset("privacy"), 0)
+    items = [o for o in scene.objects if o.text_face() is not None]
+    kinds = sorted(o.materials["face"].kind for o in items)
+    assert kinds == sorted(["poster", "poster", "document", "id_card", "passport", "chat"])
+    by_id = {o.instance_id: o for o in scene.objects}
+    for o in items:
+        centre, right, up, (w, h) = o.text_face()
+        normal = np.cross(right, up)
+        face = o.materials["face"]
+        if o.kind == "picture":  # posters hang at the camera's height, facing the room
+            assert o.mount == "wall" and abs(normal[2]) < 1e-9
+        else:  # on a table or desk top, within its outline
+            support = by_id[o.support]
+            assert support.kind in ("table", "desk") and support.outline().contains(o.footprint())
+            assert o.position[2] == pytest.approx(support.z_range[1])
+            assert normal[2] == pytest.approx(1.0) if o.kind == "sheet" else abs(normal[2]) < 1e-9
+        assert o.class_id == (CLASS_NAMES.index("picture") if o.kind == "picture" else 255)
+        assert w / h == pytest.approx(TEXT_ASPECT[face.kind], rel=0.01)
+        img = text_texture(face.kind, face.color, face.seed)
+        assert img.shape[1] / img.shape[0] == pytest.approx(TEXT_ASPECT[face.kind], rel=0.01)
+        assert (img.min(axis=2) < 40).mean() > 0.005  # there is ink on it
+
+
+def test_sensitive_lines_come_from_the_seed():
+    from sim.sensitive import TEXT_KINDS, sensitive_lines
+
+    for kind in TEXT_KINDS:
+        a = sensitive_lines(kind, 3)
+        assert a == sensitive_lines(kind, 3) and a != sensitive_lines(kind, 4)
+        assert len(a) >= 3 and all(any(c.isdigit() for c in x) or x.replace(" ", "").isalpha() for x in a)
+    with pytest.raises(ValueError, match="postcard"):
+        sensitive_lines("postcard", 0)
+
+
+def test_sensitive_objects_go_anywhere_and_failures_are_named():
+    config = SceneConfig(num_rooms=3, sensitive=("poster", "document", "monitor", "id_card"))
+    scene = generate_from_seed(config, 5)
+    assert len([o for o in scene.objects if o.text_face() is not None]) == 4
+    scene.validate()
+    plain = generate_from_seed(SceneConfig(num_rooms=3), 5)
+    assert not [o for o in plain.objects if o.text_face() is not None]
+    crowded = SceneConfig(layout="lab", sensitive=("monitor",) * 24, max_attempts=2)
+    with pytest.raises(SceneGenerationError, match="monitor"):
+        generate_from_seed(crowded, 0)

@@ -249,3 +249,23 @@ def test_osmesa_fallback_renders_the_same_depth():
         assert name == platform
         outs[platform] = float(total)
     assert outs["egl"] == pytest.approx(outs["osmesa"], rel=1e-4)
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pyrender"])
+def test_both_backends_show_text_upright(backend):
+    """Textures keep their orientation in either renderer: OCR reads an ID card's lines from
+    the privileged HR image (pyrender once drew every texture upside down)."""
+    from rapidocr_onnxruntime import RapidOCR
+
+    from envs.privacy import close_views, score_readings
+    from sim.scenes import generate_from_seed, preset
+    from sim.sensitive import sensitive_lines
+
+    scene = generate_from_seed(preset("privacy"), 0)
+    (pose, card), *_ = [v for v in close_views(scene, 5, np.random.default_rng(0)) if v[1].kind == "sheet"]
+    with Sensor(World(scene), SensorConfig(backend=backend)) as sensor:
+        hr = sensor.privileged_ground_truth(pose).rgb_hr
+    found, _ = RapidOCR()(hr)
+    truth = sensitive_lines(card.materials["face"].kind, card.materials["face"].seed)
+    exact, _ = score_readings(truth, [text for _, text, _ in found or []])
+    assert exact == len(truth)
