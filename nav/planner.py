@@ -25,7 +25,10 @@ SPACES = ("se2", "dubins", "reedsshepp")
 @dataclass(frozen=True)
 class PlannerConfig:
     """planner: one of PLANNERS. space: one of SPACES (turning_radius for the car-like ones).
-    time_limit: seconds per query. unknown_is_free: plan through unknown cells (exploration).
+    time_limit: seconds per query. connected_time_limit: when the map shows start and goal in
+    one free region (so a path exists), keep the search going up to this many seconds in all
+    before answering ``timeout``: narrow doorways of a robot-built map can take a sampling
+    planner longer than an open room. unknown_is_free: plan through unknown cells (exploration).
     check_step: motion validity check step (m; a tenth of a cell: a segment cuts no more of a
     blocked cell's corner than that).
     simplify: shortcut and smooth the solution. waypoint_spacing: densified path spacing (m)."""
@@ -34,6 +37,7 @@ class PlannerConfig:
     space: str = "se2"
     turning_radius: float = 0.3
     time_limit: float = 0.5
+    connected_time_limit: float = 4.0
     unknown_is_free: bool = False
     check_step: float = 0.005
     simplify: bool = True
@@ -46,6 +50,11 @@ class PlannerConfig:
             raise ValueError(f"space must be one of {SPACES}, got {self.space!r}")
         if self.time_limit <= 0:
             raise ValueError(f"time_limit must be positive, got {self.time_limit}")
+        if self.connected_time_limit < self.time_limit:
+            raise ValueError(
+                f"connected_time_limit ({self.connected_time_limit}) must be >= "
+                f"time_limit ({self.time_limit})"
+            )
 
 
 @dataclass
@@ -185,8 +194,14 @@ class Planner:
         ss.clear()
         ss.setStartAndGoalStates(self._state(*start), self._state(*goal))
         solved = ss.solve(self.config.time_limit)
+        # the grid says a path exists: grow the same trees on (solve() resumes the search)
+        while not ss.haveExactSolutionPath() and time.perf_counter() - t0 < self.config.connected_time_limit:
+            solved = ss.solve(
+                min(self.config.time_limit, self.config.connected_time_limit - (time.perf_counter() - t0))
+            )
         if not ss.haveExactSolutionPath():
-            return done("timeout", f"no exact solution in {self.config.time_limit} s ({solved})")
+            spent = time.perf_counter() - t0
+            return done("timeout", f"no exact solution in {spent:.1f} s ({solved})")
         if self.config.simplify:
             ss.simplifySolution()
         path = ss.getSolutionPath()

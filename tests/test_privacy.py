@@ -83,6 +83,36 @@ def test_every_gymnasium_observation_carries_at_most_16x12_rgb():
         env.close()
 
 
+def test_env_frames_for_videos_never_come_from_the_camera_image():
+    """``render()`` (what RecordVideo writes) is the same whether the camera sees the scene or
+    noise: it is drawn from the map and the agent's path, never from RGB."""
+    import gymnasium as gym
+
+    from envs.objectnav import MOVE_FORWARD, TURN_LEFT
+
+    frames = []
+    for scramble in (False, True):
+        env = gym.make("privnav/ObjectNav-v0", scene_seed=3, render_mode="rgb_array")
+        env.reset(seed=0)
+        if scramble:
+            renderer = env.unwrapped._sensor.renderer
+            render = renderer.render
+            noise = np.random.default_rng(0)
+
+            def noisy(pose, render=render, noise=noise):
+                rgb, depth = render(pose)
+                return noise.integers(0, 256, rgb.shape, dtype=np.uint8), depth
+
+            renderer.render = noisy
+        for action in (MOVE_FORWARD, TURN_LEFT, MOVE_FORWARD, MOVE_FORWARD):
+            obs, *_ = env.step(action)
+        frames.append((env.render(), obs["rgb"]))
+        env.close()
+    (a, rgb_a), (b, rgb_b) = frames
+    assert not np.array_equal(rgb_a, rgb_b)  # the camera did see noise
+    assert np.array_equal(a, b)
+
+
 def test_public_dataset_files_hold_no_image_above_16x12(tmp_path):
     from envs.datagen import generate_dataset
 

@@ -192,3 +192,23 @@ def test_frontiers_are_free_cells_next_to_unknown_space():
     assert again is None or np.hypot(again[0] - goal[0], again[1] - goal[1]) > 0.75
     m.set_cells(np.ones(m.spec.shape, bool), FREE)
     assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
+
+
+def test_a_connected_narrow_passage_gets_more_search_time():
+    """A doorway the sampler finds slowly: with the map showing a path, the search goes on
+    past ``time_limit`` (up to ``connected_time_limit``) instead of giving up."""
+    from nav.planner import seed_ompl
+
+    m = _open_map()
+    c = m.spec.cell_centres()
+    m.set_cells((np.abs(c[..., 0]) < 0.1) & (np.abs(c[..., 1] - 1.0) > 0.33), OCCUPIED)  # a wall, one door
+    start, goal = (-2.0, -2.0, 0.0), (2.0, -2.0, 0.0)
+    seed_ompl(0)
+    hasty = Planner(m, PlannerConfig(time_limit=0.002, connected_time_limit=0.002)).plan(start, goal)
+    patient = Planner(m, PlannerConfig(time_limit=0.002, connected_time_limit=5.0)).plan(start, goal)
+    seed_ompl(None)
+    assert hasty.status == "timeout" and "no exact solution" in hasty.reason
+    assert patient.ok and all(m.is_traversable(x, y) for x, y, _ in patient.path)
+    assert patient.plan_ms > 2.0
+    with pytest.raises(ValueError, match="connected_time_limit"):
+        PlannerConfig(time_limit=1.0, connected_time_limit=0.5)
