@@ -7,7 +7,7 @@ export PYOPENGL_PLATFORM ?= egl
 # A 2-core machine: keep BLAS/OMP from oversubscribing during tests.
 export OMP_NUM_THREADS ?= 2
 
-.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d privacy
+.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy
 
 setup: system $(STAMP)
 
@@ -90,6 +90,10 @@ table2d: setup
 # The testbed's Table II and its ablation: 12 held-out scenes, surveyed and mapped.
 table3d: setup
 	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
+
+# README's multi-room navigation table: 8 generated apartments x 5 perception models.
+tablenav: setup
+	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2
 
 # The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
 privacy: setup

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from envs.mission import MIN_CONFIDENCE
 from envs.objectnav import MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
 from sim.classes import CLASS_NAMES
 
@@ -88,6 +89,7 @@ class ModularAgent:
                     xy,
                     labels=self.smap.labels("fused"),
                     probabilities=self.smap.probabilities("fused"),
+                    min_confidence=MIN_CONFIDENCE["fused"],
                 )
                 if c.reachable
             ]

@@ -286,6 +286,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         targets=targets,
         exploration=args.exploration,
         seed=args.plan_seed,
+        min_confidence=args.min_confidence,
         planner=PlannerConfig(planner=args.planner),
     )
     scene = _mission_scene(args)
@@ -535,6 +536,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
     nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
+    nv.add_argument(
+        "--min-confidence", type=float, help="drop less sure clusters (default: per mapping, from validation)"
+    )
     nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
     nv.add_argument("--json", action="store_true")
     nv.set_defaults(func=cmd_navigate)

@@ -33,6 +33,11 @@ from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
+#: per mapping, the mean class probability below which a cluster gives no goal candidate.
+#: Chosen on validation scenes 1000-1007 (best F1 of grounding precision and recall) for the
+#: baselines' fused maps and the paper's refined ones (sharper probabilities, a higher bar);
+#: lifted maps (the oracle's) keep every cluster.
+MIN_CONFIDENCE = {"lifted": 0.0, "fused": 0.45, "refine3d": 0.7, "refine3d_nolift": 0.7}
 
 
 @dataclass(frozen=True)
@@ -40,6 +45,8 @@ class MissionConfig:
     """perception: ``oracle`` or a 2D model (``ours``, baselines). mapping: how frames become
     voxel labels (default: the paper's for ``ours``, lifting for the oracle, fusion otherwise).
     targets: queried classes. headings: views per survey stand. max_candidates: per class.
+    min_confidence: clusters less sure than this give no candidate (None: ``MIN_CONFIDENCE``
+    of the mapping).
     sense_every: control steps between nav-map updates while driving. exploration: ``survey``
     (the scripted stand points, deterministic: the benchmark default) or ``frontier``
     (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals).
@@ -50,6 +57,7 @@ class MissionConfig:
     targets: tuple[str, ...] = DEFAULT_TARGETS
     headings: int = 12
     max_candidates: int = 8
+    min_confidence: float | None = None
     sense_every: int = 3
     exploration: str = "survey"
     max_frontiers: int = 20
@@ -64,6 +72,8 @@ class MissionConfig:
             class_id(t)  # names the unknown class
         if self.headings < 1 or self.max_candidates < 1:
             raise ValueError("headings and max_candidates must be >= 1")
+        if self.min_confidence is not None and not 0.0 <= self.min_confidence <= 1.0:
+            raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
         if self.exploration not in ("survey", "frontier"):
             raise ValueError(f"exploration must be 'survey' or 'frontier', got {self.exploration!r}")
 
@@ -119,6 +129,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     t_start = time.time()
     seed_ompl(config.seed)
     mapping = config.mapping or default_mapping(config.perception)
+    min_confidence = MIN_CONFIDENCE[mapping] if config.min_confidence is None else config.min_confidence
     predictor = predictor_for(config.perception)
     refiner = load_refiners([mapping]).get(mapping)
     oracle = config.perception == "oracle"
@@ -204,7 +215,10 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
         for cls in tqdm(config.targets, desc="goals", unit="class", disable=not progress):
             p = world.pose
             query_start = (p.x, p.y)
-            cands = goal_candidates(smap, navmap, cls, query_start, labels, probs)[: config.max_candidates]
+            cands = goal_candidates(
+                smap, navmap, cls, query_start, labels, probs, min_confidence=min_confidence
+            )
+            cands = cands[: config.max_candidates]
             for k, cand in enumerate(cands):
                 before = world.pose
                 if cand.goal is None:
@@ -270,6 +284,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
         "path_length": float(sum(r.driven for r in records)),
         "perception": config.perception,
         "mapping": mapping,
+        "min_confidence": min_confidence,
         "targets": list(config.targets),
         "frames": len(frames),
         "voxels": len(smap),

@@ -76,6 +76,7 @@ def goal_candidates(
     labels: np.ndarray | None = None,
     probabilities: np.ndarray | None = None,
     min_voxels: int = 40,
+    min_confidence: float = 0.0,
     approach: float = 0.7,
     link: int = 2,
 ) -> list[GoalCandidate]:
@@ -84,10 +85,14 @@ def goal_candidates(
     labels, probabilities: per-voxel labels (N,) and class probabilities (N, C) to use
     (default: the map's lifted ones; pass refined ones to use the 3D network).
     robot_xy: where the robot is: goals must be reachable from there on the nav map.
+    min_voxels, min_confidence: clusters smaller, or whose mean probability of ``cls`` is
+    lower, are noise and give no candidate.
     """
     k = class_id(cls)
     if approach <= 0:
         raise ValueError(f"approach must be positive, got {approach}")
+    if not 0.0 <= min_confidence <= 1.0:
+        raise ValueError(f"min_confidence must be in [0, 1], got {min_confidence}")
     if len(semantic_map) == 0:
         raise ValueError("the semantic map is empty: map the scene before asking for goals")
     labels = semantic_map.labels() if labels is None else np.asarray(labels)
@@ -114,7 +119,8 @@ def goal_candidates(
     out = []
     for c in np.unique(comp):
         members = idx[comp == c]
-        if len(members) < min_voxels:
+        confidence = float(probs[members, k].mean())
+        if len(members) < min_voxels or confidence < min_confidence:
             continue
         centre = centres[members].mean(0)
         footprint = np.zeros(spec.shape, bool)
@@ -141,7 +147,7 @@ def goal_candidates(
                 voxels=members,
                 centre=centre,
                 size=len(members),
-                confidence=float(probs[members, k].mean()),
+                confidence=confidence,
                 goal=goal,
             )
         )

@@ -89,6 +89,18 @@ def test_two_separate_chairs_give_two_reachable_candidates():
     assert goal_candidates(smap, navmap, "sofa", robot_xy=(0.7, -2.0)) == []
 
 
+def test_unsure_clusters_give_no_candidate():
+    smap, navmap = _chair_map(), _open_map()
+    probs = np.zeros((len(smap), 20))
+    probs[:, CHAIR] = np.where(smap.centres()[:, 0] < 1.0, 0.9, 0.3)  # the second chair is doubtful
+    labels = np.full(len(smap), CHAIR)
+    both = goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs)
+    sure = goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs, min_confidence=0.5)
+    assert len(both) == 2 and [round(c.centre[0]) for c in sure] == [0]
+    with pytest.raises(ValueError, match="min_confidence"):
+        goal_candidates(smap, navmap, "chair", (0.7, -2.0), min_confidence=1.5)
+
+
 def test_cluster_linking_bridges_small_gaps_only():
     a = np.array([[0, 0, 0], [1, 0, 0], [3, 0, 0], [9, 0, 0]])
     assert len(set(cluster_voxels(a, link=2).tolist())) == 2  # 0-1-3 linked across one gap; 9 alone
