@@ -23,6 +23,13 @@ def scene_for_seed(seed: int):
     return generate_from_seed(SceneConfig(num_rooms=1 + seed % 4), seed)
 
 
+def scene_fingerprint(scene) -> str:
+    """A short digest of the scene's full JSON: shards remember what they were rendered from."""
+    import hashlib
+
+    return hashlib.sha256(scene.to_json().encode()).hexdigest()[:16]
+
+
 def viewpoints(scene, n: int, rng: np.random.Generator) -> list[BasePose]:
     """``n`` collision-free base poses, most of them facing an object."""
     spec, free = scene.navigable(clearance=0.05)
@@ -84,11 +91,14 @@ def generate_dataset(
         raise ValueError(f"--frames-per-scene must be >= 1, got {frames_per_scene}")
     settings = {"scene_rooms": "1 + seed % 4", "depth_noise": depth_noise, "sr_shape": list(SR_SHAPE)}
     writer = ShardWriter(out_dir, split, seeds, frames_per_scene, privileged, settings)
-    todo = writer.pending(seeds)
+    # a shard of a scene that generates differently now (the generator changed) is stale
+    fingerprints = {s: scene_fingerprint(scene_for_seed(s)) for s in seeds}
+    todo = writer.pending(seeds, fingerprints)
     from tqdm import tqdm
 
     for seed in tqdm(todo, desc=f"data gen {split}", unit="scene", disable=not progress):
-        writer.write_scene(seed, render_scene(seed, frames_per_scene, privileged, depth_noise))
+        frames = render_scene(seed, frames_per_scene, privileged, depth_noise)
+        writer.write_scene(seed, frames, fingerprints[seed])
     m = writer.manifest
     return {
         "split": split,

@@ -120,10 +120,15 @@ class ShardWriter:
         else:
             self.manifest = Manifest(split, sorted(seeds), frames_per_scene, privileged, settings, [])
 
-    def pending(self, seeds: list[int]) -> list[int]:
-        return [s for s in seeds if s not in self.manifest.done_seeds]
+    def pending(self, seeds: list[int], fingerprints: dict[int, str] | None = None) -> list[int]:
+        """Seeds still to render: not on disk, or (given ``fingerprints``, seed -> a digest of
+        the scene as generated now) rendered from a scene that has since changed."""
+        have = {s["seed"]: s.get("scene") for s in self.manifest.shards}
+        return [
+            s for s in seeds if s not in have or (fingerprints is not None and have[s] != fingerprints[s])
+        ]
 
-    def write_scene(self, seed: int, frames: dict[str, np.ndarray]) -> None:
+    def write_scene(self, seed: int, frames: dict[str, np.ndarray], fingerprint: str | None = None) -> None:
         fields = PUBLIC_FIELDS + ((PRIVILEGED_FIELD,) if self.manifest.privileged else ())
         missing = [f for f in fields if f not in frames]
         extra = [f for f in frames if f not in fields]
@@ -135,7 +140,10 @@ class ShardWriter:
         atomic_write_bytes(self.dir / name, buf.getvalue())
         n = len(frames["depth_mm"])
         self.manifest.shards = [s for s in self.manifest.shards if s["seed"] != seed]
-        self.manifest.shards.append({"file": name, "seed": seed, "frames": int(n)})
+        shard = {"file": name, "seed": seed, "frames": int(n)}
+        if fingerprint is not None:
+            shard["scene"] = fingerprint
+        self.manifest.shards.append(shard)
         self.manifest.shards.sort(key=lambda s: s["seed"])
         atomic_write_bytes(self.dir / "manifest.json", self.manifest.to_json().encode())
 

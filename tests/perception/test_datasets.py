@@ -37,6 +37,18 @@ def test_generation_is_deterministic_and_resumable(tmp_path, tiny_dataset):
     assert Manifest.load(tmp_path).seeds == [500, 501]
 
 
+def test_a_shard_of_a_scene_that_changed_is_rendered_again(tmp_path):
+    import json
+
+    generate_dataset(tmp_path, [500, 501], 1, "train", progress=False)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert all(len(s["scene"]) == 16 for s in manifest["shards"])
+    manifest["shards"][0]["scene"] = "rendered-before"  # as if the generator had changed since
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    summary = generate_dataset(tmp_path, [500, 501], 1, "train", progress=False)
+    assert summary["rendered_now"] == 1 and summary["frames"] == 2
+
+
 def test_resume_refuses_a_different_dataset(tmp_path):
     generate_dataset(tmp_path, [500], 2, "train", progress=False)
     with pytest.raises(ValueError, match="different dataset"):
