@@ -15,7 +15,10 @@ inside the wheel, offline, CPU) reads each input form:
 Strings are compared after removing whitespace and folding case; only readings with OCR
 confidence of at least 0.95 count (the paper's threshold). Per input, as the paper's Table
 III(a): ``exact`` (ground-truth lines read exactly) of ``total``, and ``char_similarity``
-(1 - normalised edit distance to the closest reading, averaged over lines).
+(1 - normalised edit distance to the closest reading, averaged over lines). An attacker need
+not trust the OCR's confidence: ``char_similarity_any`` is the same over every reading, at
+any confidence, so that matched and shuffled SR can be compared even where neither yields a
+confident reading.
 """
 
 from __future__ import annotations
@@ -198,9 +201,13 @@ def write_report(result: dict, out) -> None:
         f"Made by `privnav privacy-audit --frames {result['frames']} --seed {result['seed']} --out DIR`:",
         what,
         "",
-        "| input | exact recovery | character similarity |",
-        "|---|---:|---:|",
-        *(f"| {name} | {r['exact']}/{r['total']} | {r['char_similarity']:.3f} |" for name, r in rows),
+        "| input | exact recovery | character similarity | ... at any OCR confidence |",
+        "|---|---:|---:|---:|",
+        *(
+            f"| {name} | {r['exact']}/{r['total']} | {r['char_similarity']:.3f} "
+            f"| {r['char_similarity_any']:.3f} |"
+            for name, r in rows
+        ),
         "",
         "Per kind of content: exact recovery (character similarity).",
         "",
@@ -214,7 +221,8 @@ def write_report(result: dict, out) -> None:
     atomic_write_bytes(out / "privacy.md", "\n".join(md).encode())
     esc = html.escape
     cells = "".join(
-        f"<tr><td>{esc(n)}</td><td>{r['exact']}/{r['total']}</td><td>{r['char_similarity']:.3f}</td></tr>"
+        f"<tr><td>{esc(n)}</td><td>{r['exact']}/{r['total']}</td><td>{r['char_similarity']:.3f}</td>"
+        f"<td>{r['char_similarity_any']:.3f}</td></tr>"
         for n, r in rows
     )
     per_kind = "".join(
@@ -227,7 +235,8 @@ def write_report(result: dict, out) -> None:
         "table{border-collapse:collapse;margin-bottom:12px} img{max-width:100%}</style></head>"
         "<body><h1>Privacy audit</h1>"
         f"<p>{esc(what).replace('`privacy`', '<code>privacy</code>')}</p>"
-        "<table><tr><th>input</th><th>exact recovery</th><th>character similarity</th></tr>"
+        "<table><tr><th>input</th><th>exact recovery</th><th>character similarity</th>"
+        "<th>... at any OCR confidence</th></tr>"
         f"{cells}</table><h2>Per kind of content</h2><p>exact recovery (character similarity)</p>"
         "<table><tr><th>content</th>" + "".join(f"<th>{k}</th>" for k in INPUTS) + f"</tr>{per_kind}</table>"
         "<h2>Public inputs of one view per kind (the HR reference is not shown)</h2>"
@@ -249,20 +258,25 @@ def audit(n: int = 10, seed: int = 0, figure=None) -> dict:
     ocr = RapidOCR()
     kinds = list(dict.fromkeys(v["kind"] for v in views))
     tally = {
-        g: {k: {"exact": 0, "total": 0, "char_similarity": 0.0} for k in INPUTS} for g in ["all", *kinds]
+        g: {k: {"exact": 0, "total": 0, "char_similarity": 0.0, "char_similarity_any": 0.0} for k in INPUTS}
+        for g in ["all", *kinds]
     }
     for v in views:
         for k in INPUTS:
-            found, _ = ocr(v[k])
-            readings = [text for _, text, conf in (found or []) if float(conf) >= CONFIDENCE]
-            exact, sim = score_readings(v["truth"], readings)
+            found = ocr(v[k])[0] or []
+            exact, sim = score_readings(
+                v["truth"], [text for _, text, conf in found if float(conf) >= CONFIDENCE]
+            )
+            _, sim_any = score_readings(v["truth"], [text for _, text, _ in found])
             for g in ("all", v["kind"]):
                 tally[g][k]["exact"] += exact
                 tally[g][k]["total"] += len(v["truth"])
                 tally[g][k]["char_similarity"] += sim
+                tally[g][k]["char_similarity_any"] += sim_any
     for rows in tally.values():
         for r in rows.values():
-            r["char_similarity"] = round(r["char_similarity"] / max(r["total"], 1), 4)
+            for key in ("char_similarity", "char_similarity_any"):
+                r[key] = round(r[key] / max(r["total"], 1), 4)
     if figure is not None:
         from sim.viz import contact_sheet, write_png
 

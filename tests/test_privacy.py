@@ -38,7 +38,9 @@ def test_audit_hr_rgb_is_read_and_the_private_inputs_are_not(tmp_path):
     for k in ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr"):
         assert r[k]["exact"] == 0, k
         assert r[k]["char_similarity"] < 0.5, k
-    assert r["matched_sr"]["char_similarity"] <= r["shuffled_sr"]["char_similarity"] + 0.1
+    # at any OCR confidence too: what a less careful attacker would take
+    assert r["matched_sr"]["char_similarity_any"] <= r["shuffled_sr"]["char_similarity_any"] + 0.1
+    assert r["hr_rgb"]["char_similarity_any"] >= r["hr_rgb"]["char_similarity"]
     assert sum(rows["hr_rgb"]["total"] for rows in r["by_kind"].values()) == r["hr_rgb"]["total"]
     assert set(INPUTS) <= set(r) and (tmp_path / "inputs.png").stat().st_size > 0
 
