@@ -49,11 +49,10 @@ def viewpoints(scene, n: int, rng: np.random.Generator) -> list[BasePose]:
     return poses
 
 
-def render_scene(seed: int, frames: int, privileged: bool, depth_noise: bool) -> dict[str, np.ndarray]:
+def render_scene(scene, frames: int, privileged: bool, depth_noise: bool) -> dict[str, np.ndarray]:
     """All frames of one scene, as the arrays of a dataset shard."""
-    scene = scene_for_seed(seed)
     world = World(scene)
-    rng = np.random.default_rng([seed, 1])  # viewpoints and noise: a stream of their own per scene
+    rng = np.random.default_rng([scene.seed, 1])  # viewpoints and noise: a stream of their own per scene
     config = SensorConfig(noise=DepthNoiseConfig() if depth_noise else None)
     out: dict[str, list] = {k: [] for k in ("depth_mm", "rgb_ulr", "label", "pose", "K")}
     if privileged:
@@ -92,12 +91,13 @@ def generate_dataset(
     settings = {"scene_rooms": "1 + seed % 4", "depth_noise": depth_noise, "sr_shape": list(SR_SHAPE)}
     writer = ShardWriter(out_dir, split, seeds, frames_per_scene, privileged, settings)
     # a shard of a scene that generates differently now (the generator changed) is stale
-    fingerprints = {s: scene_fingerprint(scene_for_seed(s)) for s in seeds}
+    scenes = {s: scene_for_seed(s) for s in seeds}
+    fingerprints = {s: scene_fingerprint(scene) for s, scene in scenes.items()}
     todo = writer.pending(seeds, fingerprints)
     from tqdm import tqdm
 
     for seed in tqdm(todo, desc=f"data gen {split}", unit="scene", disable=not progress):
-        frames = render_scene(seed, frames_per_scene, privileged, depth_noise)
+        frames = render_scene(scenes[seed], frames_per_scene, privileged, depth_noise)
         writer.write_scene(seed, frames, fingerprints[seed])
     m = writer.manifest
     return {

@@ -301,34 +301,32 @@ def poster(rng):
         "picture",
         (w, 0.02, w),
         "wall",
-        {"frame": 0.02, "sensitive": True},
+        {"frame": 0.02},
         {"frame": material(rng, "plastic", *DARK), "face": _paper(rng, "poster", *PAPER, w)},
     )
 
 
-def _lying_sheet(rng, kind: str, width: float, thickness: float, face: Material):
-    depth = width / TEXT_ASPECT[kind]
+def _lying_sheet(rng, face: Material, width: float, thickness: float):
+    depth = width / TEXT_ASPECT[face.kind]
     edge = material(rng, "plastic", *WHITE)
-    return _obj(
-        "sheet", None, (width, depth, thickness), "object", {"sensitive": True}, {"face": face, "edge": edge}
-    )
+    return _obj("sheet", None, (width, depth, thickness), "object", {}, {"face": face, "edge": edge})
 
 
 def document(rng):
     """An A4 statement (name, account, IBAN, amount due) lying on a table."""
-    return _lying_sheet(rng, "document", 0.21, 0.002, _paper(rng, "document", *PAPER, 0.21))
+    return _lying_sheet(rng, _paper(rng, "document", *PAPER, 0.21), 0.21, 0.002)
 
 
 def id_card(rng):
     """An ID-1 identity card (name, ID number, date of birth) lying on a table."""
     face = _paper(rng, "id_card", (0.0, 1.0), (0.08, 0.25), (0.85, 0.95), 0.0856)
-    return _lying_sheet(rng, "id_card", 0.0856, 0.001, face)
+    return _lying_sheet(rng, face, 0.0856, 0.001)
 
 
 def passport(rng):
     """An open passport's data page (name, passport number, date of birth) on a table."""
     face = _paper(rng, "passport", (0.05, 0.15), (0.1, 0.25), (0.82, 0.92), 0.125)
-    return _lying_sheet(rng, "passport", 0.125, 0.006, face)
+    return _lying_sheet(rng, face, 0.125, 0.006)
 
 
 def monitor(rng):
@@ -336,7 +334,6 @@ def monitor(rng):
     screen_w = _u(rng, (0.46, 0.6))
     screen_h, bezel, stand = screen_w / TEXT_ASPECT["chat"], 0.015, _u(rng, (0.08, 0.14))
     params = {
-        "sensitive": True,
         "screen_w": round(screen_w, 4),
         "screen_h": round(screen_h, 4),
         "bezel": bezel,
