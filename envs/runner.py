@@ -28,6 +28,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from sim.scenes.export import atomic_write_bytes
@@ -279,13 +280,18 @@ def experiment_html(summary: dict) -> str:
     def xy(recall: float, precision: float) -> tuple[float, float]:
         return pad + recall * inner, size - pad - precision * inner
 
-    dots = "".join(
-        f'<circle cx="{xy(r, p)[0]:.1f}" cy="{xy(r, p)[1]:.1f}" r="5" fill="#2a6"/>'
-        f'<text x="{xy(r, p)[0] + 7:.1f}" y="{xy(r, p)[1] + 4:.1f}" font-size="12">{html.escape(m)}</text>'
-        for m, r, p in points
-    )
+    dots, last_label_y = [], -np.inf
+    for m, r, p in sorted(points, key=lambda t: -t[2]):  # top to bottom
+        x, y = xy(r, p)
+        label_y = max(y + 4, last_label_y + 13)  # models close in the plot keep legible labels
+        last_label_y = label_y
+        dots.append(
+            f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#2a6"/>'
+            f'<text x="{x + 7:.1f}" y="{label_y:.1f}" font-size="12">{html.escape(m)}</text>'
+        )
+    dots = "".join(dots)
     svg = (
-        f'<svg width="{size}" height="{size}" xmlns="http://www.w3.org/2000/svg">'
+        f'<svg width="{size + 100}" height="{size}" xmlns="http://www.w3.org/2000/svg">'
         f'<rect x="{pad}" y="{pad}" width="{inner}" height="{inner}" fill="none" stroke="#888"/>'
         f'<text x="{size / 2 - 20}" y="{size - 8}" font-size="12">recall</text>'
         f'<text x="4" y="{size / 2}" font-size="12">precision</text>'
