@@ -116,7 +116,7 @@ class ModularAgent:
             self.is_object = is_object
             if self.goal is None:
                 return STOP
-            plan = Planner(self.navmap, PlannerConfig(unknown_is_free=True, time_limit=0.2)).plan(
+            plan = Planner(self.navmap, PlannerConfig(unknown_is_free=True)).plan(
                 (x, y, yaw), self.goal
             )
             self.path = plan.path[:, :2] if plan.ok else None

@@ -532,7 +532,7 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--perception", default="oracle", help="oracle, ours or a 2D baseline")
     nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
     nv.add_argument(
-        "--planner", default="rrtconnect", help="rrtconnect, rrtstar, prmstar, bitstar, informedrrtstar"
+        "--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar"
     )
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
     nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")

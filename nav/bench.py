@@ -49,7 +49,7 @@ def bench_planner(
         navmap = ground_truth_navmap(scene_for_seed(s))
         free = largest_component(navmap.traversable())
         xy = navmap.spec.cell_centres()[free]
-        p = Planner(navmap, PlannerConfig(planner=planner, time_limit=1.0))
+        p = Planner(navmap, PlannerConfig(planner=planner))
         for _ in range(per_scene):
             if len(times) + failures >= pairs:
                 break

@@ -6,10 +6,16 @@ the inflated map lets the base's centre be. The objective is path length; the
 solution is simplified (shortcutting, smoothing) and densified. Every outcome is
 a ``PlanResult`` whose ``status`` names what happened: a failure is a status
 with its reason, never an exception out of OMPL.
+
+Nothing here waits on the clock: the search stops on an iteration budget (OMPL's
+termination condition is asked once per planner iteration, and counts), so the same
+seed gives the same path on a quiet and on a loaded machine. ``plan_ms`` is measured,
+never used to decide.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -18,17 +24,22 @@ import numpy as np
 
 from nav.navmap import NavMap
 
-PLANNERS = ("rrtconnect", "rrtstar", "prmstar", "bitstar", "informedrrtstar")
+#: OMPL's PRM* is not offered: it grows its roadmap in a second thread, so neither an iteration
+#: budget (asked from two threads) nor its paths would repeat for a seed
+PLANNERS = ("rrtconnect", "rrtstar", "bitstar", "informedrrtstar")
 SPACES = ("se2", "dubins", "reedsshepp")
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
     """planner: one of PLANNERS. space: one of SPACES (turning_radius for the car-like ones).
-    time_limit: seconds per query. connected_time_limit: when the map shows start and goal in
-    one free region (so a path exists), keep the search going up to this many seconds in all
-    before answering ``timeout``: narrow doorways of a robot-built map can take a sampling
-    planner longer than an open room. unknown_is_free: plan through unknown cells (exploration).
+    max_iterations: the search budget of one query, in planner iterations (never seconds, so
+    that a loaded machine plans the same path): a plan is only attempted when the map shows
+    start and goal in one free region, and narrow doorways of a robot-built map can take a
+    sampling planner many iterations; past the budget the answer is ``timeout``. The
+    asymptotically optimal planners (rrtstar, bitstar, informedrrtstar) refine until the
+    budget is spent, so give them a smaller one.
+    unknown_is_free: plan through unknown cells (exploration).
     check_step: motion validity check step (m; a tenth of a cell: a segment cuts no more of a
     blocked cell's corner than that).
     simplify: shortcut and smooth the solution. waypoint_spacing: densified path spacing (m)."""
@@ -36,8 +47,7 @@ class PlannerConfig:
     planner: str = "rrtconnect"
     space: str = "se2"
     turning_radius: float = 0.3
-    time_limit: float = 0.5
-    connected_time_limit: float = 4.0
+    max_iterations: int = 20000
     unknown_is_free: bool = False
     check_step: float = 0.005
     simplify: bool = True
@@ -48,13 +58,12 @@ class PlannerConfig:
             raise ValueError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
         if self.space not in SPACES:
             raise ValueError(f"space must be one of {SPACES}, got {self.space!r}")
-        if self.time_limit <= 0:
-            raise ValueError(f"time_limit must be positive, got {self.time_limit}")
-        if self.connected_time_limit < self.time_limit:
-            raise ValueError(
-                f"connected_time_limit ({self.connected_time_limit}) must be >= "
-                f"time_limit ({self.time_limit})"
-            )
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int):
+            raise TypeError(f"max_iterations must be an int, got {self.max_iterations!r}")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not 0 < self.check_step <= 0.1:
+            raise ValueError(f"check_step must be in (0, 0.1] m, got {self.check_step}")
 
 
 @dataclass
@@ -142,6 +151,9 @@ class Planner:
         self._ss.setStateValidityChecker(self._valid)
         si = self._ss.getSpaceInformation()
         si.setStateValidityCheckingResolution(c.check_step / space.getMaximumExtent())
+        if c.space == "se2":  # straight segments in the plane: checked in one numpy call each
+            self._validator = _grid_motion_validator_class()(si, space, self.free, spec)
+            si.setMotionValidator(self._validator)
         self._ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
         self._ss.setPlanner(self._make_planner(og, si))
         self._si = si
@@ -151,7 +163,6 @@ class Planner:
         return {
             "rrtconnect": og.RRTConnect,
             "rrtstar": og.RRTstar,
-            "prmstar": og.PRMstar,
             "bitstar": og.BITstar,
             "informedrrtstar": og.InformedRRTstar,
         }[name](si)
@@ -190,24 +201,63 @@ class Planner:
         a, b = self.navmap.cell(*start[:2]), self.navmap.cell(*goal[:2])
         if self._components[a] != self._components[b]:
             return done("unreachable", "start and goal lie in different free regions of the map")
+        from ompl import base as ob
+
         ss = self._ss
         ss.clear()
         ss.setStartAndGoalStates(self._state(*start), self._state(*goal))
-        solved = ss.solve(self.config.time_limit)
-        # the grid says a path exists: grow the same trees on (solve() resumes the search)
-        while not ss.haveExactSolutionPath() and time.perf_counter() - t0 < self.config.connected_time_limit:
-            solved = ss.solve(
-                min(self.config.time_limit, self.config.connected_time_limit - (time.perf_counter() - t0))
-            )
+        budget = self.config.max_iterations
+        asked = [0]
+
+        def spent() -> bool:  # OMPL asks once per iteration: count, never time
+            asked[0] += 1
+            return asked[0] > budget
+
+        solved = ss.solve(ob.PlannerTerminationCondition(spent))
         if not ss.haveExactSolutionPath():
-            spent = time.perf_counter() - t0
-            return done("timeout", f"no exact solution in {spent:.1f} s ({solved})")
+            return done("timeout", f"no exact solution in {budget} iterations ({solved})")
         if self.config.simplify:
             ss.simplifySolution()
         path = ss.getSolutionPath()
         corners = _states(path)
         path.interpolate(max(2, int(math.ceil(path_length(corners) / self.config.waypoint_spacing)) + 1))
         return done("solved", path=_states(path))
+
+
+@functools.cache
+def _grid_motion_validator_class():
+    """``ob.MotionValidator`` subclass that checks a straight SE2 segment at the same points as
+    OMPL's DiscreteMotionValidator (``validSegmentCount`` steps, x and y interpolated as OMPL
+    does), but in one numpy call: the default validator calls the Python state checker once
+    per point (every 5 mm), which was a third of a mission's time. Identical answers, so
+    identical paths for a seed. (Built on first use: ompl is imported lazily.)"""
+    from ompl import base as ob
+
+    class GridMotionValidator(ob.MotionValidator):
+        def __init__(self, si, space, free: np.ndarray, spec):
+            super().__init__(si)
+            self._space, self._free, self._spec = space, free, spec
+
+        def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
+            if last_valid:  # the (lastValid) overload: none of PLANNERS calls it on SE2
+                raise NotImplementedError("checkMotion with lastValid")
+            n = self._space.validSegmentCount(s1, s2)
+            t = np.arange(1, n, dtype=np.float64) / n
+            x1, y1, x2, y2 = s1.getX(), s1.getY(), s2.getX(), s2.getY()
+            # the inner points as OMPL interpolates them, and the end state exactly
+            x = np.append(x1 + (x2 - x1) * t, x2)
+            y = np.append(y1 + (y2 - y1) * t, y2)
+            return _cells_free(self._free, self._spec, x, y)
+
+    return GridMotionValidator
+
+
+def _cells_free(free: np.ndarray, spec, x: np.ndarray, y: np.ndarray) -> bool:
+    """Whether every point (x, y) lies on a free cell of ``free`` (False off the grid)."""
+    c = np.floor((x - spec.origin[0]) / spec.resolution).astype(np.int64)
+    r = np.floor((y - spec.origin[1]) / spec.resolution).astype(np.int64)
+    on = (r >= 0) & (r < free.shape[0]) & (c >= 0) & (c < free.shape[1])
+    return bool(on.all() and free[r, c].all())
 
 
 def _states(path) -> np.ndarray:

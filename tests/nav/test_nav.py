@@ -126,10 +126,10 @@ def test_planner_avoids_an_inflated_obstacle():
     assert result.length > 6.0
 
 
-@pytest.mark.parametrize("planner", ["rrtstar", "prmstar", "bitstar", "informedrrtstar"])
+@pytest.mark.parametrize("planner", ["rrtstar", "bitstar", "informedrrtstar"])
 def test_every_planner_solves_an_open_map(planner):
     m = _open_map()
-    r = Planner(m, PlannerConfig(planner=planner, time_limit=0.1)).plan((-1.0, -1.0, 0.0), (1.0, 1.0, 0.0))
+    r = Planner(m, PlannerConfig(planner=planner, max_iterations=3000)).plan((-1.0, -1.0, 0.0), (1.0, 1.0, 0.0))
     assert r.ok and r.length == pytest.approx(2 * np.sqrt(2), rel=0.1)
 
 
@@ -206,9 +206,9 @@ def test_frontiers_are_free_cells_next_to_unknown_space():
     assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
 
 
-def test_a_connected_narrow_passage_gets_more_search_time():
-    """A doorway the sampler finds slowly: with the map showing a path, the search goes on
-    past ``time_limit`` (up to ``connected_time_limit``) instead of giving up."""
+def test_the_search_stops_on_an_iteration_budget_not_the_clock():
+    """A doorway the sampler finds slowly: a tiny iteration budget answers ``timeout``, the
+    default finds the way; the same seed plans the same path again."""
     from nav.planner import seed_ompl
 
     m = _open_map()
@@ -216,11 +216,39 @@ def test_a_connected_narrow_passage_gets_more_search_time():
     m.set_cells((np.abs(c[..., 0]) < 0.1) & (np.abs(c[..., 1] - 1.0) > 0.33), OCCUPIED)  # a wall, one door
     start, goal = (-2.0, -2.0, 0.0), (2.0, -2.0, 0.0)
     seed_ompl(0)
-    hasty = Planner(m, PlannerConfig(time_limit=0.002, connected_time_limit=0.002)).plan(start, goal)
-    patient = Planner(m, PlannerConfig(time_limit=0.002, connected_time_limit=5.0)).plan(start, goal)
+    hasty = Planner(m, PlannerConfig(max_iterations=3)).plan(start, goal)
+    patient = Planner(m).plan(start, goal)
+    seed_ompl(0)
+    Planner(m)  # the k-th planner after seeding samples from seed + k
+    again = Planner(m).plan(start, goal)
     seed_ompl(None)
-    assert hasty.status == "timeout" and "no exact solution" in hasty.reason
+    assert hasty.status == "timeout" and "3 iterations" in hasty.reason
     assert patient.ok and all(m.is_traversable(x, y) for x, y, _ in patient.path)
-    assert patient.plan_ms > 2.0
-    with pytest.raises(ValueError, match="connected_time_limit"):
-        PlannerConfig(time_limit=1.0, connected_time_limit=0.5)
+    np.testing.assert_array_equal(again.path, patient.path)
+    with pytest.raises(ValueError, match="max_iterations"):
+        PlannerConfig(max_iterations=0)
+    with pytest.raises(TypeError, match="max_iterations"):
+        PlannerConfig(max_iterations=2.5)
+
+
+def test_the_bulk_motion_check_gives_the_default_validators_paths(monkeypatch):
+    """The numpy segment check answers as OMPL's DiscreteMotionValidator would: same paths."""
+    from nav import planner as P
+
+    m = _open_map()
+    c = m.spec.cell_centres()
+    m.set_cells((np.abs(c[..., 0]) < 0.1) & (np.abs(c[..., 1] - 1.0) > 0.33), OCCUPIED)
+    queries = [((-2.0, -2.0, 0.0), (2.0, -2.0, 0.0)), ((-1.5, 1.5, 1.0), (1.8, -0.5, -2.0))]
+
+    def paths():
+        P.seed_ompl(3)
+        out = [P.Planner(m).plan(a, b).path for a, b in queries]
+        P.seed_ompl(None)
+        return out
+
+    bulk = paths()
+    monkeypatch.setattr(P, "_grid_motion_validator_class", lambda: lambda si, *_: si.getMotionValidator())
+    default = paths()
+    assert all(len(p) > 2 for p in bulk)
+    for a, b in zip(bulk, default, strict=True):
+        np.testing.assert_array_equal(a, b)
