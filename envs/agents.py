@@ -116,9 +116,7 @@ class ModularAgent:
             self.is_object = is_object
             if self.goal is None:
                 return STOP
-            plan = Planner(self.navmap, PlannerConfig(unknown_is_free=True)).plan(
-                (x, y, yaw), self.goal
-            )
+            plan = Planner(self.navmap, PlannerConfig(unknown_is_free=True)).plan((x, y, yaw), self.goal)
             self.path = plan.path[:, :2] if plan.ok else None
             if self.path is None:
                 return TURN_LEFT

@@ -307,9 +307,9 @@ def cmd_demo(args: argparse.Namespace) -> dict:
     print(format_table(result.metrics), file=sys.stderr)
     print(f"report: {report}", file=sys.stderr)
     m = result.metrics
-    return {k: m[k] for k in ("grounding_precision", "grounding_recall", "success", "spl", "seconds")} | {
-        "report": str(report)
-    }
+    from envs.runner import TABLE_COLUMNS
+
+    return {k: m[k] for k in (*TABLE_COLUMNS, "stop_recall", "seconds")} | {"report": str(report)}
 
 
 def cmd_bench_planner(args: argparse.Namespace) -> dict:
@@ -531,9 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
     nv.add_argument("--perception", default="oracle", help="oracle, ours or a 2D baseline")
     nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
-    nv.add_argument(
-        "--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar"
-    )
+    nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
     nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
     nv.add_argument(

@@ -60,15 +60,15 @@ def sample_episode(scene, spec, free, targets, rng: np.random.Generator, region_
     raise ValueError(f"no start within [{MIN_GEODESIC}, {MAX_GEODESIC}] m of a goal in {tries} tries")
 
 
-def _goals(scene, scene_id: str, cls: str, spec, region) -> list[dict]:
-    centres = spec.cell_centres()
-    goals = []
+def _goals(scene, cls: str, goals) -> list[dict]:
+    """Habitat's goal entries of a class: each instance with up to 20 of its view points
+    (``SceneGoals.region``, the cells that score success)."""
+    centres = goals.spec.cell_centres()
+    out = []
     for o in scene.objects_of(cls):
-        from shapely import contains_xy
-
-        near = region & contains_xy(o.outline().buffer(1.0), centres[..., 0], centres[..., 1])
+        near = goals.region(o.instance_id)
         views = centres[near][:: max(1, int(near.sum()) // 20)]
-        goals.append(
+        out.append(
             {
                 "object_id": o.instance_id,
                 "object_category": cls,
@@ -84,7 +84,7 @@ def _goals(scene, scene_id: str, cls: str, spec, region) -> list[dict]:
                 ],
             }
         )
-    return goals
+    return out
 
 
 def generate_episodes(
@@ -94,35 +94,25 @@ def generate_episodes(
     from tqdm import tqdm
 
     from envs.datagen import scene_for_seed
-    from envs.scoring import FREE_SPACE_SLACK, goal_field
+    from envs.scoring import SceneGoals
 
     if per_scene < 1:
         raise ValueError(f"--per-scene must be >= 1, got {per_scene}")
     episodes, goals_by_category = [], {}
     for s in tqdm(scene_seeds, desc="episodes", unit="scene", disable=not progress):
         scene = scene_for_seed(s)
-        spec, free = scene.navigable()
-        stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]
-        cache = {}
-
-        def region_fn(cls, scene=scene, spec=spec, stop_free=stop_free, cache=cache):
-            if cls not in cache:
-                cache[cls] = goal_field(spec, stop_free, [o.outline() for o in scene.objects_of(cls)])
-            return cache[cls]
-
+        goals = SceneGoals(scene)
         rng = np.random.default_rng([seed, s])
         scene_id = f"privnav_{s}"
         for k in range(per_scene):
-            ep = sample_episode(scene, spec, free, targets, rng, region_fn)
+            ep = sample_episode(scene, goals.spec, goals.free, targets, rng, goals.field)
             ep["episode_id"] = f"{s}_{k}"
             ep["scene_id"] = scene_id
             ep["scene_seed"] = s
             episodes.append(ep)
             key = f"{scene_id}_{ep['object_category']}"
             if key not in goals_by_category:
-                goals_by_category[key] = _goals(
-                    scene, scene_id, ep["object_category"], spec, region_fn(ep["object_category"])[0]
-                )
+                goals_by_category[key] = _goals(scene, ep["object_category"], goals)
     return {
         "format": FORMAT,
         "coordinate_frame": COORDINATE_FRAME,

@@ -80,6 +80,9 @@ class MissionConfig:
 
 @dataclass
 class CandidateRecord:
+    """One goal candidate: its cluster (voxel centres ``points``), goal, where the robot stopped
+    and how it got there; ``verdict`` and the instances are filled in by scoring."""
+
     cls: str
     goal: tuple[float, float, float] | None
     stop: tuple[float, float, float] | None
@@ -89,9 +92,16 @@ class CandidateRecord:
     driven: float
     plan_ms: list[float]
     path: np.ndarray
+    points: np.ndarray
     collisions: int = 0
-    valid: bool = False
-    matched: int | None = None
+    verdict: str = "no_stop"
+    instance: int | None = None
+    cluster_instance: int | None = None
+    cluster_bbox: list[float] | None = None
+
+    @property
+    def valid(self) -> bool:
+        return self.verdict == "valid"
 
 
 @dataclass
@@ -120,8 +130,13 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     """Run one mission in ``scene`` and score it."""
     from tqdm import tqdm
 
-    from envs.scoring import FREE_SPACE_SLACK, Stop, grounding, scene_instances, spl
-    from perception.evaluate3d import default_mapping, load_refiners, predictor_for, voxel_predictions
+    from perception.evaluate3d import (
+        default_mapping,
+        load_refiners,
+        predictor_for,
+        reads_fusion,
+        voxel_predictions,
+    )
     from perception.mapping import SurveyFrame
     from perception.semantic_map import SemanticMap
     from sim.sensors import Sensor
@@ -129,6 +144,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     t_start = time.time()
     seed_ompl(config.seed)
     mapping = config.mapping or default_mapping(config.perception)
+    fusion = reads_fusion(mapping)
     min_confidence = MIN_CONFIDENCE[mapping] if config.min_confidence is None else config.min_confidence
     predictor = predictor_for(config.perception)
     refiner = load_refiners([mapping]).get(mapping)
@@ -164,7 +180,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             frame = SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, label, None)
             probs, feats = predictor(frame)
             smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
-            smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
+            if fusion:
+                smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
             navmap.integrate(obs.depth, obs.K, obs.pose)
             frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
 
@@ -211,20 +228,30 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
 
         # 2-3. grounding and going
         records: list[CandidateRecord] = []
-        first_of_query = {}
+        queries: dict[str, tuple[int | None, tuple[float, float, float]]] = {}
+        centres = smap.centres()
         for cls in tqdm(config.targets, desc="goals", unit="class", disable=not progress):
             p = world.pose
-            query_start = (p.x, p.y)
             cands = goal_candidates(
-                smap, navmap, cls, query_start, labels, probs, min_confidence=min_confidence
+                smap, navmap, cls, (p.x, p.y), labels, probs, min_confidence=min_confidence
             )
             cands = cands[: config.max_candidates]
-            for k, cand in enumerate(cands):
-                before = world.pose
+            queries[cls] = (len(records) if cands else None, (p.x, p.y, p.yaw))
+            for cand in cands:
+                points = centres[cand.voxels]
                 if cand.goal is None:
                     records.append(
                         CandidateRecord(
-                            cls, None, None, cand.size, cand.confidence, "no_goal", 0.0, [], np.zeros((0, 3))
+                            cls,
+                            None,
+                            None,
+                            cand.size,
+                            cand.confidence,
+                            "no_goal",
+                            0.0,
+                            [],
+                            np.zeros((0, 3)),
+                            points,
                         )
                     )
                     continue
@@ -246,39 +273,15 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                         nav.driven,
                         nav.plan_ms,
                         nav.trajectory,
+                        points,
                         nav.collisions,
                     )
                 )
-                if k == 0:
-                    first_of_query[cls] = (len(records) - 1, query_start, (before.x, before.y))
 
     # 4. scoring
-    gt_spec, gt_free = scene.navigable()
-    _, stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)
-
-    def navigable(x: float, y: float) -> bool:
-        r, c = gt_spec.to_cell(np.array([x, y]))
-        return bool(0 <= r < stop_free.shape[0] and 0 <= c < stop_free.shape[1] and stop_free[r, c])
-
-    instances = scene_instances(scene, list(config.targets))
-    stops = [Stop(r.cls, None if r.stop is None else r.stop[:2]) for r in records]
-    score = grounding(stops, instances, list(config.targets), navigable)
-    for cls, matched in score.pop("matched").items():
-        for r, m in zip([r for r in records if r.cls == cls], matched, strict=True):
-            r.matched, r.valid = m, m is not None
-    successes, spls = [], []
-    for cls in config.targets:
-        if cls not in first_of_query or not any(i.cls == cls for i in instances):
-            continue
-        idx, start, _ = first_of_query[cls]
-        r = records[idx]
-        shortest = _shortest_to_class(scene, gt_spec, gt_free, start, [i for i in instances if i.cls == cls])
-        successes.append(float(r.valid))
-        spls.append(spl(r.valid, shortest, r.driven))
+    score = score_mission(scene, records, queries, navmap, list(config.targets))
     metrics = {
         **score,
-        "success": float(np.mean(successes)) if successes else None,
-        "spl": float(np.mean(spls)) if spls else None,
         "collisions": int(collisions),
         "plan_ms_median": float(np.median(plan_ms)) if plan_ms else None,
         "path_length": float(sum(r.driven for r in records)),
@@ -294,8 +297,11 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                 "class": r.cls,
                 "goal": None if r.goal is None else [round(v, 3) for v in r.goal],
                 "stop": None if r.stop is None else [round(v, 3) for v in r.stop],
+                "verdict": r.verdict,
                 "valid": r.valid,
-                "matched_instance": r.matched,
+                "instance": r.instance,
+                "cluster_instance": r.cluster_instance,
+                "cluster_bbox": r.cluster_bbox,
                 "status": r.status,
                 "size": r.size,
                 "confidence": round(r.confidence, 3),
@@ -308,15 +314,70 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     return MissionResult(metrics, records, smap, labels, navmap, frames, np.array(trajectory).reshape(-1, 3))
 
 
-def _shortest_to_class(scene, spec, free, start, instances) -> float:
-    """Geodesic (m) on the ground-truth grid from ``start`` to the nearest valid goal region."""
-    from envs.scoring import goal_field
+def explored_cells(navmap: NavMap, spec) -> np.ndarray:
+    """The cells of a ground-truth grid ``spec`` that the robot's nav map holds as free."""
+    from nav.navmap import FREE
 
-    region, dist = goal_field(spec, free, [i.footprint for i in instances])
-    cell = tuple(spec.to_cell(np.array(start)))
-    if not (0 <= cell[0] < free.shape[0] and 0 <= cell[1] < free.shape[1]) or not free[cell]:
-        # the robot stood off the grid's free cells (its own map is not ground truth): nearest free cell
-        rr, cc = np.nonzero(free)
-        k = int(np.argmin((rr - cell[0]) ** 2 + (cc - cell[1]) ** 2))
-        cell = (int(rr[k]), int(cc[k]))
-    return float(dist[cell])
+    centres = spec.cell_centres().reshape(-1, 2)
+    cells = navmap.spec.to_cell(centres)
+    on = navmap.spec.contains(cells)
+    out = np.zeros(len(centres), bool)
+    out[on] = navmap.grid[cells[on, 0], cells[on, 1]] == FREE
+    return out.reshape(spec.shape)
+
+
+def score_mission(scene, records: list[CandidateRecord], queries: dict, navmap: NavMap, targets) -> dict:
+    """Score a mission's candidates against the scene's answer key (``envs.scoring``), filling
+    each record's verdict. ``queries``: per queried class, (index of its first record or None,
+    the robot's pose when the query began). Returns grounding (identity-checked and stop
+    rule), per class with the chance reference, and Habitat's success and SPL per query."""
+    from envs.scoring import CandidateView, SceneGoals, chance_stop_precision, grounding, query_success, spl
+
+    goals = SceneGoals(scene)
+    score = grounding(
+        [CandidateView(r.cls, None if r.stop is None else r.stop[:2], r.points) for r in records],
+        goals,
+        targets,
+    )
+    for r, s in zip(records, score.pop("scored"), strict=True):
+        r.verdict, r.instance, r.cluster_instance, r.cluster_bbox = (
+            s.verdict,
+            s.instance,
+            s.cluster_instance,
+            s.cluster_bbox,
+        )
+    explored = explored_cells(navmap, goals.spec)
+    absent = [c for c in targets if not scene.objects_of(c)]
+    per_query = []
+    for cls in targets:
+        score["per_class"][cls]["chance_stop_precision"] = (
+            None if cls in absent else chance_stop_precision(goals, cls, explored)
+        )
+        if cls in absent:
+            continue
+        first, start = queries[cls]
+        r = None if first is None else records[first]
+        shortest = goals.distance_to(cls, start[:2])
+        ok = r is not None and query_success(goals, cls, r.stop, r.status)
+        per_query.append(
+            {
+                "class": cls,
+                "success": float(ok),
+                "spl": spl(ok, shortest, 0.0 if r is None else r.driven),
+                "shortest": round(shortest, 3),
+                "driven": 0.0 if r is None else round(r.driven, 3),
+                "start": [round(v, 3) for v in start],
+            }
+        )
+    # a random stop's stop precision, weighted as the candidates are
+    chance = [(s["generated"], s["chance_stop_precision"]) for s in score["per_class"].values()]
+    chance = [(g, c) for g, c in chance if g and c is not None]
+    weight = sum(g for g, _ in chance)
+    return {
+        **score,
+        "chance_stop_precision": sum(g * c for g, c in chance) / weight if weight else None,
+        "success": float(np.mean([q["success"] for q in per_query])) if per_query else None,
+        "spl": float(np.mean([q["spl"] for q in per_query])) if per_query else None,
+        "per_query": per_query,
+        "absent_classes": absent,
+    }

@@ -13,7 +13,8 @@ relative to the episode start, in the start's frame (x forward, y left), as Habi
 
 Reward: reduction of the geodesic distance to the nearest goal region, +2.5 on success,
 -0.01 per step. Terminated on STOP, truncated after ``max_steps``. A goal region is the
-navigable space within 1.0 m of an instance of the goal class (``envs.scoring``). ``info``:
+set of view points of an instance of the goal class: free cells within 1.0 m that see it at
+camera height (``envs.scoring.SceneGoals``). ``info``:
 success, spl, soft_spl, distance_to_goal, collisions, episode_id, scene_seed.
 
 Coordinates are privnav's: world frame z up, metres; yaw counter-clockwise from +x.
@@ -104,7 +105,7 @@ class ObjectNavEnv(gym.Env):
     # ------------------------------------------------------------------ scene and episode
     def _load_scene(self, key, scene) -> None:
         """Build the world, sensor and ground-truth grids of a scene (kept while it stays)."""
-        from envs.scoring import FREE_SPACE_SLACK
+        from envs.scoring import SceneGoals
         from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
         from sim.world import World
 
@@ -116,19 +117,14 @@ class ObjectNavEnv(gym.Env):
         config = SensorConfig(noise=DepthNoiseConfig() if self.depth_noise else None)
         self._noise_rng = np.random.default_rng(0)
         self._sensor = Sensor(self._world, config, rng=self._noise_rng)
-        self._spec, self._free = scene.navigable()
-        self._stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]
-        self._regions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._goals = SceneGoals(scene)
+        self._spec, self._free = self._goals.spec, self._goals.free
         self._loaded_seed = key
 
     def _region(self, cls: str) -> tuple[np.ndarray, np.ndarray]:
-        """(goal region mask, geodesic distance to it) on the ground-truth grid."""
-        if cls not in self._regions:
-            from envs.scoring import goal_field
-
-            outlines = [o.outline() for o in self.scene.objects_of(cls)]
-            self._regions[cls] = goal_field(self._spec, self._stop_free, outlines)
-        return self._regions[cls]
+        """(goal region (view points) of the class, geodesic distance to it) on the
+        ground-truth grid."""
+        return self._goals.field(cls)
 
     def _distance_to_goal(self, x: float, y: float) -> float:
         r, c = self._spec.to_cell(np.array([x, y]))
@@ -143,11 +139,22 @@ class ObjectNavEnv(gym.Env):
         if self._episodes is not None:
             ep = self._episodes[self._next_episode % len(self._episodes)]
             self._next_episode += 1
-            return ("episode", ep["scene_seed"]), scene_for_seed(ep["scene_seed"]), ep
+            key = ("episode", ep["scene_seed"])
+            return key, self._scene_for(key, lambda: scene_for_seed(ep["scene_seed"])), ep
         if self.preset is not None:
-            return ("preset", self.preset), generate_from_seed(preset(self.preset), self.preset_seed), None
+            key = ("preset", self.preset)
+            return (
+                key,
+                self._scene_for(key, lambda: generate_from_seed(preset(self.preset), self.preset_seed)),
+                None,
+            )
         seed = self.scene_seed if self.scene_seed is not None else int(self.np_random.integers(0, 10_000))
-        return ("seed", seed), scene_for_seed(seed), None
+        return ("seed", seed), self._scene_for(("seed", seed), lambda: scene_for_seed(seed)), None
+
+    def _scene_for(self, key, make):
+        """The loaded scene when ``key`` names it (a reset in the same scene generates nothing),
+        else ``make()``."""
+        return self.scene if key == self._loaded_seed else make()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode; ``options`` may fix its ``start_position`` [x, y], ``start_rotation``

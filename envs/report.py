@@ -40,7 +40,8 @@ def _crop(result) -> tuple[int, int, int, int]:
 def mission_picture(result, scene=None) -> np.ndarray:
     """Top-down picture: the semantic map over the nav map (unknown grey, occupied dark),
     the mapping route (blue), candidate paths (orange), goals (rings), stops (green valid,
-    red invalid), and the ground-truth goal regions of the queried classes (thin outlines)."""
+    red otherwise), and the ground-truth goal regions (view points) of the queried classes
+    (dots in the class's colour)."""
     spec = result.navmap.spec
     r0, r1, c0, c1 = _crop(result)
     grid = result.navmap.grid
@@ -61,13 +62,17 @@ def mission_picture(result, scene=None) -> np.ndarray:
             height - ((y - spec.origin[1]) / spec.resolution - r0) * SCALE,
         )
 
-    if scene is not None:
-        from envs.scoring import SUCCESS_DISTANCE, scene_instances
+    if scene is not None:  # the goal regions (view points) of the queried classes, as dots
+        from envs.scoring import SceneGoals
 
-        for inst in scene_instances(scene, list(result.metrics["targets"])):
-            ring = inst.footprint.buffer(SUCCESS_DISTANCE).exterior.coords
-            colour = tuple(int(v) for v in PALETTE[CLASS_NAMES.index(inst.cls)])
-            draw.line([px(x, y) for x, y in ring], fill=colour, width=1)
+        goals = SceneGoals(scene)
+        centres = goals.spec.cell_centres()
+        for cls in result.metrics["targets"]:
+            colour = tuple(int(v) for v in PALETTE[CLASS_NAMES.index(cls)])
+            for o in scene.objects_of(cls):
+                for x, y in centres[goals.region(o.instance_id)][::3]:
+                    gx, gy = px(x, y)
+                    draw.point((gx, gy), fill=colour)
     if len(result.mapping_trajectory) > 1:
         draw.line([px(x, y) for x, y, _ in result.mapping_trajectory], fill=(40, 90, 255), width=2)
     for r in result.candidates:
@@ -102,28 +107,57 @@ def _png_b64(rgb: np.ndarray) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
+CLASS_HEAD = [
+    "class",
+    "gt",
+    "generated",
+    "valid",
+    "covered",
+    "duplicate",
+    "wrong object",
+    "stop valid",
+    "chance",
+]
+
+
 def class_table(metrics: dict) -> list[list[str]]:
-    """Rows of the Table IV-style summary: class, gt, generated, valid, covered."""
+    """Rows of the Table IV-style summary: class, gt, generated, valid (identity-checked),
+    covered, duplicates, wrong objects, valid by the stop rule, and a random stop's chance."""
     rows = []
     for cls, s in metrics["per_class"].items():
         rows.append(
-            [cls, str(s["gt"]), str(s["generated"]), f"{s['valid']}/{s['generated']}", str(s["covered"])]
+            [
+                cls,
+                str(s["gt"]),
+                str(s["generated"]),
+                f"{s['valid']}/{s['generated']}",
+                str(s["covered"]),
+                str(s["duplicates"]),
+                str(s["wrong_object"]),
+                f"{s['stop_valid']}/{s['generated']}",
+                _pct(s["chance_stop_precision"]),
+            ]
         )
     return rows
 
 
 def format_table(metrics: dict) -> str:
     """The per-class table and totals as plain text (what ``privnav demo`` prints)."""
-    head = ["class", "gt", "generated", "valid", "covered"]
+    head = CLASS_HEAD
     rows = class_table(metrics)
     widths = [max(len(head[i]), *(len(r[i]) for r in rows)) for i in range(len(head))]
     line = "  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))
     out = [line, "-" * len(line)]
     out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     out.append(
-        f"precision {_pct(metrics['grounding_precision'])}  recall {_pct(metrics['grounding_recall'])}  "
+        f"precision {_pct(metrics['grounding_precision'])}  "
+        f"stop precision {_pct(metrics['stop_precision'])}  "
+        f"chance {_pct(metrics['chance_stop_precision'])}  "
+        f"recall {_pct(metrics['grounding_recall'])}  "
         f"success {_pct(metrics['success'])}  SPL {_num(metrics['spl'])}"
     )
+    if metrics.get("absent_classes"):
+        out.append(f"absent from the scene (not scored): {', '.join(metrics['absent_classes'])}")
     return "\n".join(out)
 
 
@@ -162,12 +196,30 @@ def write_run(result, out: Path, scene=None) -> Path:
                 c["goal"],
                 c["stop"],
                 c["status"],
-                "yes" if c["valid"] else "no",
-                c["matched_instance"],
+                c["verdict"],
+                c["instance"],
+                c["cluster_instance"],
+                c["size"],
+                c["confidence"],
             )
         )
         + "</tr>"
         for c in m["candidates"]
+    )
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in CLASS_HEAD)
+    query_rows = "".join(
+        "<tr>"
+        + "".join(
+            f"<td>{html.escape(str(v))}</td>"
+            for v in (q["class"], _pct(q["success"]), _num(q["spl"]), q["shortest"], q["driven"], q["start"])
+        )
+        + "</tr>"
+        for q in m["per_query"]
+    )
+    absent = (
+        f"<p>Absent from the scene, not scored: {html.escape(', '.join(m['absent_classes']))}.</p>"
+        if m["absent_classes"]
+        else ""
     )
     legend = "".join(
         f'<span class="sw" style="background:rgb{tuple(int(v) for v in PALETTE[k])}"></span>{html.escape(n)} '
@@ -188,6 +240,8 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 <h1>Object-goal mission: perception <code>{html.escape(m["perception"])}</code>, mapping
 <code>{html.escape(m["mapping"])}</code></h1>
 <p><span class="kpi">precision <b>{_pct(m["grounding_precision"])}</b></span>
+<span class="kpi">stop precision <b>{_pct(m["stop_precision"])}</b></span>
+<span class="kpi">chance <b>{_pct(m["chance_stop_precision"])}</b></span>
 <span class="kpi">recall <b>{_pct(m["grounding_recall"])}</b></span>
 <span class="kpi">success <b>{_pct(m["success"])}</b></span>
 <span class="kpi">SPL <b>{"-" if m["spl"] is None else f"{m['spl']:.3f}"}</b></span>
@@ -196,17 +250,25 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 {"-" if m["plan_ms_median"] is None else f"{m['plan_ms_median']:.1f} ms"}, path {m["path_length"]:.1f} m,
 {m["seconds"]} s.</p>
 <h2>Per class (valid / generated, as in the paper's Table IV)</h2>
-<table><tr><th>class</th><th>gt</th><th>generated</th><th>valid</th><th>covered</th></tr>{rows}</table>
+<p>valid: the candidate's cluster is made of an instance of the class, its stop is one of that
+instance's view points, and no earlier candidate claimed the instance. stop valid: the paper's
+literal rule (a stop at any view point of the class). chance: the share of the explored free space
+that is a view point of the class, what a random stop would score by the stop rule.</p>
+<table><tr>{head}</tr>{rows}</table>
+<h2>Per query (Habitat's success and SPL: every queried class present is one episode)</h2>
+<table><tr><th>class</th><th>success</th><th>SPL</th><th>shortest (m)</th><th>driven (m)</th>
+<th>start</th></tr>{query_rows}</table>{absent}
 <h2>Semantic map, nav map, route and candidates</h2>
 <p>Robot's semantic map (top-down) over its nav map (grey unknown, dark occupied). Blue: mapping route;
-orange: paths to candidates; rings: goals; dots: stops (green valid, red invalid); thin outlines:
-ground-truth goal regions (1.0 m).</p>
+orange: paths to candidates; rings: goals; dots with a black edge: stops (green valid, red
+otherwise); small dots in a class's colour: the ground-truth goal regions (view points within 1.0 m).</p>
 <img src="data:image/png;base64,{_png_b64(picture)}" alt="semantic top-down map">
 <p>{legend}</p>
 <h2>Navigation map</h2>
 <img src="data:image/png;base64,{_png_b64(np.ascontiguousarray(navmap))}" alt="navigation map">
 <h2>Candidates</h2>
-<table><tr><th>class</th><th>goal</th><th>stop</th><th>status</th><th>valid</th><th>instance</th></tr>{cand_rows}</table>
+<table><tr><th>class</th><th>goal</th><th>stop</th><th>status</th><th>verdict</th><th>instance (stop)</th>
+<th>instance (cluster)</th><th>voxels</th><th>confidence</th></tr>{cand_rows}</table>
 <h2>Privacy</h2>
 <p>The robot sensed only 640x480 depth and 16x12 RGB; no picture on this page holds RGB finer than
 16x12. What an attacker could read back from each input form is measured by

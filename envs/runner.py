@@ -34,6 +34,16 @@ import yaml
 from sim.scenes.export import atomic_write_bytes
 
 METRICS = ("grounding_precision", "grounding_recall", "success", "spl")
+#: the columns of every navigation table: identity-checked precision, the paper's stop rule,
+#: what a random stop scores by it, recall, Habitat's success and SPL
+TABLE_COLUMNS = (
+    "grounding_precision",
+    "stop_precision",
+    "chance_stop_precision",
+    "grounding_recall",
+    "success",
+    "spl",
+)
 
 
 @dataclass(frozen=True)
@@ -118,7 +128,12 @@ def run_one(mission: Mission) -> dict:
         k: m[k]
         for k in (
             *METRICS,
+            "stop_precision",
+            "stop_recall",
+            "chance_stop_precision",
             "per_class",
+            "per_query",
+            "absent_classes",
             "collisions",
             "plan_ms_median",
             "path_length",
@@ -219,29 +234,48 @@ def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) 
         bar.update()
 
 
+COUNTS = ("gt", "generated", "valid", "covered", "duplicates", "wrong_object", "stop_valid", "stop_covered")
+
+
 def summarize(name: str, results: list[dict]) -> dict:
-    """Per perception model: per class and total grounding, mean success and SPL."""
+    """Per perception model, pooled over its missions: per class and total counts, precision
+    (identity-checked and stop rule), recall, the chance reference (a random stop's stop
+    precision, weighted as the candidates are), and success and SPL over every query."""
     by_model: dict[str, dict] = {}
     for r in sorted(results, key=lambda r: r["key"]):
-        s = by_model.setdefault(r["perception"], {"missions": 0, "per_class": {}, "success": [], "spl": []})
+        s = by_model.setdefault(
+            r["perception"], {"missions": 0, "per_class": {}, "queries": [], "chance": []}
+        )
         s["missions"] += 1
         for cls, c in r["per_class"].items():
-            t = s["per_class"].setdefault(cls, {"gt": 0, "generated": 0, "valid": 0, "covered": 0})
-            for k in t:
+            t = s["per_class"].setdefault(cls, dict.fromkeys(COUNTS, 0))
+            for k in COUNTS:
                 t[k] += c[k]
-        for k in ("success", "spl"):
-            if r[k] is not None:
-                s[k].append(r[k])
+            if c["generated"] and c.get("chance_stop_precision") is not None:
+                s["chance"].append((c["generated"], c["chance_stop_precision"]))
+        s["queries"] += r["per_query"]
     models = {}
     for model, s in by_model.items():
-        tot = {k: sum(c[k] for c in s["per_class"].values()) for k in ("gt", "generated", "valid", "covered")}
+        tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
+        weight = sum(g for g, _ in s["chance"])
+
+        def ratio(key: str, total: int, tot=tot) -> float | None:
+            return tot[key] / total if total else None
+
+        def mean(key: str, queries=s["queries"]) -> float | None:
+            return sum(q[key] for q in queries) / len(queries) if queries else None
+
         models[model] = {
             "missions": s["missions"],
+            "queries": len(s["queries"]),
             "per_class": s["per_class"],
-            "grounding_precision": tot["valid"] / tot["generated"] if tot["generated"] else None,
-            "grounding_recall": tot["covered"] / tot["gt"] if tot["gt"] else None,
-            "success": sum(s["success"]) / len(s["success"]) if s["success"] else None,
-            "spl": sum(s["spl"]) / len(s["spl"]) if s["spl"] else None,
+            "grounding_precision": ratio("valid", tot["generated"]),
+            "stop_precision": ratio("stop_valid", tot["generated"]),
+            "chance_stop_precision": sum(g * c for g, c in s["chance"]) / weight if weight else None,
+            "grounding_recall": ratio("covered", tot["gt"]),
+            "stop_recall": ratio("stop_covered", tot["gt"]),
+            "success": mean("success"),
+            "spl": mean("spl"),
         }
     return {"name": name, "missions": len(results), "models": models}
 
@@ -254,10 +288,8 @@ def experiment_html(summary: dict) -> str:
     """Tables per model and class, and a precision / recall plot (inline SVG)."""
     rows, points = [], []
     for model, s in summary["models"].items():
-        rows.append(
-            f"<tr><td>{html.escape(model)}</td><td>{s['missions']}</td><td>{_pct(s['grounding_precision'])}</td>"
-            f"<td>{_pct(s['grounding_recall'])}</td><td>{_pct(s['success'])}</td><td>{_pct(s['spl'])}</td></tr>"
-        )
+        cells = [s["missions"]] + [_pct(s[k]) for k in TABLE_COLUMNS]
+        rows.append(f"<tr><td>{html.escape(model)}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         if s["grounding_precision"] is not None and s["grounding_recall"] is not None:
             points.append((model, s["grounding_recall"], s["grounding_precision"]))
     classes = sorted({c for s in summary["models"].values() for c in s["per_class"]})
@@ -304,8 +336,8 @@ def experiment_html(summary: dict) -> str:
 td, th {{ border: 1px solid #bbb; padding: 3px 8px; }}
 table {{ border-collapse: collapse; margin-bottom: 16px; }}</style></head><body>
 <h1>Experiment {html.escape(summary["name"])}: {summary["missions"]} missions</h1>
-<h2>Per model (%)</h2><table><tr><th>perception</th><th>missions</th><th>precision</th><th>recall</th>
-<th>success</th><th>SPL</th></tr>{"".join(rows)}</table>
+<h2>Per model (%)</h2><table><tr><th>perception</th><th>missions</th><th>precision</th>
+<th>stop precision</th><th>chance</th><th>recall</th><th>success</th><th>SPL</th></tr>{"".join(rows)}</table>
 <h2>Per class: valid/generated (covered/gt)</h2><table><tr><th>perception</th>{head}</tr>{cls_rows}</table>
 <h2>Grounding precision and recall</h2>{svg}</body></html>
 """

@@ -1,102 +1,317 @@
-"""Scoring a mission against ground truth (the task; the robot never sees this).
+"""Scoring against ground truth (the task's answer key; the robot never sees it).
 
-A candidate is valid if its stopping pose lies in the valid goal region of a
-ground-truth instance of the queried class: navigable space (for the robot's
-radius less ``FREE_SPACE_SLACK``) within ``success_distance`` (1.0 m, the Habitat ObjectNav rule) of the
-instance's footprint. Grounding precision = valid / generated candidates;
-grounding recall = instances covered by a valid candidate / instances (the
-paper's Table IV). Success and SPL (Habitat: SPL = S * L / max(L, P), L the
-geodesic shortest path on the ground-truth map to the nearest valid region) are
-scored for the first candidate of each query.
+Goal regions are Habitat's view points: the free cells (for the robot's radius less
+``FREE_SPACE_SLACK``) within ``SUCCESS_DISTANCE`` (1.0 m) of an instance's outline that see
+the instance along a straight line at camera height on the ground-truth map.
+``SceneGoals.region`` is the one definition: missions, the env's success and reward and the
+episode generator's ``view_points`` all call it.
+
+A goal candidate corresponds to instance i when its cluster is made of i (at least
+``CLUSTER_SHARE`` of its voxel centres lie in i's ground-truth box grown by
+``EXTENT_MARGIN``) and its stop lies in i's goal region. Its ``verdict``:
+
+- ``no_stop``: the robot never stopped for it (no reachable goal);
+- ``wrong_object``: its cluster is not made of an instance of the queried class;
+- ``duplicate``: its cluster's instance was claimed by an earlier valid candidate;
+- ``stop_outside``: its cluster's instance is right, its stop is outside that instance's region;
+- ``valid``: it corresponds to an instance, which it claims.
+
+grounding_precision = valid / generated; grounding_recall = instances claimed / instances.
+The paper's literal stop rule (a stop in any region of the class counts) is kept beside it
+as ``stop_precision`` / ``stop_recall``. Success and SPL follow Habitat: every queried class
+present in the scene is one episode, scored on its first candidate (see ``query_success``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 
 SUCCESS_DISTANCE = 1.0
 #: a stop counts as in free space if a base this much slimmer fits there: the physics never lets
 #: the base overlap furniture, so a base that brushed a table edge still stopped beside it
 FREE_SPACE_SLACK = 0.08
+#: a cluster is made of an instance when at least this share of its voxels lies in the
+#: instance's box: a majority, so a cluster is made of one instance at most, and a fragment
+#: that is mostly another object (a table's edge labelled chair next to a chair) is not one
+CLUSTER_SHARE = 0.5
+#: the ground-truth box is grown by 1.5 voxels (5 cm): a voxel whose centre lies just outside
+#: a surface still holds points of it
+EXTENT_MARGIN = 0.075
+#: spacing (m) of the points on an instance's outline that lines of sight are cast to
+SIGHT_SPACING = 0.1
+#: the camera's optical centre above the floor (``sim.world.RobotConfig``'s default)
+CAMERA_HEIGHT = 0.88
+VERDICTS = ("valid", "wrong_object", "duplicate", "stop_outside", "no_stop")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Instance:
-    """A ground-truth object: id, class name, footprint."""
+    """A ground-truth object: id, class name, floor outline and height range (its 3D box)."""
 
     instance_id: int
     cls: str
     footprint: Polygon
+    z_range: tuple[float, float] = (0.0, np.inf)
 
+    def share_inside(self, points: np.ndarray, margin: float = EXTENT_MARGIN) -> float:
+        """The share of ``points`` (N, 3) that lies in the box grown by ``margin``."""
+        from shapely import contains_xy
 
-@dataclass
-class Stop:
-    """Where the robot stopped for one candidate of class ``cls`` (None: it never got going)."""
-
-    cls: str
-    xy: tuple[float, float] | None
-
-
-@dataclass
-class ClassScore:
-    gt: int = 0
-    generated: int = 0
-    valid: int = 0
-    covered: int = 0
-    matched: list = field(default_factory=list)  # per stop: instance id or None
+        if len(points) == 0:
+            return 0.0
+        points = np.asarray(points, float)
+        inside = contains_xy(self.footprint.buffer(margin), points[:, 0], points[:, 1])
+        inside &= (points[:, 2] >= self.z_range[0] - margin) & (points[:, 2] <= self.z_range[1] + margin)
+        return float(inside.mean())
 
 
 def scene_instances(scene, classes: list[str]) -> list[Instance]:
-    """The scene's instances of the queried classes, with their floor outlines."""
-    return [Instance(o.instance_id, o.category, o.outline()) for c in classes for o in scene.objects_of(c)]
+    """The scene's instances of the queried classes, with their outlines and height ranges."""
+    return [
+        Instance(o.instance_id, o.category, o.outline(), tuple(map(float, o.z_range)))
+        for c in classes
+        for o in scene.objects_of(c)
+    ]
 
 
-def match_stop(
-    xy: tuple[float, float] | None,
-    instances: list[Instance],
-    navigable=None,
-    success_distance: float = SUCCESS_DISTANCE,
-) -> int | None:
-    """The instance whose valid goal region holds ``xy`` (the nearest if several), else None.
-    ``navigable(x, y) -> bool`` tests the ground-truth free space (None: everywhere)."""
-    if xy is None or (navigable is not None and not navigable(*xy)):
-        return None
-    p = Point(xy)
-    best, best_d = None, np.inf
+def cluster_instance(points: np.ndarray, instances: list[Instance]) -> int | None:
+    """The instance a cluster (voxel centres (N, 3)) is made of, or None: the one holding the
+    largest share of the voxels, if that share is at least ``CLUSTER_SHARE``."""
+    best, share = None, 0.0
     for inst in instances:
-        d = inst.footprint.distance(p)
-        if d <= success_distance and d < best_d:
-            best, best_d = inst.instance_id, d
-    return best
+        s = inst.share_inside(points)
+        if s > share:
+            best, share = inst.instance_id, s
+    return best if share >= CLUSTER_SHARE else None
 
 
-def grounding(stops: list[Stop], instances: list[Instance], classes: list[str], navigable=None) -> dict:
-    """Per class and in total: gt, generated, valid, covered; precision and recall."""
-    per = {c: ClassScore(gt=sum(i.cls == c for i in instances)) for c in classes}
-    for s in stops:
-        if s.cls not in per:
-            raise ValueError(f"stop for class {s.cls!r}, which was not queried ({', '.join(classes)})")
-        score = per[s.cls]
-        score.generated += 1
-        m = match_stop(s.xy, [i for i in instances if i.cls == s.cls], navigable)
-        score.matched.append(m)
-        score.valid += m is not None
-    for score in per.values():
-        score.covered = len({m for m in score.matched if m is not None})
-    gen = sum(s.generated for s in per.values())
-    gt = sum(s.gt for s in per.values())
+def visible_cells(
+    candidates: np.ndarray, blockers: np.ndarray, spec, targets: np.ndarray, step: float | None = None
+) -> np.ndarray:
+    """Which ``candidates`` cells (bool grid) see any of ``targets`` (M, 2 world xy) along a
+    straight line that crosses no ``blockers`` cell (bool grid).
+
+    Rays are marched at a quarter cell. Hand-written because no library here casts grid rays
+    in bulk; targets are tried nearest first and a cell that sees one is not tried again."""
+    step = spec.resolution / 4 if step is None else step
+    cells = np.argwhere(candidates)
+    xy = spec.cell_centres()[cells[:, 0], cells[:, 1]]
+    seen = np.zeros(len(cells), bool)
+    if len(targets) == 0 or len(cells) == 0:
+        return np.zeros(candidates.shape, bool)
+    d_all = np.hypot(xy[:, None, 0] - targets[None, :, 0], xy[:, None, 1] - targets[None, :, 1])
+    order = np.argsort(d_all, axis=1)
+    for k in range(len(targets)):
+        todo = np.flatnonzero(~seen)
+        if len(todo) == 0:
+            break
+        t = targets[order[todo, k]]
+        a = xy[todo]
+        length = np.hypot(*(t - a).T)
+        n = int(np.ceil(length.max() / step)) + 1
+        f = np.linspace(0.0, 1.0, n)
+        px = a[:, None, 0] + (t[:, None, 0] - a[:, None, 0]) * f[None]
+        py = a[:, None, 1] + (t[:, None, 1] - a[:, None, 1]) * f[None]
+        rc = spec.to_cell(np.stack([px, py], -1))
+        on = spec.contains(rc)
+        hit = np.zeros(on.shape, bool)
+        hit[on] = blockers[rc[on][:, 0], rc[on][:, 1]]
+        hit |= ~on
+        seen[todo[~hit.any(1)]] = True
+    out = np.zeros(candidates.shape, bool)
+    out[cells[seen, 0], cells[seen, 1]] = True
+    return out
+
+
+def _outline_points(outline: Polygon, spacing: float = SIGHT_SPACING) -> np.ndarray:
+    """Points on an outline (slightly inside it, so a ray ends on the object's own cells)."""
+    ring = outline.buffer(-0.01).exterior if outline.area > 0.001 else outline.exterior
+    n = max(4, int(np.ceil(ring.length / spacing)))
+    return np.array([ring.interpolate(i / n, normalized=True).coords[0] for i in range(n)])
+
+
+class SceneGoals:
+    """A scene's answer key for navigation: its grids, its instances' goal regions (view
+    points) and the geodesic distance to them. Computed on demand, cached."""
+
+    def __init__(self, scene, camera_height: float = CAMERA_HEIGHT, distance: float = SUCCESS_DISTANCE):
+        self.scene, self.camera_height, self.distance = scene, camera_height, distance
+        self.spec, self.free = scene.navigable()  # where the base's centre may be (starts)
+        self.stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]  # where a stop counts
+        self._regions: dict[int, np.ndarray] = {}
+        self._fields: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    @cached_property
+    def _blockers(self) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+        """Cells that block a line of sight at camera height (outside the floor: walls; objects
+        whose height range holds the camera's), and each blocking object's own cells."""
+        spec = self.spec
+        walls = ~spec.rasterize([self.scene.interior_polygon()], outline=False)
+        h = self.camera_height
+        own = {
+            o.instance_id: spec.rasterize([o.outline()])
+            for o in self.scene.objects
+            if o.mount != "structure" and o.z_range[0] <= h <= o.z_range[1]
+        }
+        objects = np.zeros(spec.shape, bool)
+        for m in own.values():
+            objects |= m
+        return walls | objects, own
+
+    def region(self, instance_id: int) -> np.ndarray:
+        """The goal region (view points) of one instance: stop-free cells within ``distance``
+        of its outline that see it at camera height (the instance itself blocks nothing)."""
+        if instance_id not in self._regions:
+            from shapely import contains_xy
+
+            o = self.scene.object(instance_id)
+            outline = o.outline()
+            centres = self.spec.cell_centres()
+            near = self.stop_free & contains_xy(
+                outline.buffer(self.distance), centres[..., 0], centres[..., 1]
+            )
+            blockers, own = self._blockers
+            if instance_id in own:
+                blockers = blockers & ~own[instance_id]
+            blockers = blockers & ~self.spec.rasterize([outline])  # rays end on the object
+            self._regions[instance_id] = visible_cells(near, blockers, self.spec, _outline_points(outline))
+        return self._regions[instance_id]
+
+    def field(self, cls: str) -> tuple[np.ndarray, np.ndarray]:
+        """(goal region of every instance of ``cls``, geodesic distance (m) from every cell to
+        it over the stop-free cells; inf where unreachable)."""
+        if cls not in self._fields:
+            from sim.scenes.navigability import geodesic_to
+
+            region = np.zeros(self.spec.shape, bool)
+            for o in self.scene.objects_of(cls):
+                region |= self.region(o.instance_id)
+            self._fields[cls] = region, geodesic_to(self.stop_free, self.spec, region)
+        return self._fields[cls]
+
+    def cell(self, xy) -> tuple[int, int] | None:
+        """The grid cell of a world point, None off the grid."""
+        rc = self.spec.to_cell(np.asarray(xy, float)[:2])
+        return (int(rc[0]), int(rc[1])) if self.spec.contains(rc) else None
+
+    def in_region(self, xy, instance_id: int) -> bool:
+        """Whether a stop at ``xy`` lies in the instance's goal region."""
+        c = self.cell(xy)
+        return c is not None and bool(self.region(instance_id)[c])
+
+    def distance_to(self, cls: str, xy) -> float:
+        """Geodesic distance (m) from ``xy`` to the nearest goal region of ``cls``; from the
+        nearest stop-free cell when ``xy`` is off them (a robot's own map is not ground truth)."""
+        dist = self.field(cls)[1]
+        c = self.cell(xy)
+        if c is None or not self.stop_free[c]:
+            rr, cc = np.nonzero(self.stop_free)
+            rc = self.spec.to_cell(np.asarray(xy, float)[:2])
+            k = int(np.argmin((rr - rc[0]) ** 2 + (cc - rc[1]) ** 2))
+            c = (int(rr[k]), int(cc[k]))
+        return float(dist[c])
+
+
+@dataclass
+class Scored:
+    """One candidate as scored: ``instance`` by its stop (the stop rule), ``cluster_instance``
+    by its voxels, and its verdict (one of ``VERDICTS``)."""
+
+    instance: int | None
+    cluster_instance: int | None
+    cluster_bbox: list[float] | None
+    verdict: str
+
+
+@dataclass
+class CandidateView:
+    """What scoring needs of a candidate: its class, where it stopped (None: never), and its
+    cluster's voxel centres (N, 3)."""
+
+    cls: str
+    stop: tuple[float, float] | None
+    points: np.ndarray
+
+
+def stop_instance(goals: SceneGoals, xy, instances: list[Instance]) -> int | None:
+    """The stop rule: the instance (of those given) whose goal region holds ``xy``, the
+    nearest by outline distance if several; None if none."""
+    if xy is None:
+        return None
+    from shapely.geometry import Point
+
+    p = Point(xy[:2])
+    hits = [(i.footprint.distance(p), i.instance_id) for i in instances if goals.in_region(xy, i.instance_id)]
+    return min(hits)[1] if hits else None
+
+
+def grounding(candidates: list[CandidateView], goals: SceneGoals, classes: list[str]) -> dict:
+    """Verdicts per candidate (in order), and per class and in total: identity-checked and
+    stop-rule precision and recall (see the module docstring)."""
+    instances = scene_instances(goals.scene, classes)
+    counts = ("generated", "valid", "covered", "duplicates", "wrong_object", "stop_valid", "stop_covered")
+    per = {c: {"gt": sum(i.cls == c for i in instances)} | dict.fromkeys(counts, 0) for c in classes}
+    claimed: set[int] = set()
+    stop_hits: dict[str, set[int]] = {c: set() for c in classes}
+    scored: list[Scored] = []
+    for cand in candidates:
+        if cand.cls not in per:
+            queried = ", ".join(classes)
+            raise ValueError(f"candidate for class {cand.cls!r}, which was not queried ({queried})")
+        own = [i for i in instances if i.cls == cand.cls]
+        s = per[cand.cls]
+        s["generated"] += 1
+        by_stop = stop_instance(goals, cand.stop, own)
+        by_cluster = cluster_instance(cand.points, own)
+        if by_stop is not None:
+            s["stop_valid"] += 1
+            stop_hits[cand.cls].add(by_stop)
+        if cand.stop is None:
+            verdict = "no_stop"
+        elif by_cluster is None:
+            verdict = "wrong_object"
+        elif by_cluster in claimed:
+            verdict = "duplicate"
+        elif not goals.in_region(cand.stop, by_cluster):
+            verdict = "stop_outside"
+        else:
+            verdict = "valid"
+            claimed.add(by_cluster)
+        s["valid"] += verdict == "valid"
+        s["duplicates"] += verdict == "duplicate"
+        s["wrong_object"] += verdict == "wrong_object"
+        pts = np.asarray(cand.points, float).reshape(-1, 3)
+        bbox = None if len(pts) == 0 else [round(float(v), 3) for v in (*pts.min(0), *pts.max(0))]
+        scored.append(Scored(by_stop, by_cluster, bbox, verdict))
+    for c, s in per.items():
+        s["covered"] = sum(i.instance_id in claimed for i in instances if i.cls == c)
+        s["stop_covered"] = len(stop_hits[c])
+    gen = sum(s["generated"] for s in per.values())
+    gt = sum(s["gt"] for s in per.values())
+
+    def ratio(key: str, total: int) -> float | None:
+        return sum(s[key] for s in per.values()) / total if total else None
+
     return {
-        "grounding_precision": sum(s.valid for s in per.values()) / gen if gen else None,
-        "grounding_recall": sum(s.covered for s in per.values()) / gt if gt else None,
-        "per_class": {
-            c: {"gt": s.gt, "generated": s.generated, "valid": s.valid, "covered": s.covered}
-            for c, s in per.items()
-        },
-        "matched": {c: s.matched for c, s in per.items()},
+        "grounding_precision": ratio("valid", gen),
+        "grounding_recall": ratio("covered", gt),
+        "stop_precision": ratio("stop_valid", gen),
+        "stop_recall": ratio("stop_covered", gt),
+        "per_class": per,
+        "scored": scored,
     }
+
+
+def chance_stop_precision(goals: SceneGoals, cls: str, explored: np.ndarray) -> float | None:
+    """What a random stop would score under the stop rule: the share of the explored stop-free
+    cells (``explored``, a bool grid on ``goals.spec``) that lie in a goal region of ``cls``."""
+    cells = explored & goals.stop_free
+    n = int(cells.sum())
+    return float((cells & goals.field(cls)[0]).sum() / n) if n else None
 
 
 def spl(success: bool, shortest: float, driven: float) -> float:
@@ -108,20 +323,11 @@ def spl(success: bool, shortest: float, driven: float) -> float:
     return float(shortest / max(shortest, driven))
 
 
-def goal_field(spec, free: np.ndarray, footprints: list[Polygon]) -> tuple[np.ndarray, np.ndarray]:
-    """(goal region mask, geodesic distance (m) from every cell to it over ``free``)."""
-    from sim.scenes.navigability import geodesic_to
-
-    region = goal_region_mask(spec, free, footprints)
-    return region, geodesic_to(free, spec, region)
-
-
-def goal_region_mask(spec, free: np.ndarray, footprints: list[Polygon], distance: float = SUCCESS_DISTANCE):
-    """Cells of ``free`` whose centre lies within ``distance`` of any footprint."""
-    from shapely import contains_xy
-
-    centres = spec.cell_centres()
-    mask = np.zeros(free.shape, bool)
-    for fp in footprints:
-        mask |= contains_xy(fp.buffer(distance), centres[..., 0], centres[..., 1])
-    return mask & free
+def query_success(goals: SceneGoals, cls: str, stop, status: str | None) -> bool:
+    """Habitat's success for one query: the robot reached the goal it chose for the query's
+    first candidate (``status`` ``reached``) and stopped in a goal region of the class. No
+    candidate, no reachable goal or a failed plan is a failure."""
+    if stop is None or status != "reached":
+        return False
+    c = goals.cell(stop)
+    return c is not None and bool(goals.field(cls)[0][c])

@@ -117,10 +117,19 @@ class NavMap:
 
     def mark_footprint(self, x: float, y: float) -> None:
         """The base stood at (x, y): its footprint is free."""
-        r = self.config.robot_radius
-        centres = self.spec.cell_centres()
-        disc = np.hypot(centres[..., 0] - x, centres[..., 1] - y) <= r
-        self._grid[disc & (self._grid != OCCUPIED)] = FREE
+        # only the window round the disc: the whole grid's centres on every control step were
+        # a seventh of a mission's time (same cells, same arithmetic as ``cell_centres``)
+        r, spec = self.config.robot_radius, self.spec
+        (r0, c0), (r1, c1) = spec.to_cell(np.array([[x - r, y - r], [x + r, y + r]]))
+        r0, c0 = max(r0, 0), max(c0, 0)
+        r1, c1 = min(r1 + 1, spec.shape[0]), min(c1 + 1, spec.shape[1])
+        if r0 >= r1 or c0 >= c1:
+            return
+        cx = spec.origin[0] + (np.arange(c0, c1) + 0.5) * spec.resolution
+        cy = spec.origin[1] + (np.arange(r0, r1) + 0.5) * spec.resolution
+        disc = np.hypot(cx[None, :] - x, cy[:, None] - y) <= r
+        window = self._grid[r0:r1, c0:c1]
+        window[disc & (window != OCCUPIED)] = FREE
         self._traversable.clear()
 
     def _mark(self, xy: np.ndarray, value: int) -> None:

@@ -38,6 +38,13 @@ def default_mapping(model: str) -> str:
     return {"ours": "refine3d", "oracle": "lifted"}.get(model, "fused")
 
 
+def reads_fusion(mapping: str) -> bool:
+    """Whether a mapping reads the map's fused probabilities (``SemanticMap.fuse_view``): the
+    baselines' fusion and the refinement without lifting do; lifting and ``refine3d`` never
+    do, so their missions skip the fusion."""
+    return mapping in ("fused", "refine3d_nolift")
+
+
 def voxel_predictions(m, mapping: str, refiner=None) -> tuple[np.ndarray, np.ndarray]:
     """(labels (N,), probabilities (N, C)) of a map's voxels under a mapping; labels are 255
     where the map holds nothing for the voxel."""

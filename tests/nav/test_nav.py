@@ -129,7 +129,9 @@ def test_planner_avoids_an_inflated_obstacle():
 @pytest.mark.parametrize("planner", ["rrtstar", "bitstar", "informedrrtstar"])
 def test_every_planner_solves_an_open_map(planner):
     m = _open_map()
-    r = Planner(m, PlannerConfig(planner=planner, max_iterations=3000)).plan((-1.0, -1.0, 0.0), (1.0, 1.0, 0.0))
+    r = Planner(m, PlannerConfig(planner=planner, max_iterations=3000)).plan(
+        (-1.0, -1.0, 0.0), (1.0, 1.0, 0.0)
+    )
     assert r.ok and r.length == pytest.approx(2 * np.sqrt(2), rel=0.1)
 
 
