@@ -4,10 +4,11 @@ PIP     := .venv/bin/pip
 STAMP   := .venv/.privnav-installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
-# A 2-core machine: keep BLAS/OMP from oversubscribing during tests.
-export OMP_NUM_THREADS ?= 2
+# A shared 2-core machine: one OpenMP thread per process, sleeping when idle (perception.threads).
+export OMP_NUM_THREADS ?= 1
+export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy
+.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy baseline choose-confidence
 
 setup: system $(STAMP)
 
@@ -98,6 +99,12 @@ tablenav: setup
 # The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
 privacy: setup
 	.venv/bin/privnav privacy-audit --frames 20 --out docs/privacy
+
+# Re-record the regression baseline (assets/baselines/small.json) after a deliberate change.
+baseline: setup
+	rm -rf out/small
+	.venv/bin/privnav run assets/experiments/small.yaml --out out/small
+	cp out/small/summary.json assets/baselines/small.json
 
 clean:
 	rm -rf .venv out .pytest_cache

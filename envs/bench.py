@@ -1,7 +1,11 @@
-"""``privnav bench env``: ObjectNav-v0 throughput with random actions."""
+"""``privnav bench env`` (ObjectNav-v0 throughput with random actions), and a background load
+of busy-looping processes for measuring, and testing, behaviour on a loaded machine."""
 
 from __future__ import annotations
 
+import contextlib
+import subprocess
+import sys
 import time
 
 import gymnasium as gym
@@ -42,3 +46,77 @@ def bench_env(steps: int = 100) -> dict:
         "vector_workers": 2,
         "vector_steps_per_s": round(vector, 2),
     }
+
+
+@contextlib.contextmanager
+def busy_load(processes: int):
+    """Run ``processes`` busy-looping Python processes for the duration of the block: the
+    load of other users' jobs on a shared machine."""
+    if processes < 0:
+        raise ValueError(f"load must be >= 0 processes, got {processes}")
+    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(processes)]
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()
+
+
+#: the fixed set of ``bench mission``: 2-, 3- and 4-room apartments (scene seeds 1, 2, 3) with
+#: the paper's pipeline and the default targets
+MISSION_SEEDS = (1, 2, 3)
+
+
+def _mission_run(seed: int) -> dict:
+    from envs.datagen import scene_for_seed
+    from envs.mission import MissionConfig, run_mission
+
+    return run_mission(scene_for_seed(seed), MissionConfig(perception="ours"), progress=False).metrics
+
+
+def bench_mission(seeds=MISSION_SEEDS, load: int = 0) -> dict:
+    """Median wall time of the fixed missions and where it goes (``envs.timing.STAGES``, summed
+    over the missions); with ``load``, the same missions again beside that many busy-looping
+    processes: ``loaded_ratio`` of the medians, and whether the results were the same."""
+    from envs.mission import TIMING_FIELDS
+    from envs.timing import STAGES
+
+    if not seeds:
+        raise ValueError("bench mission needs at least one scene seed")
+
+    def measure() -> tuple[list[float], dict, list[dict]]:
+        seconds, stages, results = [], dict.fromkeys(STAGES, 0.0), []
+        for s in seeds:
+            t = time.perf_counter()
+            m = _mission_run(s)
+            seconds.append(time.perf_counter() - t)
+            for k, v in m["stage_seconds"].items():
+                stages[k] += v
+            results.append({k: v for k, v in m.items() if k not in TIMING_FIELDS})
+        return seconds, stages, results
+
+    quiet, stages, results = measure()
+    total = sum(stages.values())
+    out = {
+        "benchmark": "mission",
+        "scene_seeds": list(seeds),
+        "perception": "ours",
+        "seconds": [round(s, 2) for s in quiet],
+        "median_s": round(float(np.median(quiet)), 2),
+        "stage_seconds": {k: round(v, 2) for k, v in stages.items()},
+        "stage_share": {k: round(v / total, 3) for k, v in stages.items()},
+        "targets": {"median_s": 15.0, "loaded_ratio": 2.5},
+    }
+    if load:
+        with busy_load(load):
+            loaded, _, loaded_results = measure()
+        out |= {
+            "load": load,
+            "loaded_seconds": [round(s, 2) for s in loaded],
+            "loaded_median_s": round(float(np.median(loaded)), 2),
+            "loaded_ratio": round(float(np.median(loaded) / np.median(quiet)), 2),
+            "same_results_loaded": loaded_results == results,
+        }
+    return out

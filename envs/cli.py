@@ -326,6 +326,20 @@ def cmd_run(args: argparse.Namespace) -> dict:
     )
 
 
+def cmd_choose_confidence(args: argparse.Namespace) -> dict:
+    from envs.tuning import choose_from_run
+    from sim.scenes.export import atomic_write_bytes
+
+    if not Path(args.results).is_file():
+        raise FileNotFoundError(f"no results file at {args.results}")
+    if args.out and Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a folder; give a JSON file path")
+    result = choose_from_run(Path(args.results))
+    if args.out:
+        atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
+    return result
+
+
 def cmd_regress(args: argparse.Namespace) -> dict:
     from envs.runner import METRICS, regress
 
@@ -366,6 +380,14 @@ def cmd_eval_agent(args: argparse.Namespace) -> dict:
     from envs.agents import evaluate_agent
 
     return evaluate_agent(args.episodes, args.agent, args.perception, args.limit, args.max_steps)
+
+
+def cmd_bench_mission(args: argparse.Namespace) -> dict:
+    from envs.bench import bench_mission
+
+    if args.load < 0:
+        raise ValueError(f"--load must be >= 0 busy processes, got {args.load}")
+    return bench_mission(load=args.load)
 
 
 def cmd_bench_env(args: argparse.Namespace) -> dict:
@@ -580,6 +602,14 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--ray-address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
     rn.add_argument("--json", action="store_true")
     rn.set_defaults(func=cmd_run)
+    cc = sub.add_parser(
+        "choose-confidence",
+        help="choose each mapping's min_confidence on validation missions run with no bar",
+    )
+    cc.add_argument("results", help="results.jsonl of `run assets/experiments/validation.yaml`")
+    cc.add_argument("--out", help="also write the choice to this JSON file")
+    cc.add_argument("--json", action="store_true")
+    cc.set_defaults(func=cmd_choose_confidence)
     rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
     rg.add_argument("--baseline", required=True)
     rg.add_argument("--current", required=True)
@@ -594,6 +624,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="performance measurements").add_subparsers(
         dest="action", required=True
     )
+    bm = bench.add_parser(
+        "mission", help="median seconds of fixed multi-room missions (scenes 1-3, ours) and their stages"
+    )
+    bm.add_argument("--load", type=int, default=0, help="also run them beside N busy-looping processes")
+    bm.set_defaults(func=cmd_bench_mission)
     bs = bench.add_parser("sensors", help="depth render vs full Observation frame rate, measured in one run")
     bs.add_argument("--seed", type=int, default=0)
     bs.add_argument("--preset", default="lab")
@@ -624,7 +659,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from perception.threads import configure_threads
+
     args = build_parser().parse_args(argv)
+    configure_threads()  # one torch thread, no OpenMP spinning (perception.threads)
     try:
         result = args.func(args)
     except (ValueError, FileNotFoundError) as e:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
 from nav.goals import class_id, goal_candidates
 from nav.navigate import navigate_to
@@ -33,6 +34,9 @@ from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
+#: the only fields of a mission's metrics that may differ between two runs of the same mission
+#: (at another machine load, in another process): measured times, never used to decide
+TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: per mapping, the mean class probability below which a cluster gives no goal candidate.
 #: Chosen on validation scenes 1000-1007 (best F1 of grounding precision and recall) for the
 #: baselines' fused maps and the paper's refined ones (sharper probabilities, a higher bar);
@@ -142,6 +146,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     from sim.sensors import Sensor
 
     t_start = time.time()
+    clock = StageClock()
     seed_ompl(config.seed)
     mapping = config.mapping or default_mapping(config.perception)
     fusion = reads_fusion(mapping)
@@ -169,20 +174,27 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             bumps = w.contact_points()
             if len(bumps):  # the bumper felt an obstacle the camera missed (too low, too close)
                 navmap.mark_occupied(bumps[:, :2])
-            navmap.mark_footprint(p.x, p.y)
+            with clock("navmap"):
+                navmap.mark_footprint(p.x, p.y)
             if steps[0] % config.sense_every == 0:
-                obs = sensor.observe()
-                navmap.integrate(obs.depth, obs.K, obs.pose)
+                with clock("render"):
+                    obs = sensor.observe()
+                with clock("navmap"):
+                    navmap.integrate(obs.depth, obs.K, obs.pose)
 
         def capture() -> None:
-            obs = sensor.observe()
-            label = sensor.privileged_ground_truth().semantic if oracle else None
+            with clock("render"):
+                obs = sensor.observe()
+                label = sensor.privileged_ground_truth().semantic if oracle else None
             frame = SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, label, None)
-            probs, feats = predictor(frame)
-            smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
-            if fusion:
-                smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
-            navmap.integrate(obs.depth, obs.K, obs.pose)
+            with clock("2d"):
+                probs, feats = predictor(frame)
+            with clock("integrate"):
+                smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
+                if fusion:
+                    smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
+            with clock("navmap"):
+                navmap.integrate(obs.depth, obs.K, obs.pose)
             frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
 
         # 1. mapping
@@ -190,14 +202,16 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
 
         def go_and_look(x: float, y: float) -> None:
             nonlocal plan_ms, collisions
-            nav = navigate_to(
-                world, navmap, (x, y, world.pose.yaw), explore, config.follower, sense_while_driving
-            )
+            with clock("follow"):
+                nav = navigate_to(
+                    world, navmap, (x, y, world.pose.yaw), explore, config.follower, sense_while_driving
+                )
             plan_ms += nav.plan_ms
             collisions += nav.collisions
             navmap.mark_footprint(world.pose.x, world.pose.y)
             for h in range(config.headings):
-                turn_to(world, -math.pi + 2 * math.pi * h / config.headings)
+                with clock("follow"):
+                    turn_to(world, -math.pi + 2 * math.pi * h / config.headings)
                 capture()
 
         if config.exploration == "survey":
@@ -224,7 +238,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                 go_and_look(*goal)
                 bar.update()
         bar.close()
-        labels, probs = voxel_predictions(smap, mapping, refiner)
+        with clock("refine"):
+            labels, probs = voxel_predictions(smap, mapping, refiner)
 
         # 2-3. grounding and going
         records: list[CandidateRecord] = []
@@ -255,10 +270,11 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                         )
                     )
                     continue
-                nav = navigate_to(
-                    world, navmap, cand.goal, config.planner, config.follower, sense_while_driving
-                )
-                turn_to(world, cand.goal[2])
+                with clock("follow"):
+                    nav = navigate_to(
+                        world, navmap, cand.goal, config.planner, config.follower, sense_while_driving
+                    )
+                    turn_to(world, cand.goal[2])
                 s = world.pose
                 plan_ms += nav.plan_ms
                 collisions += nav.collisions
@@ -292,6 +308,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
         "frames": len(frames),
         "voxels": len(smap),
         "seconds": round(time.time() - t_start, 1),
+        "stage_seconds": clock.split(sum(plan_ms) / 1000),
         "candidates": [
             {
                 "class": r.cls,

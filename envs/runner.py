@@ -10,6 +10,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     planners: [rrtconnect]
     exploration: survey      # or frontier
     plan_seed: 0
+    min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -56,10 +57,24 @@ class Mission:
     targets: tuple[str, ...]
     exploration: str
     plan_seed: int
+    min_confidence: float | None = None
 
     @property
     def key(self) -> str:
-        return f"{self.scene}|{self.perception}|{self.planner}"
+        """Every parameter that changes the mission's result, so a resumed run never keeps a
+        result of another mission."""
+        conf = "default" if self.min_confidence is None else f"{self.min_confidence:g}"
+        return "|".join(
+            (
+                self.scene,
+                self.perception,
+                self.planner,
+                ",".join(self.targets),
+                self.exploration,
+                f"seed={self.plan_seed}",
+                f"min_confidence={conf}",
+            )
+        )
 
 
 def load_experiment(path: Path) -> tuple[str, list[Mission]]:
@@ -68,7 +83,16 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if not path.is_file():
         raise FileNotFoundError(f"no experiment file at {path}")
     spec = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "scenes", "targets", "perception", "planners", "exploration", "plan_seed"}
+    known = {
+        "name",
+        "scenes",
+        "targets",
+        "perception",
+        "planners",
+        "exploration",
+        "plan_seed",
+        "min_confidence",
+    }
     extra = sorted(set(spec) - known)
     if extra:
         raise ValueError(f"{path}: unknown keys {extra}; known: {sorted(known)}")
@@ -89,8 +113,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
     perception = list(spec.get("perception") or ["oracle"])
     exploration = spec.get("exploration", "survey")
+    min_confidence = spec.get("min_confidence")
+    if min_confidence is not None and not (
+        isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
+    ):
+        raise ValueError(f"{path}: min_confidence must be a number in [0, 1], got {min_confidence!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)))
+        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence)
         for s, m, p in itertools.product(scenes, perception, planners)
     ]
     return str(spec.get("name", path.stem)), missions
@@ -100,6 +129,9 @@ def run_one(mission: Mission) -> dict:
     """Run one mission and return its results line (metrics without bulky fields)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    from perception.threads import configure_threads
+
+    configure_threads()  # a worker process: one torch thread (perception.threads)
     from envs.mission import MissionConfig, run_mission
     from nav.planner import PlannerConfig
     from sim.scenes import generate_from_seed, preset
@@ -116,6 +148,7 @@ def run_one(mission: Mission) -> dict:
         targets=mission.targets,
         exploration=mission.exploration,
         seed=mission.plan_seed,
+        min_confidence=mission.min_confidence,
         planner=PlannerConfig(planner=mission.planner),
     )
     m = run_mission(scene, config, progress=False).metrics
@@ -134,6 +167,7 @@ def run_one(mission: Mission) -> dict:
             "per_class",
             "per_query",
             "absent_classes",
+            "min_confidence",
             "collisions",
             "plan_ms_median",
             "path_length",

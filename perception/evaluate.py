@@ -19,6 +19,7 @@ from perception.datasets import PRIVILEGED_FIELD, FrameDataset
 from perception.metrics import ConfusionMatrix, confusion_png
 from perception.models import ASSET_DIR, resolve
 from perception.models.oracle import oracle_predict
+from perception.threads import configure_threads
 from sim.classes import colorize
 from sim.scenes.export import atomic_write_bytes
 from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
@@ -40,7 +41,7 @@ def evaluate(
     examples: int = 6,
 ) -> dict:
     """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory."""
-    torch.set_num_threads(2)
+    configure_threads()
     if model_name == "oracle":
         model, meta, feed_hr, private = None, {}, False, True
     else:
@@ -107,7 +108,7 @@ def evaluate(
 
 def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
     """Median wall time of ``predict`` at 480x640 on this CPU."""
-    torch.set_num_threads(2)
+    configure_threads()
     path = ASSET_DIR / f"{model_name}.pt"
     if path.exists():
         model, _, _ = resolve(model_name)

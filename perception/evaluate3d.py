@@ -25,6 +25,7 @@ import numpy as np
 
 from perception.metrics import ConfusionMatrix
 from perception.models import ASSET_DIR, resolve
+from perception.threads import configure_threads
 from sim.classes import CLASS_NAMES
 
 MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
@@ -235,7 +236,7 @@ def bench_mapping(seed: int = 2001, refiner: str = "refine3d", rounds: int = 3) 
     from perception.semantic_map import SemanticMap
     from perception.train3d import load_refiner
 
-    torch.set_num_threads(2)
+    configure_threads()
     frames = render_survey(scene_for_seed(seed), labels=False)
     predict = model_predictor(resolve("ours")[0])
     outputs = [predict(f) for f in frames]

@@ -21,9 +21,26 @@ def _fake_result(m):
         "planner": m.planner,
         "grounding_precision": 1.0,
         "grounding_recall": 0.5,
+        "stop_precision": 1.0,
+        "stop_recall": 0.5,
+        "chance_stop_precision": 0.25,
         "success": 1.0,
         "spl": 0.8,
-        "per_class": {"chair": {"gt": 2, "generated": 1, "valid": 1, "covered": 1}},
+        "per_class": {
+            "chair": {
+                "gt": 2,
+                "generated": 1,
+                "valid": 1,
+                "covered": 1,
+                "duplicates": 0,
+                "wrong_object": 0,
+                "stop_valid": 1,
+                "stop_covered": 1,
+                "chance_stop_precision": 0.25,
+            }
+        },
+        "per_query": [{"class": "chair", "success": 1.0, "spl": 0.8}],
+        "absent_classes": [],
         "collisions": 0,
         "plan_ms_median": 1.0,
         "path_length": 1.0,
@@ -96,10 +113,11 @@ def test_the_regression_experiment_holds_its_baseline(tmp_path):
     perception or navigation change that lowers grounding fails here."""
     summary = run_experiment(ASSETS / "experiments" / "small.yaml", tmp_path, progress=False)
     baseline = json.loads((ASSETS / "baselines" / "small.json").read_text())
-    # one candidate of the lab's eight may flip between processes (float-level differences in
-    # CPU inference): tolerate exactly that, catch anything more
-    one = {"grounding_precision": 0.13, "grounding_recall": 0.13}
-    assert regress(baseline, summary, one) == []
+    # missions repeat exactly (one torch thread, iteration-budget planning): the default
+    # tolerances, and the same counts per class
+    assert regress(baseline, summary, {}) == []
+    for model, b in baseline["models"].items():
+        assert summary["models"][model]["per_class"] == b["per_class"], model
 
 
 def test_ray_executor_runs_missions_on_a_local_ray(tmp_path):
@@ -112,3 +130,44 @@ def test_ray_executor_runs_missions_on_a_local_ray(tmp_path):
     finally:
         ray.shutdown()
     assert summary["models"]["oracle"]["grounding_recall"] == 1.0
+
+
+def test_a_changed_plan_seed_or_bar_is_another_mission_on_resume(tmp_path, monkeypatch):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: t\nscenes: {seeds: [1]}\nperception: [ours]\nplan_seed: 0\n")
+    ran = []
+    monkeypatch.setattr(runner, "run_one", lambda m: (ran.append(m.key), _fake_result(m))[1])
+    run_experiment(exp, tmp_path / "out", progress=False)
+    exp.write_text("name: t\nscenes: {seeds: [1]}\nperception: [ours]\nplan_seed: 7\n")
+    summary = run_experiment(exp, tmp_path / "out", resume=True, progress=False)
+    exp.write_text("name: t\nscenes: {seeds: [1]}\nperception: [ours]\nplan_seed: 7\nmin_confidence: 0.3\n")
+    run_experiment(exp, tmp_path / "out", resume=True, progress=False)
+    assert len(ran) == 3 and len(set(ran)) == 3 and "seed=7" in ran[1] and "min_confidence=0.3" in ran[2]
+    assert summary["missions"] == 1  # the seed-0 result is kept on disk but not summarised
+
+
+def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
+    from envs.tuning import choose_min_confidence, replay
+
+    def cand(conf, verdict, inst):
+        return {"class": "chair", "confidence": conf, "verdict": verdict, "cluster_instance": inst}
+
+    result = {
+        "scene": "seed:1000",
+        "perception": "rgbd_fusion",
+        "min_confidence": 0.0,
+        "per_class": {"chair": {"gt": 2}},
+        "candidates": [
+            cand(0.3, "valid", 5),  # low confidence: dropped at a bar of 0.4
+            cand(0.9, "duplicate", 5),  # then valid: it claims instance 5
+            cand(0.5, "wrong_object", None),
+            cand(0.2, "stop_outside", 6),
+        ],
+    }
+    assert replay(result, 0.0) == (4, 1, 1)
+    assert replay(result, 0.4) == (2, 1, 1)
+    assert replay(result, 0.6) == (1, 1, 1)
+    choice = choose_min_confidence([result])["mappings"]["fused"]
+    assert choice["chosen"] == 0.55  # precision 1, recall 1/2: the lowest bar that drops the fragment
+    with pytest.raises(ValueError, match="without a bar"):
+        choose_min_confidence([result | {"min_confidence": 0.45}])

@@ -1,8 +1,10 @@
-# README's multi-room table: eight held-out generated apartments (1 to 4 rooms), every
-# perception model, the scripted survey. `make tablenav` runs it (about 20 min on 2 cores).
+# README's multi-room navigation table: twelve test apartments 6000-6011 (1 to 4 rooms, three
+# of each), chosen before any tuning and used by no choice; every perception model; the
+# privileged scripted survey (ground-truth stand points). `make tablenav` runs it and writes
+# docs/results/multiroom.json.
 name: multiroom
-scenes: {seeds: [2000, 2001, 2002, 2003, 2004, 2005, 2006, 2007]}
-targets: [chair, sofa, table, door]
+scenes: {seeds: [6000, 6001, 6002, 6003, 6004, 6005, 6006, 6007, 6008, 6009, 6010, 6011]}
+targets: [chair, sofa, table, bed, toilet, door]
 perception: [oracle, ours, rgbd_fusion, depth_only, ulr_only]
 planners: [rrtconnect]
 exploration: survey
