@@ -92,9 +92,17 @@ table2d: setup
 table3d: setup
 	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
 
-# README's multi-room navigation table: 8 generated apartments x 5 perception models.
+# README's multi-room navigation table: 12 test apartments (6000-6011) x 5 perception models;
+# its summary is committed as docs/results/multiroom.json.
 tablenav: setup
-	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2
+	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2 --resume
+	cp out/multiroom/summary.json docs/results/multiroom.json
+
+# The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1007 run with no bar, each
+# mapping's bar chosen by F1 (docs/results/min_confidence.json).
+choose-confidence: setup
+	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
+	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json
 
 # The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
 privacy: setup

@@ -38,9 +38,10 @@ DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: per mapping, the mean class probability below which a cluster gives no goal candidate.
-#: Chosen on validation scenes 1000-1007 (best F1 of grounding precision and recall) for the
-#: baselines' fused maps and the paper's refined ones (sharper probabilities, a higher bar);
-#: lifted maps (the oracle's) keep every cluster.
+#: Chosen on validation scenes 1000-1007 by ``privnav choose-confidence`` (best F1 of the
+#: identity-checked grounding precision and recall; docs/results/min_confidence.json, from
+#: assets/experiments/validation.yaml) for the baselines' fused maps and the paper's refined
+#: ones (sharper probabilities, a higher bar); lifted maps (the oracle's) keep every cluster.
 MIN_CONFIDENCE = {"lifted": 0.0, "fused": 0.45, "refine3d": 0.7, "refine3d_nolift": 0.7}
 
 

@@ -170,8 +170,13 @@ def test_eval_agent_reports_habitat_metrics(tmp_path):
     path = tmp_path / "eps.json.gz"
     write_episodes(generate_episodes([3], 2, ("chair", "door"), progress=False), path)
     r = evaluate_agent(str(path), "random", max_steps=15, progress=False)
-    assert r["episodes"] == 2 and 0.0 <= r["success"] <= 1.0 and 0.0 <= r["soft_spl"] <= 1.0
-    assert len(r["per_episode"]) == 2
+    eps = r["per_episode"]
+    assert r["episodes"] == 2 and len(eps) == 2
+    for k in ("success", "spl", "soft_spl", "distance_to_goal"):  # the means of the episodes
+        assert r[k] == pytest.approx(np.mean([e[k] for e in eps])), k
+    for e in eps:  # Habitat's rules: success only at a goal (distance 0), SPL only with success
+        assert e["success"] in (0.0, 1.0) and (e["success"] == 0.0 or e["distance_to_goal"] == 0.0)
+        assert e["spl"] <= e["success"] and e["soft_spl"] <= 1.0
     with pytest.raises(ValueError, match="--agent"):
         evaluate_agent(str(path), "greedy", progress=False)
 
