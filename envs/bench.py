@@ -12,40 +12,63 @@ import gymnasium as gym
 import numpy as np
 
 
-def _make():
+def _make(depth_size: tuple[int, int] = (640, 480)):
     import envs  # noqa: F401  (registers the ids in a spawned worker)
 
-    return gym.make("privnav/ObjectNav-v0", scene_seed=3)
+    return gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=depth_size)
 
 
-def bench_env(steps: int = 100) -> dict:
-    """Steps per second of one env and of an AsyncVectorEnv with 2 (spawned) workers."""
-    env = _make()
-    env.reset(seed=0)
+def _render_fps(env, frames: int) -> float:
+    """The bare depth render of the env's own renderer, at its resolution, from its poses."""
+    world, renderer = env.unwrapped._world, env.unwrapped._sensor.renderer
+    pose = world.camera_pose()
+    renderer.render_depth(pose)
+    t = time.perf_counter()
+    for _ in range(frames):
+        renderer.render_depth(pose)
+    return frames / (time.perf_counter() - t)
+
+
+def _steps_per_s(env, steps: int) -> float:
     env.action_space.seed(0)
     t = time.perf_counter()
     for _ in range(steps):
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
-    single = steps / (time.perf_counter() - t)
-    env.close()
+    return steps / (time.perf_counter() - t)
+
+
+def bench_env(steps: int = 100, sizes=((640, 480), (160, 120))) -> dict:
+    """Per depth size: ``steps_per_s`` of ObjectNav-v0 with random actions (resets included)
+    and ``render_fps``, the bare depth render at the same size in the same run (the ceiling);
+    then an AsyncVectorEnv with 2 (spawned) workers at the first size."""
+    if steps < 2:
+        raise ValueError(f"--steps must be >= 2, got {steps}")
+    out = {"benchmark": "env", "env": "privnav/ObjectNav-v0", "scene_seed": 3, "steps": steps, "sizes": {}}
+    for size in sizes:
+        env = _make(tuple(size))
+        env.reset(seed=0)
+        render = _render_fps(env, steps)
+        rate = _steps_per_s(env, steps)
+        env.close()
+        out["sizes"][f"{size[0]}x{size[1]}"] = {
+            "steps_per_s": round(rate, 2),
+            "render_fps": round(render, 2),
+            "ratio": round(rate / render, 3),
+        }
     vec = gym.vector.AsyncVectorEnv([_make] * 2, context="spawn")
     vec.reset(seed=[0, 1])
     rng = np.random.default_rng(0)
     t = time.perf_counter()
     for _ in range(steps // 2):
         vec.step(rng.integers(0, 4, size=2))  # autoreset keeps both running
-    vector = 2 * (steps // 2) / (time.perf_counter() - t)
+    out["vector_workers"] = 2
+    out["vector_steps_per_s"] = round(2 * (steps // 2) / (time.perf_counter() - t), 2)
     vec.close()
-    return {
-        "benchmark": "env",
-        "env": "privnav/ObjectNav-v0",
-        "steps": steps,
-        "steps_per_s": round(single, 2),
-        "vector_workers": 2,
-        "vector_steps_per_s": round(vector, 2),
-    }
+    first = out["sizes"][f"{sizes[0][0]}x{sizes[0][1]}"]
+    out["steps_per_s"], out["render_fps"] = first["steps_per_s"], first["render_fps"]
+    return out
 
 
 @contextlib.contextmanager

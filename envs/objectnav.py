@@ -6,7 +6,7 @@ TURN_RIGHT=3 (30 degrees), each executed by driving the base with velocity comma
 actions in [-1, 1]^3 (linear and angular velocity as fractions of the base's limits, stop)
 for one 0.1 s control step; the episode stops when the third component is positive.
 
-Observations: ``depth`` (480, 640, 1) float32 metres (or divided by the sensor's maximum
+Observations: ``depth`` (480, 640, 1) (or ``depth_size``) float32 metres (or divided by the sensor's maximum
 range with ``normalize_depth``), ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md),
 ``objectgoal`` the ScanNet class index, ``compass`` the heading and ``gps`` the position
 relative to the episode start, in the start's frame (x forward, y left), as Habitat.
@@ -48,6 +48,8 @@ class ObjectNavEnv(gym.Env):
     (with ``preset_seed``), or ``episodes`` (a file of ``privnav episodes gen``, played in
     order); with none of them, every reset draws a scene seed from the env's generator.
     targets: classes an episode may ask for (those present in the scene).
+    depth_size: (width, height) of the depth observation, rendered at that size (e.g. (160,
+    120) for agents: about 5x faster than 640x480); the 16x12 RGB is the same in every mode.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -64,6 +66,7 @@ class ObjectNavEnv(gym.Env):
         normalize_depth: bool = False,
         max_steps: int = 500,
         render_mode: str | None = None,
+        depth_size: tuple[int, int] = (640, 480),
     ):
         if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
             raise ValueError("give at most one of scene_seed, preset, episodes")
@@ -84,11 +87,27 @@ class ObjectNavEnv(gym.Env):
             self._next_episode = 0
         from sim.sensors import SensorConfig
 
+        try:
+            width, height = (int(v) for v in depth_size)
+        except (TypeError, ValueError):
+            raise ValueError(f"depth_size must be (width, height), got {depth_size!r}") from None
+        if (
+            (width, height) != tuple(depth_size)
+            or width % 16
+            or height % 12
+            or not (16 <= width <= 640 and 12 <= height <= 480)
+        ):
+            raise ValueError(
+                "depth_size must be (width, height), multiples of (16, 12) up to (640, 480), "
+                f"got {depth_size!r}"
+            )
+        self.depth_size = (width, height)
+        self._camera = SensorConfig().camera.scaled(width, height)
         self._max_depth = SensorConfig().max_depth
         high = 1.0 if normalize_depth else self._max_depth
         self.observation_space = spaces.Dict(
             {
-                "depth": spaces.Box(0.0, high, (480, 640, 1), np.float32),
+                "depth": spaces.Box(0.0, high, (height, width, 1), np.float32),
                 "rgb": spaces.Box(0, 255, (12, 16, 3), np.uint8),
                 "objectgoal": spaces.Box(0, NUM_CLASSES - 1, (1,), np.int64),
                 "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
@@ -114,7 +133,7 @@ class ObjectNavEnv(gym.Env):
         self.close()
         self.scene = scene
         self._world = World(scene)
-        config = SensorConfig(noise=DepthNoiseConfig() if self.depth_noise else None)
+        config = SensorConfig(camera=self._camera, noise=DepthNoiseConfig() if self.depth_noise else None)
         self._noise_rng = np.random.default_rng(0)
         self._sensor = Sensor(self._world, config, rng=self._noise_rng)
         self._goals = SceneGoals(scene)

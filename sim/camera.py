@@ -6,7 +6,7 @@ camera looks along +z with y down. A pose is a 4x4 camera-to-world matrix.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -60,6 +60,20 @@ class CameraConfig:
     @property
     def K(self) -> np.ndarray:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def scaled(self, width: int, height: int) -> CameraConfig:
+        """The same optics rendered at ``width`` x ``height`` (pixel centres kept aligned): an
+        agent's lower depth resolution, rendered at that size rather than downsampled."""
+        sx, sy = width / self.width, height / self.height
+        return replace(
+            self,
+            width=width,
+            height=height,
+            fx=self.fx * sx,
+            fy=self.fy * sy,
+            cx=(self.cx + 0.5) * sx - 0.5,
+            cy=(self.cy + 0.5) * sy - 0.5,
+        )
 
 
 def pixel_rays(K: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -214,3 +214,24 @@ def test_record_video_wrapper_writes_the_top_down_map(tmp_path):
         env.step(TURN_LEFT)
     env.close()
     assert list(tmp_path.glob("*.mp4"))
+
+
+def test_depth_size_renders_the_agent_resolution_with_the_same_optics():
+    """(160, 120) depth is rendered at that size: the same scene as 640x480 at the matching
+    pixel centres; the RGB stays 16x12; a size off the 16x12 grid is refused."""
+    full = gym.make("privnav/ObjectNav-v0", scene_seed=3)
+    small = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=(160, 120))
+    a, _ = full.reset(seed=4)
+    b, _ = small.reset(seed=4)
+    assert small.observation_space["depth"].shape == (120, 160, 1) and b["depth"].shape == (120, 160, 1)
+    assert b["rgb"].shape == (12, 16, 3) and small.observation_space["rgb"].shape == (12, 16, 3)
+    # 160x120 pixel i is centred between 640x480 pixels 4i+1 and 4i+2
+    ref = a["depth"][1::4, 1::4, 0] / 2 + a["depth"][2::4, 2::4, 0] / 2
+    both = (ref > 0) & (b["depth"][..., 0] > 0)
+    assert both.mean() > 0.9
+    assert np.median(np.abs(ref[both] - b["depth"][..., 0][both])) < 0.02
+    full.close()
+    small.close()
+    for bad in ((100, 120), (160,), "160x120", (1280, 960)):
+        with pytest.raises(ValueError, match="depth_size"):
+            gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=bad)
