@@ -97,6 +97,7 @@ table3d: setup
 tablenav: setup
 	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2 --resume
 	cp out/multiroom/summary.json docs/results/multiroom.json
+	cp out/multiroom/summary.md docs/results/multiroom.md
 
 # The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1007 run with no bar, each
 # mapping's bar chosen by F1 (docs/results/min_confidence.json).

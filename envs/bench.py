@@ -19,14 +19,11 @@ def _make(depth_size: tuple[int, int] = (640, 480)):
 
 
 def _render_fps(env, frames: int) -> float:
-    """The bare depth render of the env's own renderer, at its resolution, from its poses."""
-    world, renderer = env.unwrapped._world, env.unwrapped._sensor.renderer
-    pose = world.camera_pose()
-    renderer.render_depth(pose)
-    t = time.perf_counter()
-    for _ in range(frames):
-        renderer.render_depth(pose)
-    return frames / (time.perf_counter() - t)
+    """The bare depth render of the env's scene at its resolution, from its current pose."""
+    from sim.bench import depth_render_fps
+
+    e = env.unwrapped
+    return depth_render_fps(e._world, e._camera, frames)
 
 
 def _steps_per_s(env, steps: int) -> float:

@@ -628,6 +628,7 @@ def build_parser() -> argparse.ArgumentParser:
         "mission", help="median seconds of fixed multi-room missions (scenes 1-3, ours) and their stages"
     )
     bm.add_argument("--load", type=int, default=0, help="also run them beside N busy-looping processes")
+    bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mission)
     bs = bench.add_parser("sensors", help="depth render vs full Observation frame rate, measured in one run")
     bs.add_argument("--seed", type=int, default=0)

@@ -15,7 +15,8 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
 missions missing from it. At the end ``summary.json`` (per perception model and class:
-gt, generated, valid, covered; precision, recall, success, SPL) and ``report.html``.
+counts; precision, stop precision, chance, recall, success, SPL), ``summary.md`` (the table
+as markdown) and ``report.html``.
 Missions run in this process, in ``--workers N`` local processes (spawned: each has its
 own GL context), or as Ray tasks (``--executor ray``, ``--ray-address``).
 """
@@ -249,6 +250,7 @@ def run_experiment(
     summary = summarize(name, results)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "report.html", experiment_html(summary).encode())
+    atomic_write_bytes(out / "summary.md", summary_markdown(summary).encode())
     return summary
 
 
@@ -312,6 +314,33 @@ def summarize(name: str, results: list[dict]) -> dict:
             "spl": mean("spl"),
         }
     return {"name": name, "missions": len(results), "models": models}
+
+
+def summary_markdown(summary: dict) -> str:
+    """The navigation table of a summary as markdown: per model, valid / generated, the stop
+    rule, chance, claimed / instances, success and SPL over every query, and the classes."""
+    head = (
+        "| perception | missions | precision (valid / generated) | stop precision | chance "
+        "| recall (claimed / instances) | success | SPL | duplicates | wrong object |"
+    )
+    lines = [head, "| --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+    for model, s in summary["models"].items():
+        tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
+        spl = "-" if s["spl"] is None else f"{s['spl']:.3f}"
+        cells = [
+            model,
+            str(s["missions"]),
+            f"{tot['valid']}/{tot['generated']} = {_pct(s['grounding_precision'])}%",
+            f"{_pct(s['stop_precision'])}%",
+            f"{_pct(s['chance_stop_precision'])}%",
+            f"{tot['covered']}/{tot['gt']} = {_pct(s['grounding_recall'])}%",
+            f"{_pct(s['success'])}%",
+            spl,
+            str(tot["duplicates"]),
+            str(tot["wrong_object"]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def _pct(x) -> str:

@@ -71,5 +71,5 @@ def bench_planner(
         "plan_ms_p90": round(float(np.percentile(times, 90)), 2),
         "length_ratio_median": round(float(np.median(ratios)), 4),
         "length_ratio_p90": round(float(np.percentile(ratios, 90)), 4),
-        "targets": {"plan_ms_median": 50, "length_ratio_median": 1.10},
+        "targets": {"plan_ms_median": 5, "length_ratio_median": 1.10},
     }

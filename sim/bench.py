@@ -58,3 +58,18 @@ def bench_sensors(
         "ratio": round(observe_fps / raw_fps, 3),
         "machine": platform.machine(),
     }
+
+
+def depth_render_fps(world: World, camera, frames: int) -> float:
+    """Frames per second of the bare depth render (no Observation) of ``world`` from its base's
+    current pose, with a sensor of ``camera`` (a ``CameraConfig``): an env's ceiling."""
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    with Sensor(world, SensorConfig(camera=camera)) as sensor:
+        renderer = sensor.renderer
+        pose = world.camera_pose()
+        renderer.render_depth(pose)  # warm-up: the first frame uploads textures
+        t = time.perf_counter()
+        for _ in range(frames):
+            renderer.render_depth(pose)
+        return frames / (time.perf_counter() - t)
