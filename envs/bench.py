@@ -36,16 +36,19 @@ def _steps_per_s(env, steps: int) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def bench_env(steps: int = 100, sizes=((640, 480), (160, 120))) -> dict:
-    """Per depth size: ``steps_per_s`` of ObjectNav-v0 with random actions (resets included)
-    and ``render_fps``, the bare depth render at the same size in the same run (the ceiling);
-    then an AsyncVectorEnv with 2 (spawned) workers at the first size."""
+def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
+    """Per depth size: ``steps_per_s`` of ObjectNav-v0 with random actions (resets included:
+    STOP ends an episode every fourth step or so) in steady state, after as many untimed
+    warm-up steps (the first episodes of each class compute its goal regions, once per
+    scene), and ``render_fps``, the bare depth render at the same size in the same run (the
+    ceiling); then an AsyncVectorEnv with 2 (spawned) workers at the first size."""
     if steps < 2:
         raise ValueError(f"--steps must be >= 2, got {steps}")
     out = {"benchmark": "env", "env": "privnav/ObjectNav-v0", "scene_seed": 3, "steps": steps, "sizes": {}}
     for size in sizes:
         env = _make(tuple(size))
         env.reset(seed=0)
+        _steps_per_s(env, steps)  # warm-up
         render = _render_fps(env, steps)
         rate = _steps_per_s(env, steps)
         env.close()

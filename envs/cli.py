@@ -653,7 +653,9 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bl.set_defaults(func=cmd_bench_planner)
     be = bench.add_parser("env", help="ObjectNav-v0 steps per second, one process and 2 vector workers")
-    be.add_argument("--steps", type=int, default=100)
+    be.add_argument(
+        "--steps", type=int, default=300, help="timed steps per size (after as many warm-up steps)"
+    )
     be.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     be.set_defaults(func=cmd_bench_env)
     return parser

@@ -36,7 +36,9 @@ class PlannerConfig:
     max_iterations: the search budget of one query, in planner iterations (never seconds, so
     that a loaded machine plans the same path): a plan is only attempted when the map shows
     start and goal in one free region, and narrow doorways of a robot-built map can take a
-    sampling planner many iterations; past the budget the answer is ``timeout``. The
+    sampling planner many iterations; past the budget the answer is ``timeout``. 100,000 was
+    chosen on validation scenes 1004 and 1007: 20,000 left 4 queries of scene 1007 in
+    ``timeout`` (and its recall at 0.33, against 0.80), 300,000 changed nothing more. The
     asymptotically optimal planners (rrtstar, bitstar, informedrrtstar) refine until the
     budget is spent, so give them a smaller one.
     unknown_is_free: plan through unknown cells (exploration).
@@ -47,7 +49,7 @@ class PlannerConfig:
     planner: str = "rrtconnect"
     space: str = "se2"
     turning_radius: float = 0.3
-    max_iterations: int = 20000
+    max_iterations: int = 100_000
     unknown_is_free: bool = False
     check_step: float = 0.005
     simplify: bool = True
