@@ -93,8 +93,8 @@ MISSION_SEEDS = (1, 2, 3)
 
 
 def _mission_run(seed: int) -> dict:
-    from envs.datagen import scene_for_seed
     from envs.mission import MissionConfig, run_mission
+    from sim.scenes import scene_for_seed
 
     return run_mission(scene_for_seed(seed), MissionConfig(perception="ours"), progress=False).metrics
 

@@ -269,7 +269,7 @@ def _mission_scene(args: argparse.Namespace):
         raise ValueError("give exactly one of --scene-seed S or --preset NAME")
     if args.preset:
         return generate_from_seed(preset(args.preset), args.seed)
-    from envs.datagen import scene_for_seed
+    from sim.scenes import scene_for_seed
 
     return scene_for_seed(args.scene_seed)
 

@@ -13,14 +13,9 @@ import numpy as np
 from PIL import Image
 
 from perception.datasets import SR_SHAPE, ShardWriter, depth_to_mm
-from sim.scenes import SceneConfig, generate_from_seed
+from sim.scenes import scene_for_seed
 from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
 from sim.world import BasePose, World, camera_pose
-
-
-def scene_for_seed(seed: int):
-    """The scene a dataset seed stands for: 1 to 4 rooms, by seed."""
-    return generate_from_seed(SceneConfig(num_rooms=1 + seed % 4), seed)
 
 
 def scene_fingerprint(scene) -> str:

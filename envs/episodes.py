@@ -5,7 +5,7 @@ start_position, start_rotation, object_category, info.geodesic_distance,
 info.euclidean_distance) and ``goals_by_category`` (``"<scene_id>_<class>"`` -> goals
 with object_id, object_category, position and view_points), as Habitat's ObjectNav
 datasets. The scene is given by its privnav spec: ``scene_seed`` for
-``envs.datagen.scene_for_seed``. Coordinates are privnav's z-up world frame:
+``sim.scenes.scene_for_seed``. Coordinates are privnav's z-up world frame:
 positions are (x, y) on the floor in metres, rotations are yaws in radians about +z
 (Habitat's y-up quaternions are not used).
 
@@ -93,8 +93,8 @@ def generate_episodes(
     """The dataset dict for scenes ``scene_seeds``, ``per_scene`` episodes each."""
     from tqdm import tqdm
 
-    from envs.datagen import scene_for_seed
     from envs.scoring import SceneGoals
+    from sim.scenes import scene_for_seed
 
     if per_scene < 1:
         raise ValueError(f"--per-scene must be >= 1, got {per_scene}")

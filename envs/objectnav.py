@@ -44,7 +44,7 @@ def _wrap(a: float) -> float:
 class ObjectNavEnv(gym.Env):
     """Find an instance of a class and STOP within 1.0 m of it.
 
-    Scene: ``scene_seed`` (a generated scene, ``envs.datagen.scene_for_seed``), ``preset``
+    Scene: ``scene_seed`` (a generated scene, ``sim.scenes.scene_for_seed``), ``preset``
     (with ``preset_seed``), or ``episodes`` (a file of ``privnav episodes gen``, played in
     order); with none of them, every reset draws a scene seed from the env's generator.
     targets: classes an episode may ask for (those present in the scene).
@@ -152,8 +152,7 @@ class ObjectNavEnv(gym.Env):
         return float(self._region(self.episode["object_category"])[1][r, c])
 
     def _episode_scene(self):
-        from envs.datagen import scene_for_seed
-        from sim.scenes import generate_from_seed, preset
+        from sim.scenes import generate_from_seed, preset, scene_for_seed
 
         if self._episodes is not None:
             ep = self._episodes[self._next_episode % len(self._episodes)]

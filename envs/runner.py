@@ -141,7 +141,7 @@ def run_one(mission: Mission) -> dict:
     if kind == "preset":
         scene = generate_from_seed(preset(value), 0)
     else:
-        from envs.datagen import scene_for_seed
+        from sim.scenes import scene_for_seed
 
         scene = scene_for_seed(int(value))
     config = MissionConfig(

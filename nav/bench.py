@@ -38,8 +38,8 @@ def ground_truth_navmap(scene, config: NavMapConfig | None = None) -> NavMap:
 def bench_planner(
     pairs: int = 100, seeds=(0, 1, 2, 3, 4), planner: str = "rrtconnect", seed: int = 0
 ) -> dict:
-    from envs.datagen import scene_for_seed
     from nav.planner import seed_ompl
+    from sim.scenes import scene_for_seed
 
     seed_ompl(seed)
     rng = np.random.default_rng(seed)

@@ -81,8 +81,8 @@ class SurveyedScene:
 
 def survey_scene(seed: int) -> SurveyedScene:
     """Render the survey of the scene of ``seed`` and its observed ground-truth vertices."""
-    from envs.datagen import scene_for_seed
     from perception.mapping import observed_vertices, render_survey
+    from sim.scenes import scene_for_seed
     from sim.scenes.export import labelled_mesh
 
     scene = scene_for_seed(seed)
@@ -230,11 +230,11 @@ def bench_mapping(seed: int = 2001, refiner: str = "refine3d", rounds: int = 3) 
     refinement of the whole map (inputs, sparse structure, network)."""
     import torch
 
-    from envs.datagen import scene_for_seed
     from perception.mapping import model_predictor, render_survey
     from perception.refine3d import refine
     from perception.semantic_map import SemanticMap
     from perception.train3d import load_refiner
+    from sim.scenes import scene_for_seed
 
     configure_threads()
     frames = render_survey(scene_for_seed(seed), labels=False)

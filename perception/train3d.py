@@ -53,9 +53,9 @@ def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, n
     if path is not None and path.exists():
         with np.load(path) as z:
             return dict(z)
-    from envs.datagen import scene_for_seed
     from perception.mapping import build_map, model_predictor, render_survey, voxel_targets
     from perception.models import resolve
+    from sim.scenes import scene_for_seed
 
     model, _, feed_hr = resolve(model2d)
     if feed_hr:

@@ -108,7 +108,7 @@ def test_a_stop_within_a_metre_but_behind_a_wall_is_outside_the_region():
     its view points, and every cell left out has a blocker between it and the object."""
     from shapely import contains_xy
 
-    from envs.datagen import scene_for_seed
+    from sim.scenes import scene_for_seed
 
     scene = scene_for_seed(3)
     goals = SceneGoals(scene)

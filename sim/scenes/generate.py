@@ -46,6 +46,11 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
     return generate(config, np.random.default_rng(seed), seed=seed)
 
 
+def scene_for_seed(seed: int) -> Scene:
+    """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed."""
+    return generate_from_seed(SceneConfig(num_rooms=1 + seed % 4), seed)
+
+
 def _r(x: float) -> float:
     return round(float(x), 4)
 
