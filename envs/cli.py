@@ -290,6 +290,12 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         planner=PlannerConfig(planner=args.planner),
     )
     scene = _mission_scene(args)
+    absent = [t for t in targets if not scene.objects_of(t)]
+    if absent:  # before any work: a query that cannot be scored is worth a line
+        print(
+            f"privnav: warning: the scene has no {', '.join(absent)}: reported as absent, not scored",
+            file=sys.stderr,
+        )
     result = run_mission(scene, config)
     if args.out:
         result.metrics["report"] = str(write_run(result, Path(args.out), scene))

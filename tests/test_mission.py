@@ -47,3 +47,18 @@ def test_cli_refuses_bad_mission_and_3d_input(capsys):
     assert "unknown class 'unicorn'" in capsys.readouterr().err
     assert main(["eval3d", "--model", "depth_only", "--mapping", "refine3d", "--scenes", "2000"]) == 2
     assert "trained on 'ours'" in capsys.readouterr().err
+
+
+def test_a_queried_class_absent_from_the_scene_is_reported_not_scored(tmp_path, capsys):
+    from envs.cli import main
+
+    assert (
+        main(["navigate", "--preset", "lab", "--perception", "oracle", "--targets", "chair,bed", "--json"])
+        == 0
+    )
+    captured = capsys.readouterr()
+    assert "the scene has no bed" in captured.err
+    metrics = json.loads(captured.out)
+    assert metrics["absent_classes"] == ["bed"]
+    assert [q["class"] for q in metrics["per_query"]] == ["chair"]  # one episode: the chair
+    assert metrics["per_class"]["bed"]["gt"] == 0 and metrics["per_class"]["bed"]["generated"] == 0
