@@ -37,6 +37,10 @@ SUCCESS_REWARD, SLACK_REWARD = 2.5, -0.01
 DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet", "bookshelf")
 
 
+#: env-chosen starts the physics rejects are drawn again, at most this many times
+RESAMPLE_TRIES = 50
+
+
 def _wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
@@ -184,7 +188,8 @@ class ObjectNavEnv(gym.Env):
         self._load_scene(key, scene)
         if seed is not None:
             self._noise_rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
-        if ep is None:
+        sampled = ep is None
+        if sampled:
             ep = sample_episode(scene, self._spec, self._free, self.targets, self.np_random, self._region)
             ep["scene_seed"] = key[1] if key[0] != "preset" else None
         overrides = dict(options or {})
@@ -197,9 +202,21 @@ class ObjectNavEnv(gym.Env):
         self.episode = {**ep, **overrides}
         from sim.world import BasePose
 
-        ep = self.episode
-        x, y = ep["start_position"]
-        self._world.reset(BasePose(float(x), float(y), float(ep["start_rotation"])))
+        for _ in range(RESAMPLE_TRIES):
+            ep = self.episode
+            x, y = ep["start_position"]
+            try:
+                self._world.reset(BasePose(float(x), float(y), float(ep["start_rotation"])))
+                break
+            except ValueError:  # the physics rejects a few free-grid cells next to furniture
+                if not sampled or "start_position" in overrides:
+                    raise  # a start the user or the episode file chose: say so
+                again = sample_episode(
+                    scene, self._spec, self._free, self.targets, self.np_random, self._region
+                )
+                self.episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
+        else:
+            raise RuntimeError(f"no collision-free start in {RESAMPLE_TRIES} samples")
         self._steps, self._path_length, self._collisions = 0, 0.0, 0
         self._start = (float(x), float(y), float(ep["start_rotation"]))
         self._start_distance = self._distance_to_goal(x, y)

@@ -235,3 +235,15 @@ def test_depth_size_renders_the_agent_resolution_with_the_same_optics():
     for bad in ((100, 120), (160,), "160x120", (1280, 960)):
         with pytest.raises(ValueError, match="depth_size"):
             gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=bad)
+
+
+def test_resets_the_env_chooses_never_raise():
+    """Some free-grid cells beside furniture are rejected by the physics: the env draws such a
+    start again (without that, scene 0 raised on its first reset after seed 0)."""
+    for scene_seed in (0, 1, 2, 3):
+        env = gym.make("privnav/ObjectNav-v0", scene_seed=scene_seed, depth_size=(160, 120))
+        env.reset(seed=0)
+        for _ in range(40):
+            _, info = env.reset()
+            assert np.isfinite(info["distance_to_goal"])
+        env.close()
