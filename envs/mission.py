@@ -10,8 +10,10 @@
 2. Grounding: for each queried class, goal candidates from the semantic map.
 3. Going: the base navigates to each candidate's goal in turn (planning on known
    free space, replanning when stuck) and its stopping pose is recorded.
-4. Scoring against ground truth (``envs.scoring``): grounding precision / recall
-   per class, success and SPL of each query's first candidate, collisions.
+4. Scoring against ground truth (``score_mission``, ``envs.scoring``): a verdict per
+   candidate, identity-checked grounding precision / recall beside the paper's stop rule,
+   the chance reference per class, and Habitat's success and SPL over every queried class
+   present in the scene (a query without a candidate scores 0), collisions.
 
 Only depth and the 16x12 RGB reach perception; the oracle perception reads
 ground-truth labels (experiments only, never a deployed robot).
