@@ -29,18 +29,17 @@ FORMAT = "privnav-objectnav-1"
 COORDINATE_FRAME = "privnav world: z up, metres; positions (x, y) on the floor, rotations yaw (rad) about +z"
 
 
-def sample_episode(scene, spec, free, targets, rng: np.random.Generator, region_fn, tries: int = 200) -> dict:
-    """One episode dict in ``scene`` (the caller names its ``episode_id`` and ``scene_id``).
-
-    region_fn(cls) -> (goal region mask, geodesic distance to it) on ``spec``."""
+def sample_episode(goals, targets, rng: np.random.Generator, tries: int = 200) -> dict:
+    """One episode dict in the scene of ``goals`` (an ``envs.scoring.SceneGoals``; the caller
+    names its ``episode_id`` and ``scene_id``)."""
+    scene = goals.scene
     present = [t for t in targets if scene.objects_of(t)]
     if not present:
         raise ValueError(f"scene has none of the target classes {', '.join(targets)}")
-    cells = np.argwhere(free)
-    centres = spec.cell_centres()
+    cells, centres = goals.start_cells, goals.centres
     for attempt in range(tries):
         cls = present[int(rng.integers(len(present)))]
-        region, dist = region_fn(cls)
+        region, dist = goals.field(cls)
         r, c = cells[int(rng.integers(len(cells)))]
         d = float(dist[r, c])
         if not (MIN_GEODESIC <= d <= MAX_GEODESIC):
@@ -105,7 +104,7 @@ def generate_episodes(
         rng = np.random.default_rng([seed, s])
         scene_id = f"privnav_{s}"
         for k in range(per_scene):
-            ep = sample_episode(scene, goals.spec, goals.free, targets, rng, goals.field)
+            ep = sample_episode(goals, targets, rng)
             ep["episode_id"] = f"{s}_{k}"
             ep["scene_id"] = scene_id
             ep["scene_seed"] = s

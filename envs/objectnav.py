@@ -190,7 +190,7 @@ class ObjectNavEnv(gym.Env):
             self._noise_rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
         sampled = ep is None
         if sampled:
-            ep = sample_episode(scene, self._spec, self._free, self.targets, self.np_random, self._region)
+            ep = sample_episode(self._goals, self.targets, self.np_random)
             ep["scene_seed"] = key[1] if key[0] != "preset" else None
         overrides = dict(options or {})
         known = {"start_position", "start_rotation", "object_category"}
@@ -211,9 +211,7 @@ class ObjectNavEnv(gym.Env):
             except ValueError:  # the physics rejects a few free-grid cells next to furniture
                 if not sampled or "start_position" in overrides:
                     raise  # a start the user or the episode file chose: say so
-                again = sample_episode(
-                    scene, self._spec, self._free, self.targets, self.np_random, self._region
-                )
+                again = sample_episode(self._goals, self.targets, self.np_random)
                 self.episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
         else:
             raise RuntimeError(f"no collision-free start in {RESAMPLE_TRIES} samples")

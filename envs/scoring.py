@@ -146,6 +146,16 @@ class SceneGoals:
         self._fields: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     @cached_property
+    def centres(self) -> np.ndarray:
+        """(rows, cols, 2) world xy of every cell centre of ``spec``."""
+        return self.spec.cell_centres()
+
+    @cached_property
+    def start_cells(self) -> np.ndarray:
+        """(N, 2) (row, col) of the cells a start may be drawn from (``free``)."""
+        return np.argwhere(self.free)
+
+    @cached_property
     def _blockers(self) -> tuple[np.ndarray, dict[int, np.ndarray]]:
         """Cells that block a line of sight at camera height (outside the floor: walls; objects
         whose height range holds the camera's), and each blocking object's own cells."""
@@ -170,7 +180,7 @@ class SceneGoals:
 
             o = self.scene.object(instance_id)
             outline = o.outline()
-            centres = self.spec.cell_centres()
+            centres = self.centres
             near = self.stop_free & contains_xy(
                 outline.buffer(self.distance), centres[..., 0], centres[..., 1]
             )
