@@ -46,7 +46,7 @@ def _wrap(a: float) -> float:
 
 
 class ObjectNavEnv(gym.Env):
-    """Find an instance of a class and STOP within 1.0 m of it.
+    """Find an instance of a class and STOP at one of its view points (within 1.0 m, in sight).
 
     Scene: ``scene_seed`` (a generated scene, ``sim.scenes.scene_for_seed``), ``preset``
     (with ``preset_seed``), or ``episodes`` (a file of ``privnav episodes gen``, played in
