@@ -557,7 +557,11 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--preset", help="a scene preset, e.g. lab (with --seed)")
     nv.add_argument("--seed", type=int, default=0, help="scene seed for --preset")
     nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
-    nv.add_argument("--perception", default="oracle", help="oracle, ours or a 2D baseline")
+    nv.add_argument(
+        "--perception",
+        default="ours",
+        help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
+    )
     nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
@@ -569,7 +573,9 @@ def build_parser() -> argparse.ArgumentParser:
     nv.add_argument("--json", action="store_true")
     nv.set_defaults(func=cmd_navigate)
     dm = sub.add_parser("demo", help="the lab mission with the shipped perception; prints the table")
-    dm.add_argument("--perception", default="ours")
+    dm.add_argument(
+        "--perception", default="ours", help="the 2D model (default ours), or oracle (privileged)"
+    )
     dm.add_argument("--out", default="out/demo")
     dm.add_argument("--json", action="store_true")
     dm.set_defaults(func=cmd_demo)

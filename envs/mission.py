@@ -49,8 +49,9 @@ MIN_CONFIDENCE = {"lifted": 0.0, "fused": 0.45, "refine3d": 0.7, "refine3d_nolif
 
 @dataclass(frozen=True)
 class MissionConfig:
-    """perception: ``oracle`` or a 2D model (``ours``, baselines). mapping: how frames become
-    voxel labels (default: the paper's for ``ours``, lifting for the oracle, fusion otherwise).
+    """perception: a 2D model (``ours``, the default, or a baseline) or ``oracle`` (privileged).
+    mapping: how frames become voxel labels (default: the paper's for ``ours``, lifting for the
+    oracle, fusion otherwise).
     targets: queried classes. headings: views per survey stand. max_candidates: per class.
     min_confidence: clusters less sure than this give no candidate (None: ``MIN_CONFIDENCE``
     of the mapping).
@@ -59,7 +60,7 @@ class MissionConfig:
     (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals).
     seed: seeds the planners' sampling, so that a mission repeats exactly."""
 
-    perception: str = "oracle"
+    perception: str = "ours"
     mapping: str | None = None
     targets: tuple[str, ...] = DEFAULT_TARGETS
     headings: int = 12

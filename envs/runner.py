@@ -112,7 +112,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
-    perception = list(spec.get("perception") or ["oracle"])
+    perception = list(spec.get("perception") or ["ours"])
     exploration = spec.get("exploration", "survey")
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (
