@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 
 def _scene_config(args: argparse.Namespace):
@@ -23,10 +22,9 @@ def _scene_config(args: argparse.Namespace):
     base = preset(args.preset) if args.preset else SceneConfig()
     fields = {}
     if args.config:
-        path = Path(args.config)
-        if not path.is_file():
-            raise ValueError(f"--config: no such file {path}")
-        fields.update(yaml.safe_load(path.read_text()) or {})
+        from sim.config import load_yaml_mapping
+
+        fields.update(load_yaml_mapping(args.config, "--config"))
     if args.rooms is not None:
         fields["num_rooms"] = args.rooms
     if not fields:
@@ -34,6 +32,14 @@ def _scene_config(args: argparse.Namespace):
     from sim.config import to_dict
 
     return from_dict(SceneConfig, {**to_dict(base), **fields}, where=str(args.config or "--rooms"))
+
+
+def _out_dir(path, flag: str = "--out") -> Path:
+    """An output folder: refused (before any work) when the path is an existing file."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{flag} {out} is an existing file; give a folder")
+    return out
 
 
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
@@ -47,8 +53,8 @@ def cmd_scene_gen(args: argparse.Namespace) -> dict:
     from sim.scenes import generate_from_seed
     from sim.scenes.export import atomic_write_bytes, topdown_png, write_ply
 
+    out = _out_dir(args.out)
     scene = generate_from_seed(_scene_config(args), args.seed)
-    out = Path(args.out)
     atomic_write_bytes(out / "scene.json", scene.to_json().encode())
     write_ply(scene, out / "scene.ply")
     topdown_png(scene, out / "topdown.png")
@@ -289,6 +295,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         min_confidence=args.min_confidence,
         planner=PlannerConfig(planner=args.planner),
     )
+    out = None if args.out is None else _out_dir(args.out)
     scene = _mission_scene(args)
     absent = [t for t in targets if not scene.objects_of(t)]
     if absent:  # before any work: a query that cannot be scored is worth a line
@@ -297,8 +304,8 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
             file=sys.stderr,
         )
     result = run_mission(scene, config)
-    if args.out:
-        result.metrics["report"] = str(write_run(result, Path(args.out), scene))
+    if out is not None:
+        result.metrics["report"] = str(write_run(result, out, scene))
     return result.metrics
 
 
@@ -307,9 +314,11 @@ def cmd_demo(args: argparse.Namespace) -> dict:
     from envs.report import format_table, write_run
     from sim.scenes import generate_from_seed, preset
 
+    out = _out_dir(args.out)
+    config = MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS)
     scene = generate_from_seed(preset("lab"), 0)
-    result = run_mission(scene, MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS))
-    report = write_run(result, Path(args.out), scene)
+    result = run_mission(scene, config)
+    report = write_run(result, out, scene)
     print(format_table(result.metrics), file=sys.stderr)
     print(f"report: {report}", file=sys.stderr)
     m = result.metrics
@@ -321,11 +330,19 @@ def cmd_demo(args: argparse.Namespace) -> dict:
 def cmd_bench_planner(args: argparse.Namespace) -> dict:
     from nav.bench import bench_planner
 
+    if args.pairs < 1:
+        raise ValueError(f"--pairs must be >= 1, got {args.pairs}")
+
     return bench_planner(args.pairs, planner=args.planner)
 
 
 def cmd_run(args: argparse.Namespace) -> dict:
-    from envs.runner import run_experiment
+    from envs.runner import load_experiment, run_experiment
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    _out_dir(args.out)
+    load_experiment(Path(args.experiment))  # the whole file is checked before any mission
 
     return run_experiment(
         Path(args.experiment), Path(args.out), args.resume, args.workers, args.executor, args.ray_address
@@ -358,11 +375,19 @@ def cmd_regress(args: argparse.Namespace) -> dict:
             tolerances[metric] = float(value)
         except ValueError:
             raise ValueError(f"--tolerance {t!r}: expected METRIC=VALUE") from None
+        if not tolerances[metric] >= 0:
+            raise ValueError(f"--tolerance {t!r}: a tolerance must be >= 0")
     docs = []
-    for p in (args.baseline, args.current):
+    for flag, p in (("--baseline", args.baseline), ("--current", args.current)):
         if not Path(p).is_file():
-            raise FileNotFoundError(f"no summary at {p}")
-        docs.append(json.loads(Path(p).read_text()))
+            raise FileNotFoundError(f"{flag}: no summary at {p}")
+        try:
+            doc = json.loads(Path(p).read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise ValueError(f"{flag}: {p} is not a JSON summary") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("models"), dict):
+            raise ValueError(f"{flag}: {p} is not a run's summary.json (no 'models')")
+        docs.append(doc)
     failures = regress(docs[0], docs[1], tolerances)
     if failures:
         print(f"{'model':<16}{'metric':<22}{'baseline':>10}{'current':>10}{'tolerance':>11}", file=sys.stderr)
@@ -683,6 +708,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as e:
         print(f"privnav: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # what finished is already on disk (results.jsonl, shards)
+        print(f"privnav: interrupted: {args.command} stopped; finished work is kept", file=sys.stderr)
+        return 130
     if getattr(args, "json", False) or args.command == "bench":
         print(json.dumps(result, indent=None, sort_keys=True))
     else:

@@ -74,6 +74,7 @@ class MissionConfig:
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
     def __post_init__(self) -> None:
+        check_perception(self.perception)
         if not self.targets:
             raise ValueError("targets: at least one class to look for")
         for t in self.targets:
@@ -84,6 +85,18 @@ class MissionConfig:
             raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
         if self.exploration not in ("survey", "frontier"):
             raise ValueError(f"exploration must be 'survey' or 'frontier', got {self.exploration!r}")
+
+
+def check_perception(name: str) -> None:
+    """``ValueError`` naming the known models unless ``name`` is ``oracle``, a shipped 2D model
+    or a checkpoint file (checked before any work: a misspelt model must not wait for a
+    mission to fail)."""
+    from pathlib import Path
+
+    from perception.models import PROTOCOLS
+
+    if name != "oracle" and name not in PROTOCOLS and not Path(name).is_file():
+        raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
 
 
 @dataclass

@@ -74,6 +74,12 @@ class ObjectNavEnv(gym.Env):
     ):
         if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
             raise ValueError("give at most one of scene_seed, preset, episodes")
+        if scene_seed is not None and (
+            isinstance(scene_seed, bool) or not isinstance(scene_seed, int | np.integer) or scene_seed < 0
+        ):
+            raise ValueError(f"scene_seed must be a non-negative integer, got {scene_seed!r}")
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
         for t in targets:
             if t not in CLASS_NAMES:
                 raise ValueError(f"unknown target class {t!r}")
@@ -199,6 +205,8 @@ class ObjectNavEnv(gym.Env):
             raise ValueError(f"unknown reset options {extra}; known: {sorted(known)}")
         if "object_category" in overrides and not scene.objects_of(overrides["object_category"]):
             raise ValueError(f"the scene has no {overrides['object_category']!r}")
+        if "start_position" in overrides:
+            self._check_start(scene, overrides["start_position"])
         self.episode = {**ep, **overrides}
         from sim.world import BasePose
 
@@ -222,6 +230,18 @@ class ObjectNavEnv(gym.Env):
         self._trajectory = [(float(x), float(y))]
         self._stopped = False
         return self._observation(), self._info()
+
+    @staticmethod
+    def _check_start(scene, start) -> None:
+        """A user's ``start_position``: two finite numbers on the apartment's floor."""
+        from shapely.geometry import Point
+
+        try:
+            x, y = (float(v) for v in start)
+        except (TypeError, ValueError):
+            raise ValueError(f"start_position must be [x, y] in metres, got {start!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y)) or not scene.interior_polygon().contains(Point(x, y)):
+            raise ValueError(f"start_position {[x, y]} is not on the apartment's floor")
 
     # ------------------------------------------------------------------ stepping
     def _check_action(self, action):

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from sim.scenes.export import atomic_write_bytes
 
@@ -80,10 +79,12 @@ class Mission:
 
 def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     """(name, missions) of an experiment file; ValueError naming what is wrong."""
+    from sim.config import load_yaml_mapping
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no experiment file at {path}")
-    spec = yaml.safe_load(path.read_text()) or {}
+    spec = load_yaml_mapping(path, "experiment")
     known = {
         "name",
         "scenes",
@@ -113,6 +114,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         if p not in PLANNERS:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
     perception = list(spec.get("perception") or ["ours"])
+    from envs.mission import check_perception
+
+    for name in perception:
+        try:
+            check_perception(str(name))
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
     exploration = spec.get("exploration", "survey")
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (

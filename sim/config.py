@@ -65,3 +65,28 @@ def require(condition: bool, field: str, message: str) -> None:
     """Raise ``ValueError`` naming ``field`` unless ``condition`` holds."""
     if not condition:
         raise ValueError(f"{field}: {message}")
+
+
+def load_yaml_mapping(path, where: str) -> dict:
+    """The mapping a YAML file holds (an empty file is an empty mapping); ``ValueError`` naming
+    ``where`` and the file when it is missing, not YAML, or not a mapping."""
+    from pathlib import Path
+
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{where}: no such file {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        raise ValueError(f"{where}: {path} is not valid YAML{at}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{where}: {path} is not a text file") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: {path} must hold a mapping of keys, got a {type(data).__name__}")
+    return data
