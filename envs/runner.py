@@ -27,6 +27,7 @@ import html
 import itertools
 import json
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -256,6 +257,10 @@ def run_experiment(
     keys = {m.key for m in missions}
     results = [r for r in read_results(results_path) if r["key"] in keys]
     summary = summarize(name, results)
+    for scene, classes in summary["absent_classes"].items():
+        print(
+            f"privnav: {scene} has no {', '.join(classes)}: reported as absent, not scored", file=sys.stderr
+        )
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "report.html", experiment_html(summary).encode())
     atomic_write_bytes(out / "summary.md", summary_markdown(summary).encode())
@@ -321,7 +326,14 @@ def summarize(name: str, results: list[dict]) -> dict:
             "success": mean("success"),
             "spl": mean("spl"),
         }
-    return {"name": name, "missions": len(results), "models": models}
+    absent = {r["scene"]: r.get("absent_classes", []) for r in sorted(results, key=lambda r: r["key"])}
+    return {
+        "name": name,
+        "missions": len(results),
+        "models": models,
+        # per scene, the queried classes it does not hold (counted nowhere above)
+        "absent_classes": {k: v for k, v in absent.items() if v},
+    }
 
 
 def summary_markdown(summary: dict) -> str:

@@ -43,8 +43,6 @@ CLUSTER_SHARE = 0.5
 EXTENT_MARGIN = 0.075
 #: spacing (m) of the points on an instance's outline that lines of sight are cast to
 SIGHT_SPACING = 0.1
-#: the camera's optical centre above the floor (``sim.world.RobotConfig``'s default)
-CAMERA_HEIGHT = 0.88
 VERDICTS = ("valid", "wrong_object", "duplicate", "stop_outside", "no_stop")
 
 
@@ -138,7 +136,13 @@ class SceneGoals:
     """A scene's answer key for navigation: its grids, its instances' goal regions (view
     points) and the geodesic distance to them. Computed on demand, cached."""
 
-    def __init__(self, scene, camera_height: float = CAMERA_HEIGHT, distance: float = SUCCESS_DISTANCE):
+    def __init__(self, scene, camera_height: float | None = None, distance: float = SUCCESS_DISTANCE):
+        """camera_height: where lines of sight are cast (default: ``sim.world.RobotConfig``'s
+        camera)."""
+        if camera_height is None:
+            from sim.world import RobotConfig
+
+            camera_height = RobotConfig().camera_height
         self.scene, self.camera_height, self.distance = scene, camera_height, distance
         self.spec, self.free = scene.navigable()  # where the base's centre may be (starts)
         self.stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]  # where a stop counts

@@ -171,3 +171,17 @@ def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     assert choice["chosen"] == 0.55  # precision 1, recall 1/2: the lowest bar that drops the fragment
     with pytest.raises(ValueError, match="without a bar"):
         choose_min_confidence([result | {"min_confidence": 0.45}])
+
+
+def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch, capsys):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: t\nscenes: {seeds: [1, 2]}\nperception: [ours]\ntargets: [chair, bed]\n")
+
+    def fake(m):
+        return _fake_result(m) | {"absent_classes": ["bed"] if m.scene == "seed:1" else []}
+
+    monkeypatch.setattr(runner, "run_one", fake)
+    summary = run_experiment(exp, tmp_path / "out", progress=False)
+    assert summary["absent_classes"] == {"seed:1": ["bed"]}
+    err = capsys.readouterr().err
+    assert err.count("has no bed") == 1 and "seed:1" in err

@@ -9,6 +9,7 @@ from shapely.geometry import Point
 from shapely.ops import nearest_points
 
 from envs.scoring import (
+    VERDICTS,
     CandidateView,
     SceneGoals,
     cluster_instance,
@@ -86,6 +87,7 @@ def test_a_second_candidate_on_a_claimed_chair_is_a_duplicate(lab):
     ]
     s = grounding(cands, goals, ["chair"])
     assert [x.verdict for x in s["scored"]] == ["valid", "duplicate", "valid", "no_stop"]
+    assert {x.verdict for x in s["scored"]} <= set(VERDICTS)
     c = s["per_class"]["chair"]
     assert (c["generated"], c["valid"], c["covered"], c["duplicates"]) == (4, 2, 2, 1)
     assert s["grounding_precision"] == 0.5 and s["grounding_recall"] == 2 / c["gt"]
