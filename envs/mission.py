@@ -134,6 +134,7 @@ class MissionResult:
     navmap: NavMap
     frames: list  # SurveyFrame (depth, 16x12 RGB, pose; labels only for the oracle)
     mapping_trajectory: np.ndarray
+    goals: object = None  # the scene's answer key (envs.scoring.SceneGoals), for scoring pictures
 
 
 def _stands(scene, headings: int) -> list[tuple[float, float]]:
@@ -312,7 +313,10 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                 )
 
     # 4. scoring
-    score = score_mission(scene, records, queries, navmap, list(config.targets))
+    from envs.scoring import SceneGoals
+
+    goals = SceneGoals(scene)
+    score = score_mission(scene, records, queries, navmap, list(config.targets), goals)
     metrics = {
         **score,
         "collisions": int(collisions),
@@ -345,7 +349,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             for r in records
         ],
     }
-    return MissionResult(metrics, records, smap, labels, navmap, frames, np.array(trajectory).reshape(-1, 3))
+    trajectory = np.array(trajectory).reshape(-1, 3)
+    return MissionResult(metrics, records, smap, labels, navmap, frames, trajectory, goals)
 
 
 def explored_cells(navmap: NavMap, spec) -> np.ndarray:
@@ -360,14 +365,17 @@ def explored_cells(navmap: NavMap, spec) -> np.ndarray:
     return out.reshape(spec.shape)
 
 
-def score_mission(scene, records: list[CandidateRecord], queries: dict, navmap: NavMap, targets) -> dict:
+def score_mission(
+    scene, records: list[CandidateRecord], queries: dict, navmap: NavMap, targets, goals=None
+) -> dict:
     """Score a mission's candidates against the scene's answer key (``envs.scoring``), filling
     each record's verdict. ``queries``: per queried class, (index of its first record or None,
-    the robot's pose when the query began). Returns grounding (identity-checked and stop
+    the robot's pose when the query began). goals: the scene's ``SceneGoals`` (built here when
+    None; pass it to reuse its cached regions). Returns grounding (identity-checked and stop
     rule), per class with the chance reference, and Habitat's success and SPL per query."""
     from envs.scoring import CandidateView, SceneGoals, chance_stop_precision, grounding, query_success, spl
 
-    goals = SceneGoals(scene)
+    goals = SceneGoals(scene) if goals is None else goals
     score = grounding(
         [CandidateView(r.cls, None if r.stop is None else r.stop[:2], r.points) for r in records],
         goals,

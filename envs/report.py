@@ -65,7 +65,7 @@ def mission_picture(result, scene=None) -> np.ndarray:
     if scene is not None:  # the goal regions (view points) of the queried classes, as dots
         from envs.scoring import SceneGoals
 
-        goals = SceneGoals(scene)
+        goals = result.goals if result.goals is not None else SceneGoals(scene)  # scoring's, cached
         centres = goals.spec.cell_centres()
         for cls in result.metrics["targets"]:
             colour = tuple(int(v) for v in PALETTE[CLASS_NAMES.index(cls)])
