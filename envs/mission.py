@@ -58,9 +58,12 @@ class MissionConfig:
     sense_every: control steps between nav-map updates while driving. exploration: ``survey``
     (the scripted stand points, deterministic: the benchmark default) or ``frontier``
     (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals).
-    seed: seeds the planners' sampling, so that a mission repeats exactly."""
+    seed: seeds the planners' sampling, so that a mission repeats exactly.
+    backend: the 2D model's inference backend (``perception.models.backend``: ``torch`` or
+    ``onnx``; the two agree on the argmax of every pixel we have tested, not bit for bit)."""
 
     perception: str = "ours"
+    backend: str = "torch"
     mapping: str | None = None
     targets: tuple[str, ...] = DEFAULT_TARGETS
     headings: int = 12
@@ -83,6 +86,10 @@ class MissionConfig:
             raise ValueError("headings and max_candidates must be >= 1")
         if self.min_confidence is not None and not 0.0 <= self.min_confidence <= 1.0:
             raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
+        from perception.models.backend import BACKENDS
+
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
         if self.exploration not in ("survey", "frontier"):
             raise ValueError(f"exploration must be 'survey' or 'frontier', got {self.exploration!r}")
 
@@ -169,7 +176,6 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     mapping = config.mapping or default_mapping(config.perception)
     fusion = reads_fusion(mapping)
     min_confidence = MIN_CONFIDENCE[mapping] if config.min_confidence is None else config.min_confidence
-    predictor = predictor_for(config.perception)
     refiner = load_refiners([mapping]).get(mapping)
     oracle = config.perception == "oracle"
     world = World(scene)
@@ -177,6 +183,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
     world.reset(BasePose(stands[0][0], stands[0][1], 0.0))
     navmap = NavMap(stands[0], NavMapConfig(robot_radius=world.robot.radius, robot_height=world.robot.height))
     smap = SemanticMap()
+    # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
+    predictor = predictor_for(config.perception, config.backend, 1 if fusion else smap.stride)
     frames: list[SurveyFrame] = []
     trajectory = []
     plan_ms: list[float] = []
@@ -196,9 +204,9 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
                 navmap.mark_footprint(p.x, p.y)
             if steps[0] % config.sense_every == 0:
                 with clock("render"):
-                    obs = sensor.observe()
+                    depth, K, pose = sensor.observe_depth()
                 with clock("navmap"):
-                    navmap.integrate(obs.depth, obs.K, obs.pose)
+                    navmap.integrate(depth, K, pose)
 
         def capture() -> None:
             with clock("render"):

@@ -96,16 +96,19 @@ def survey_scene(seed: int) -> SurveyedScene:
     return SurveyedScene(seed, frames, vertices[seen], labels[seen])
 
 
-def predictor_for(model: str):
-    """The survey predictor of a 2D model name (or ``oracle``); HR-RGB models are refused."""
+def predictor_for(model: str, backend: str = "torch", stride: int = 1):
+    """The survey predictor of a 2D model name (or ``oracle``) on an inference backend
+    (``perception.models.backend``), predicting at every ``stride``-th pixel; HR-RGB models
+    are refused."""
     from perception.mapping import model_predictor, oracle_predictor
+    from perception.models.backend import with_backend
 
     if model == "oracle":
-        return oracle_predictor
+        return lambda frame: oracle_predictor(frame, stride)
     net, _, feed_hr = resolve(model)
     if feed_hr:
         raise ValueError(f"{model} reads HR RGB, which the survey does not render: not private")
-    return model_predictor(net)
+    return model_predictor(with_backend(net, backend), stride)
 
 
 def predict_vertices(m, mapping: str, vertices: np.ndarray, refiner=None) -> np.ndarray:

@@ -99,18 +99,20 @@ def render_survey(scene: Scene, labels: bool = True, headings: int = 12) -> list
 Predictor = Callable[[SurveyFrame], tuple[np.ndarray, np.ndarray | None]]
 
 
-def model_predictor(model) -> Predictor:
-    """A 2D segmentation model as a predictor (it sees depth and the 16x12 RGB only)."""
-    return lambda f: model.predict(f.depth, f.rgb_ulr)
+def model_predictor(model, stride: int = 1) -> Predictor:
+    """A 2D segmentation model (or its ``perception.models.backend`` form) as a predictor: it
+    sees depth and the 16x12 RGB only, and predicts at every ``stride``-th pixel (1: all;
+    ``SemanticMap.stride``: what ``integrate`` reads, which ``fuse_view`` does not suffice for)."""
+    return lambda f: model.predict(f.depth, f.rgb_ulr, stride=stride)
 
 
-def oracle_predictor(frame: SurveyFrame) -> tuple[np.ndarray, None]:
-    """Ground-truth labels as one-hot probabilities (no features)."""
+def oracle_predictor(frame: SurveyFrame, stride: int = 1) -> tuple[np.ndarray, None]:
+    """Ground-truth labels as one-hot probabilities (no features), at every ``stride``-th pixel."""
     from perception.models.oracle import oracle_predict
 
     if frame.label is None:
         raise ValueError("the oracle needs survey frames rendered with labels")
-    return oracle_predict(frame.label)[0], None
+    return oracle_predict(frame.label[::stride, ::stride])[0], None
 
 
 def build_map(

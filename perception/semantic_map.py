@@ -189,12 +189,16 @@ class SemanticMap:
         rgb_ulr: np.ndarray | None = None,
     ) -> int:
         """Lift one frame: depth (H, W) m, K 3x3, pose 4x4 camera-to-world, probs (C, H, W),
-        optional features (F, H, W) and rgb_ulr (12, 16, 3). Returns the pixels integrated."""
+        optional features (F, H, W) and rgb_ulr (12, 16, 3). Returns the pixels integrated.
+        probs and features may also be given at the integrated pixels only, (C, ceil(H / stride),
+        ceil(W / stride)) (``predict(..., stride=m.stride)``), as only those are read."""
         h, w = depth.shape
-        if probs.shape != (self.num_classes, h, w):
-            raise ValueError(f"probs must be ({self.num_classes}, {h}, {w}), got {probs.shape}")
-        if features is not None and features.shape != (self.feature_dim, h, w):
-            raise ValueError(f"features must be ({self.feature_dim}, {h}, {w}), got {features.shape}")
+        s = self.stride
+        grid = (h, w) if probs.shape[1:] == (h, w) else (-(-h // s), -(-w // s))
+        if probs.shape != (self.num_classes, *grid):
+            raise ValueError(f"probs must be ({self.num_classes}, {h}, {w}) or strided, got {probs.shape}")
+        if features is not None and features.shape != (self.feature_dim, *grid):
+            raise ValueError(f"features must be ({self.feature_dim}, {grid[0]}, {grid[1]}), got {features.shape}")
         px = self._backproject(depth, K, pose, normals=True)
         if px is None:
             return 0
@@ -207,7 +211,7 @@ class SemanticMap:
         starts = np.flatnonzero(np.r_[True, sorted_keys[1:] != sorted_keys[:-1]])
         voxel = np.cumsum(np.r_[0, sorted_keys[1:] != sorted_keys[:-1]])  # per sorted pixel
         rows = self._rows(sorted_keys[starts])
-        flat = (v * w + u)[order]
+        flat = (v * w + u)[order] if grid == (h, w) else ((v // s) * grid[1] + u // s)[order]
         c, m = self.num_classes, len(keys)
 
         def seg(x: np.ndarray) -> np.ndarray:  # (k, M) per pixel -> (k, U) per voxel

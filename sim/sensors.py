@@ -205,6 +205,13 @@ class Sensor:
         rgb_hr, depth = self._renderer.render(pose)
         return Observation(self._process_depth(depth), integrate_ulr(rgb_hr), pose, self.K.copy())
 
+    def observe_depth(self, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(depth, K, pose) only: the same depth as ``observe`` (one render pass, the same noise
+        draws), without reading back and integrating the colour image, for consumers of
+        geometry alone (the nav map while driving)."""
+        pose = self.world.camera_pose() if pose is None else _check_pose(pose)
+        return self._process_depth(self._renderer.render_depth(pose)), self.K.copy(), pose
+
     def _process_depth(self, depth: np.ndarray) -> np.ndarray:
         c = self.config
         if c.noise is not None:

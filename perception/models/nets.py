@@ -79,29 +79,69 @@ class SegmentationModel(nn.Module):
     def config(self) -> dict:
         return {"name": self.name, "num_classes": self.num_classes}
 
-    @torch.inference_mode()
     def predict(
-        self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None
+        self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None, stride: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
-        """One frame: depth (480, 640) m and rgb_ulr uint8 (12, 16, 3) ->
-        (probs float32 (C, 480, 640), features float32 (F, 480, 640))."""
-        if depth.shape != (480, 640) or rgb_ulr.shape != (12, 16, 3):
-            raise ValueError(
-                f"predict expects depth (480, 640) and rgb_ulr (12, 16, 3), got {depth.shape}, "
-                f"{rgb_ulr.shape}"
-            )
+        """One frame (``predict_frame``): probabilities and features at 480x640, or at every
+        ``stride``-th pixel of it."""
         self.eval()
-        d = torch.from_numpy(np.ascontiguousarray(depth, dtype=np.float32))[None, None]
-        r = torch.from_numpy(np.array(rgb_ulr, dtype=np.uint8)).permute(2, 0, 1)[None].float() / 255.0
-        hr = None if rgb_hr is None else torch.from_numpy(rgb_hr).permute(2, 0, 1)[None].float() / 255.0
-        out = self(d, r, hr)
-        # softmax before upsampling: bilinear weights are convex, so the result still sums
-        # to one, and the exponentials are taken at 60x80 instead of 480x640
-        probs = F.interpolate(
-            torch.softmax(out["logits"], 1), size=(480, 640), mode="bilinear", align_corners=False
+        return predict_frame(self, depth, rgb_ulr, rgb_hr, stride)
+
+
+@torch.inference_mode()
+def predict_frame(
+    forward, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None, stride: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
+    """One frame through ``forward`` (a model, or a backend's model: called as
+    ``forward(depth, rgb_ulr, rgb_hr)`` on batches of one, returning ``logits`` and ``features``):
+    depth (480, 640) m and rgb_ulr uint8 (12, 16, 3) -> (probs float32 (C, H, W), features float32
+    (F, H, W)) with (H, W) = (480, 640) at stride 1, else the pixels (stride*i, stride*j) of that
+    grid, (ceil(480 / stride), ceil(640 / stride)): what a consumer that reads every stride-th
+    pixel needs, without upsampling to the full frame (``upsample_at``)."""
+    if depth.shape != (480, 640) or rgb_ulr.shape != (12, 16, 3):
+        raise ValueError(
+            f"predict expects depth (480, 640) and rgb_ulr (12, 16, 3), got {depth.shape}, {rgb_ulr.shape}"
         )
-        feats = F.interpolate(out["features"], size=(480, 640), mode="bilinear", align_corners=False)
-        return probs[0].numpy(), feats[0].numpy()
+    if stride < 1:
+        raise ValueError(f"stride must be >= 1, got {stride}")
+    d = torch.from_numpy(np.ascontiguousarray(depth, dtype=np.float32))[None, None]
+    r = torch.from_numpy(np.array(rgb_ulr, dtype=np.uint8)).permute(2, 0, 1)[None].float() / 255.0
+    hr = None if rgb_hr is None else torch.from_numpy(rgb_hr).permute(2, 0, 1)[None].float() / 255.0
+    out = forward(d, r, hr)
+    # softmax before upsampling: bilinear weights are convex, so the result still sums
+    # to one, and the exponentials are taken at 60x80 instead of 480x640
+    probs = torch.softmax(out["logits"], 1)[0]
+    feats = out["features"][0]
+    if stride == 1:
+        size = (480, 640)
+        return (
+            F.interpolate(probs[None], size=size, mode="bilinear", align_corners=False)[0].numpy(),
+            F.interpolate(feats[None], size=size, mode="bilinear", align_corners=False)[0].numpy(),
+        )
+    return upsample_at(probs.numpy(), stride), upsample_at(feats.numpy(), stride)
+
+
+def _bilinear_axis(n_in: int, n_out: int, stride: int):
+    """Source indices and weights of the output pixels 0, stride, 2 stride, ... of a bilinear
+    resize n_in -> n_out (half-pixel centres, as ``F.interpolate(align_corners=False)``)."""
+    scale = np.float32(n_in / n_out)
+    dst = np.arange(0, n_out, stride, dtype=np.float32)
+    src = np.maximum(scale * (dst + np.float32(0.5)) - np.float32(0.5), np.float32(0.0))
+    i0 = np.minimum(np.floor(src).astype(np.int64), n_in - 1)
+    w1 = np.clip(src - i0.astype(np.float32), 0.0, 1.0).astype(np.float32)
+    return i0, i0 + (i0 < n_in - 1), np.float32(1.0) - w1, w1
+
+
+def upsample_at(x: np.ndarray, stride: int, size: tuple[int, int] = (480, 640)) -> np.ndarray:
+    """(K, h, w) -> (K, ceil(H / stride), ceil(W / stride)): the bilinear resize of ``x`` to
+    ``size`` (as ``F.interpolate(align_corners=False)``, to within a float32 rounding) at every
+    ``stride``-th pixel only. torch has no resize at a subset of the output pixels; this is
+    separable, columns first on the small input, so it costs a ninth of the full resize at
+    stride 3."""
+    r0, r1, h0, h1 = _bilinear_axis(x.shape[1], size[0], stride)
+    c0, c1, w0, w1 = _bilinear_axis(x.shape[2], size[1], stride)
+    cols = w0 * x[:, :, c0] + w1 * x[:, :, c1]
+    return h0[:, None] * cols[:, r0] + h1[:, None] * cols[:, r1]
 
 
 class Ours(SegmentationModel):

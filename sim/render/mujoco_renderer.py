@@ -96,7 +96,11 @@ class MujocoRenderer:
         return self._rgb[::-1].copy(), self._metric(self._depth)
 
     def render_depth(self, pose: np.ndarray) -> np.ndarray:
-        self._prepare(pose, segment=False)
+        """Metric depth alone, from a flat-coloured (segmentation) pass: the same geometry
+        writes the same depth buffer as the shaded pass of ``render`` (every scene geom is
+        opaque; tests compare the two exactly), but without lighting and texturing, which
+        are most of llvmpipe's time: about half the time of ``render``."""
+        self._prepare(pose, segment=True)
         mujoco.mjr_readPixels(None, self._depth, self._rect, self._con)
         return self._metric(self._depth)
 

@@ -78,6 +78,28 @@ def test_ulr_is_the_area_integral(lab_sensor, lab_poses):
     assert integrate_ulr(gt.rgb_hr).shape == (12, 16, 3)
 
 
+def test_depth_pass_equals_the_shaded_pass_depth():
+    """``render_depth`` draws flat colours to save the shading; its depth must be the shaded
+    pass's exactly, in a multi-room scene (windows, doors, furniture) from poses in every room,
+    and ``observe_depth`` the same depth as ``observe``."""
+    from sim.scenes import scene_for_seed
+
+    scene = scene_for_seed(3)
+    world = World(scene)
+    rng = np.random.default_rng(0)
+    with Sensor(world) as sensor:
+        renderer = sensor.renderer
+        for k in range(12):
+            x, y = scene.sample_free_position(rng)
+            world.reset(BasePose(x, y, 2 * np.pi * k / 12))
+            pose = world.camera_pose()
+            np.testing.assert_array_equal(renderer.render_depth(pose), renderer.render(pose)[1])
+            depth, K, at = sensor.observe_depth()
+            np.testing.assert_array_equal(depth, sensor.observe().depth)
+            np.testing.assert_array_equal(at, pose)
+            np.testing.assert_array_equal(K, sensor.K)
+
+
 def test_backends_agree_on_depth(lab_world, lab_scene, lab_poses):
     from sim.render.mujoco_renderer import MujocoRenderer
     from sim.render.pyrender_renderer import PyrenderRenderer

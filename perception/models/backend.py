@@ -1,0 +1,134 @@
+"""Inference backends for the 2D models: eager torch, or ONNX Runtime (``--backend onnx``).
+
+ONNX Runtime runs the same network in about 0.6x of eager torch's time on one CPU thread
+(``privnav bench perception --backend``). The model is exported with torch's dynamo exporter
+at first use and cached under ``$PRIVNAV_CACHE`` (default ``~/.cache/privnav``), keyed by a
+digest of its weights, its class and the torch version: a retrained checkpoint is exported
+again, never served stale. The exported graph takes a dynamic batch, so ``eval2d``'s batches
+and single frames use one file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import logging
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from perception.models.nets import SegmentationModel, predict_frame
+
+BACKENDS = ("torch", "onnx")
+
+
+def cache_dir() -> Path:
+    """Where exported models are kept: ``$PRIVNAV_CACHE/onnx`` (default ``~/.cache/privnav``)."""
+    return Path(os.environ.get("PRIVNAV_CACHE", Path.home() / ".cache" / "privnav")) / "onnx"
+
+
+def weights_digest(model: torch.nn.Module) -> str:
+    """A digest of a model's class and every parameter and buffer, in order."""
+    h = hashlib.sha256(f"{type(model).__name__}|{model.name}|{torch.__version__}".encode())
+    for name, t in model.state_dict().items():
+        h.update(name.encode())
+        h.update(t.detach().float().contiguous().numpy().tobytes())
+    return h.hexdigest()[:20]
+
+
+class _Outputs(torch.nn.Module):
+    """The traced part of a model: (depth, rgb_ulr[, rgb_hr]) -> (logits, features)."""
+
+    def __init__(self, model: SegmentationModel, feed_hr: bool):
+        super().__init__()
+        self.model, self.feed_hr = model, feed_hr
+
+    def forward(self, depth, rgb_ulr, rgb_hr=None):
+        out = self.model(depth, rgb_ulr, rgb_hr if self.feed_hr else None)
+        return out["logits"], out["features"]
+
+
+def export_onnx(model: SegmentationModel, path: Path, feed_hr: bool = False) -> Path:
+    """Export a model's inference outputs to ``path`` (written atomically: parallel workers
+    may export the same model at once)."""
+    model = model.float().eval()
+    # a batch of 2: the exporter specialises a dimension of size 1 to a constant
+    args = (torch.zeros(2, 1, 480, 640), torch.zeros(2, 3, 12, 16))
+    names = ["depth", "rgb_ulr"]
+    if feed_hr:
+        args, names = (*args, torch.zeros(2, 3, 120, 160)), [*names, "rgb_hr"]
+    batch = torch.export.Dim("batch", min=1, max=64)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".onnx", dir=path.parent)
+    os.close(fd)
+    # the exporter reports its progress on stdout and through logging; a cache fill is not news
+    quiet = logging.getLogger("torch.onnx")
+    level, quiet.level = quiet.level, logging.ERROR
+    try:
+        with torch.no_grad(), contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(
+                _Outputs(model, feed_hr),
+                args,
+                tmp,
+                input_names=names,
+                output_names=["logits", "features"],
+                dynamic_shapes=tuple({0: batch} for _ in args),
+                dynamo=True,
+                external_data=False,
+                verbose=False,
+            )
+        os.replace(tmp, path)
+    finally:
+        quiet.setLevel(level)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+class OnnxModel:
+    """A 2D model run by ONNX Runtime on one thread, with the torch model's interface for
+    inference: ``model(depth, rgb_ulr, rgb_hr)`` on batched tensors returns ``logits`` and
+    ``features``, and ``predict`` is the same as ``SegmentationModel.predict``."""
+
+    def __init__(self, model: SegmentationModel, feed_hr: bool = False):
+        import onnxruntime as ort
+
+        self.name, self.num_classes, self.feature_dim = model.name, model.num_classes, model.feature_dim
+        self.private, self.feed_hr = model.private, feed_hr
+        path = cache_dir() / f"{model.name}-{weights_digest(model)}{'-hr' if feed_hr else ''}.onnx"
+        if not path.is_file():
+            export_onnx(model, path, feed_hr)
+        options = ort.SessionOptions()
+        # one thread, as torch (perception.threads): parallelism comes from processes
+        options.intra_op_num_threads = options.inter_op_num_threads = 1
+        options.log_severity_level = 3
+        self.path = path
+        self._session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self._inputs = [i.name for i in self._session.get_inputs()]
+
+    def __call__(self, depth: torch.Tensor, rgb_ulr: torch.Tensor, rgb_hr: torch.Tensor | None = None) -> dict:
+        feeds = {"depth": depth, "rgb_ulr": rgb_ulr, "rgb_hr": rgb_hr}
+        if "rgb_hr" in self._inputs and rgb_hr is None:
+            raise ValueError(f"{self.name} reads HR RGB: rgb_hr is required")
+        arrays = {k: np.ascontiguousarray(feeds[k].numpy(), dtype=np.float32) for k in self._inputs}
+        logits, features = self._session.run(["logits", "features"], arrays)
+        return {"logits": torch.from_numpy(logits), "features": torch.from_numpy(features)}
+
+    def predict(
+        self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None, stride: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """As ``SegmentationModel.predict``."""
+        return predict_frame(self, depth, rgb_ulr, rgb_hr, stride)
+
+
+def with_backend(model: SegmentationModel, backend: str, feed_hr: bool = False):
+    """The model itself for ``torch``, or its ``OnnxModel`` for ``onnx``."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    return model if backend == "torch" else OnnxModel(model, feed_hr)
