@@ -198,7 +198,7 @@ class SemanticMap:
         if probs.shape != (self.num_classes, *grid):
             raise ValueError(f"probs must be ({self.num_classes}, {h}, {w}) or strided, got {probs.shape}")
         if features is not None and features.shape != (self.feature_dim, *grid):
-            raise ValueError(f"features must be ({self.feature_dim}, {grid[0]}, {grid[1]}), got {features.shape}")
+            raise ValueError(f"features must be ({self.feature_dim}, *{grid}), got {features.shape}")
         px = self._backproject(depth, K, pose, normals=True)
         if px is None:
             return 0

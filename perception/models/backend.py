@@ -112,7 +112,7 @@ class OnnxModel:
         self._session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
         self._inputs = [i.name for i in self._session.get_inputs()]
 
-    def __call__(self, depth: torch.Tensor, rgb_ulr: torch.Tensor, rgb_hr: torch.Tensor | None = None) -> dict:
+    def __call__(self, depth: torch.Tensor, rgb_ulr: torch.Tensor, rgb_hr: torch.Tensor | None = None):
         feeds = {"depth": depth, "rgb_ulr": rgb_ulr, "rgb_hr": rgb_hr}
         if "rgb_hr" in self._inputs and rgb_hr is None:
             raise ValueError(f"{self.name} reads HR RGB: rgb_hr is required")
