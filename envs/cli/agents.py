@@ -1,0 +1,61 @@
+"""`privnav episodes gen|eval-agent` and `bench env`: ObjectNav episodes and agents."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_episodes_gen(args: argparse.Namespace) -> dict:
+    from envs.episodes import generate_episodes, write_episodes
+    from perception.datasets import parse_seeds
+
+    targets = tuple(t.strip() for t in args.targets.split(",") if t.strip())
+    data = generate_episodes(parse_seeds(args.scene_seeds), args.per_scene, targets, seed=args.seed)
+    write_episodes(data, Path(args.out))
+    return {"episodes": len(data["episodes"]), "out": args.out}
+
+
+def cmd_eval_agent(args: argparse.Namespace) -> dict:
+    from envs.agents import evaluate_agent
+
+    return evaluate_agent(args.episodes, args.agent, args.perception, args.limit, args.max_steps)
+
+
+def cmd_bench_env(args: argparse.Namespace) -> dict:
+    from envs.bench import bench_env
+
+    return bench_env(args.steps)
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    ep = sub.add_parser("episodes", help="ObjectNav episode datasets").add_subparsers(
+        dest="action", required=True
+    )
+    eg = ep.add_parser("gen", help="sample episodes in Habitat's layout (json.gz)")
+    eg.add_argument("--scene-seeds", required=True, help="e.g. 2000-2009")
+    eg.add_argument("--per-scene", type=int, default=5)
+    eg.add_argument("--targets", default="chair,sofa,table,bed,toilet,door,cabinet,bookshelf")
+    eg.add_argument("--seed", type=int, default=0)
+    eg.add_argument("--out", required=True, help="FILE.json.gz")
+    eg.add_argument("--json", action="store_true")
+    eg.set_defaults(func=cmd_episodes_gen)
+    ea = sub.add_parser("eval-agent", help="an agent on an episode file through ObjectNav-v0")
+    ea.add_argument("--episodes", required=True)
+    ea.add_argument("--agent", default="modular", choices=("modular", "random"))
+    ea.add_argument("--perception", default="ours", help="the modular agent's 2D model")
+    ea.add_argument("--limit", type=int, default=0, help="at most this many episodes (0: all)")
+    ea.add_argument("--max-steps", type=int, default=500)
+    ea.add_argument("--json", action="store_true")
+    ea.set_defaults(func=cmd_eval_agent)
+
+
+def add_bench(bench: argparse._SubParsersAction) -> None:
+    """Register this area's `bench` measurements."""
+    be = bench.add_parser("env", help="ObjectNav-v0 steps per second, one process and 2 vector workers")
+    be.add_argument(
+        "--steps", type=int, default=300, help="timed steps per size (after as many warm-up steps)"
+    )
+    be.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    be.set_defaults(func=cmd_bench_env)

@@ -1,0 +1,26 @@
+"""`privnav privacy-audit`: what OCR reads from each input form of private text."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_privacy_audit(args: argparse.Namespace) -> dict:
+    from envs.privacy import audit, write_report
+
+    if args.out is None:
+        return audit(args.frames, args.seed)
+    result = audit(args.frames, args.seed, Path(args.out) / "inputs.png")
+    write_report(result, Path(args.out))
+    return result
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    pa = sub.add_parser("privacy-audit", help="OCR on each input form of close views of private text")
+    pa.add_argument("--frames", type=int, default=10, help="close views, cycling through the 5 kinds of text")
+    pa.add_argument("--seed", type=int, default=0)
+    pa.add_argument("--out", help="write privacy.json, privacy.md, report.html and inputs.png here")
+    pa.add_argument("--json", action="store_true")
+    pa.set_defaults(func=cmd_privacy_audit)

@@ -1,0 +1,76 @@
+"""`privnav data gen|scannet|lift`: frame datasets and lifted-map caches."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_data_gen(args: argparse.Namespace) -> dict:
+    from envs.datagen import generate_dataset
+    from perception.datasets import parse_seeds
+
+    return generate_dataset(
+        Path(args.out),
+        parse_seeds(args.seeds),
+        args.frames_per_scene,
+        args.split,
+        privileged=not args.public,
+        depth_noise=args.depth_noise,
+    )
+
+
+def cmd_data_scannet(args: argparse.Namespace) -> dict:
+    from perception.scannet import import_scenes
+
+    return import_scenes(
+        [Path(p) for p in args.scenes],
+        Path(args.out),
+        args.split,
+        args.every,
+        Path(args.label_map) if args.label_map else None,
+    )
+
+
+def cmd_data_lift(args: argparse.Namespace) -> dict:
+    from perception.datasets import parse_seeds
+    from perception.train3d import lift_scenes
+
+    return lift_scenes(parse_seeds(args.seeds), args.model2d, Path(args.cache))
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    data = sub.add_parser("data", help="render frame datasets").add_subparsers(dest="action", required=True)
+    dg = data.add_parser("gen", help="render frames along collision-free viewpoints (resumable)")
+    dg.add_argument("--seeds", required=True, help="scene seeds, e.g. 0-99 or 3,5,9")
+    dg.add_argument("--frames-per-scene", type=int, default=20)
+    dg.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
+    dg.add_argument("--out", required=True, help="dataset directory (re-running resumes it)")
+    dg.add_argument(
+        "--public",
+        action="store_true",
+        help="leave out the privileged RGB target (a dataset fit for deployment)",
+    )
+    dg.add_argument("--depth-noise", action="store_true", help="apply the depth noise model")
+    dg.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    dg.set_defaults(func=cmd_data_gen)
+    ds = data.add_parser(
+        "scannet", help="import exported ScanNet scenes (paper protocol: 640x480, bicubic 16x12)"
+    )
+    ds.add_argument("--scenes", nargs="+", required=True, help="sceneXXXX_YY folders of ScanNet's 2D export")
+    ds.add_argument("--split", required=True)
+    ds.add_argument("--out", required=True)
+    ds.add_argument("--every", type=int, default=10, help="keep every n-th frame")
+    ds.add_argument(
+        "--label-map", help="scannetv2-labels.combined.tsv, when label-filt holds raw ScanNet ids"
+    )
+    ds.add_argument("--json", action="store_true")
+    ds.set_defaults(func=cmd_data_scannet)
+
+    dl = data.add_parser("lift", help="survey scenes and cache their lifted maps for train3d (resumable)")
+    dl.add_argument("--seeds", required=True, help="scene seeds, e.g. 3000-3079")
+    dl.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
+    dl.add_argument("--cache", required=True, help="cache directory (train3d --cache)")
+    dl.add_argument("--json", action="store_true")
+    dl.set_defaults(func=cmd_data_lift)

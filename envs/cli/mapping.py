@@ -1,0 +1,111 @@
+"""`privnav eval3d|map3d|report3d|train3d|export3d` and `bench mapping`: 3D semantic mapping."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def cmd_eval3d(args: argparse.Namespace) -> dict:
+    from perception.datasets import parse_seeds
+    from perception.evaluate3d import evaluate3d
+
+    return evaluate3d(args.model, parse_seeds(args.scenes), args.mapping)
+
+
+def cmd_map3d(args: argparse.Namespace) -> dict:
+    from perception.evaluate3d import map_scene
+
+    return map_scene(args.seed, args.model, args.mapping, Path(args.out))
+
+
+def cmd_report3d(args: argparse.Namespace) -> dict:
+    from perception.datasets import parse_seeds
+    from perception.evaluate3d import report3d
+
+    results = report3d(parse_seeds(args.scenes), Path(args.out))
+    return {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
+
+
+def cmd_train3d(args: argparse.Namespace) -> dict:
+    from perception.datasets import parse_seeds
+    from perception.train3d import Train3DArgs, train3d
+
+    return train3d(
+        Train3DArgs(
+            out=args.out,
+            train_seeds=tuple(parse_seeds(args.train_seeds)),
+            val_seeds=tuple(parse_seeds(args.val_seeds)) if args.val_seeds else (),
+            variant=args.variant,
+            model2d=args.model2d,
+            cache=args.cache,
+            epochs=args.epochs,
+            lr=args.lr,
+            seed=args.seed,
+            threads=args.threads,
+        )
+    )
+
+
+def cmd_export3d(args: argparse.Namespace) -> dict:
+    from perception.train3d import export_refiner
+
+    return export_refiner(Path(args.run), Path(args.out))
+
+
+def cmd_bench_mapping(args: argparse.Namespace) -> dict:
+    from perception.evaluate3d import bench_mapping
+
+    return bench_mapping(args.seed)
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    e3 = sub.add_parser("eval3d", help="3D mIoU / mAcc over mesh vertices of surveyed scenes")
+    e3.add_argument("--model", required=True, help="2D model (protocol name or checkpoint) or oracle")
+    e3.add_argument("--scenes", required=True, help="scene seeds, e.g. 2000-2011")
+    e3.add_argument(
+        "--mapping",
+        choices=("fused", "lifted", "refine3d", "refine3d_nolift"),
+        help="how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)",
+    )
+    e3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    e3.set_defaults(func=cmd_eval3d)
+    m3 = sub.add_parser("map3d", help="map one surveyed scene: semantic PLY, TSDF mesh, vertex figure")
+    m3.add_argument("--seed", type=int, required=True, help="scene seed")
+    m3.add_argument("--model", default="ours", help="2D model or oracle")
+    m3.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    m3.add_argument("--out", required=True, help="output directory")
+    m3.add_argument("--json", action="store_true")
+    m3.set_defaults(func=cmd_map3d)
+    r3 = sub.add_parser("report3d", help="the 3D methods table and ablation as markdown")
+    r3.add_argument("--scenes", required=True, help="held-out scene seeds, e.g. 2000-2011")
+    r3.add_argument("--out", required=True, help="markdown file to write")
+    r3.add_argument("--json", action="store_true")
+    r3.set_defaults(func=cmd_report3d)
+    t3 = sub.add_parser("train3d", help="train the 3D refinement on lifted maps (resumes)")
+    t3.add_argument("--out", required=True, help="run directory")
+    t3.add_argument("--train-seeds", required=True, help="training scene seeds, e.g. 3000-3079")
+    t3.add_argument("--val-seeds", help="validation scene seeds")
+    t3.add_argument("--variant", default="full", choices=("full", "nolift"))
+    t3.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
+    t3.add_argument("--cache", help="directory for the lifted maps (reused across runs)")
+    t3.add_argument("--epochs", type=int, default=30)
+    t3.add_argument("--lr", type=float, default=2e-3)
+    t3.add_argument("--seed", type=int, default=0)
+    t3.add_argument("--threads", type=int, default=2)
+    t3.add_argument("--json", action="store_true")
+    t3.set_defaults(func=cmd_train3d)
+    x3 = sub.add_parser("export3d", help="strip a train3d run's last checkpoint for shipping (fp16)")
+    x3.add_argument("--run", required=True)
+    x3.add_argument("--out", required=True, help="e.g. assets/models/refine3d.pt")
+    x3.add_argument("--json", action="store_true")
+    x3.set_defaults(func=cmd_export3d)
+
+
+def add_bench(bench: argparse._SubParsersAction) -> None:
+    """Register this area's `bench` measurements."""
+    bm = bench.add_parser("mapping", help="SemanticMap.integrate ms per frame and 3D refinement s per scene")
+    bm.add_argument("--seed", type=int, default=2001, help="scene seed of the survey")
+    bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    bm.set_defaults(func=cmd_bench_mapping)

@@ -1,0 +1,116 @@
+"""`privnav navigate|demo` and `bench planner`: closed-loop object-goal missions."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from envs.cli.common import out_dir
+
+
+def _mission_scene(args: argparse.Namespace):
+    from sim.scenes import generate_from_seed, preset
+
+    if (args.scene_seed is None) == (args.preset is None):
+        raise ValueError("give exactly one of --scene-seed S or --preset NAME")
+    if args.preset:
+        return generate_from_seed(preset(args.preset), args.seed)
+    from sim.scenes import scene_for_seed
+
+    return scene_for_seed(args.scene_seed)
+
+
+def cmd_navigate(args: argparse.Namespace) -> dict:
+    from envs.mission import MissionConfig, run_mission
+    from envs.report import write_run
+    from nav.planner import PlannerConfig
+
+    targets = tuple(t.strip() for t in args.targets.split(",") if t.strip())
+    config = MissionConfig(
+        perception=args.perception,
+        mapping=args.mapping,
+        targets=targets,
+        exploration=args.exploration,
+        seed=args.plan_seed,
+        min_confidence=args.min_confidence,
+        planner=PlannerConfig(planner=args.planner),
+    )
+    out = None if args.out is None else out_dir(args.out)
+    scene = _mission_scene(args)
+    absent = [t for t in targets if not scene.objects_of(t)]
+    if absent:  # before any work: a query that cannot be scored is worth a line
+        print(
+            f"privnav: warning: the scene has no {', '.join(absent)}: reported as absent, not scored",
+            file=sys.stderr,
+        )
+    result = run_mission(scene, config)
+    if out is not None:
+        result.metrics["report"] = str(write_run(result, out, scene))
+    return result.metrics
+
+
+def cmd_demo(args: argparse.Namespace) -> dict:
+    from envs.mission import DEFAULT_TARGETS, MissionConfig, run_mission
+    from envs.report import format_table, write_run
+    from sim.scenes import generate_from_seed, preset
+
+    out = out_dir(args.out)
+    config = MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS)
+    scene = generate_from_seed(preset("lab"), 0)
+    result = run_mission(scene, config)
+    report = write_run(result, out, scene)
+    print(format_table(result.metrics), file=sys.stderr)
+    print(f"report: {report}", file=sys.stderr)
+    m = result.metrics
+    from envs.runner import TABLE_COLUMNS
+
+    return {k: m[k] for k in (*TABLE_COLUMNS, "stop_recall", "seconds")} | {"report": str(report)}
+
+
+def cmd_bench_planner(args: argparse.Namespace) -> dict:
+    from nav.bench import bench_planner
+
+    if args.pairs < 1:
+        raise ValueError(f"--pairs must be >= 1, got {args.pairs}")
+
+    return bench_planner(args.pairs, planner=args.planner)
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    nv = sub.add_parser("navigate", help="one closed-loop object-goal mission, scored against ground truth")
+    nv.add_argument("--scene-seed", type=int, help="a generated scene (1 + seed %% 4 rooms)")
+    nv.add_argument("--preset", help="a scene preset, e.g. lab (with --seed)")
+    nv.add_argument("--seed", type=int, default=0, help="scene seed for --preset")
+    nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
+    nv.add_argument(
+        "--perception",
+        default="ours",
+        help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
+    )
+    nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
+    nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
+    nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
+    nv.add_argument(
+        "--min-confidence", type=float, help="drop less sure clusters (default: per mapping, from validation)"
+    )
+    nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
+    nv.add_argument("--json", action="store_true")
+    nv.set_defaults(func=cmd_navigate)
+    dm = sub.add_parser("demo", help="the lab mission with the shipped perception; prints the table")
+    dm.add_argument(
+        "--perception", default="ours", help="the 2D model (default ours), or oracle (privileged)"
+    )
+    dm.add_argument("--out", default="out/demo")
+    dm.add_argument("--json", action="store_true")
+    dm.set_defaults(func=cmd_demo)
+
+
+def add_bench(bench: argparse._SubParsersAction) -> None:
+    """Register this area's `bench` measurements."""
+    bl = bench.add_parser("planner", help="OMPL plan time and length vs the grid geodesic, generated scenes")
+    bl.add_argument("--pairs", type=int, default=100)
+    bl.add_argument("--planner", default="rrtconnect")
+    bl.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    bl.set_defaults(func=cmd_bench_planner)

@@ -1,0 +1,120 @@
+"""`privnav run|choose-confidence|regress` and `bench mission`: experiment sweeps and regression."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from envs.cli.common import out_dir
+
+
+def cmd_run(args: argparse.Namespace) -> dict:
+    from envs.runner import load_experiment, run_experiment
+
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    out_dir(args.out)
+    load_experiment(Path(args.experiment))  # the whole file is checked before any mission
+
+    return run_experiment(
+        Path(args.experiment), Path(args.out), args.resume, args.workers, args.executor, args.ray_address
+    )
+
+
+def cmd_choose_confidence(args: argparse.Namespace) -> dict:
+    from envs.tuning import choose_from_run
+    from sim.scenes.export import atomic_write_bytes
+
+    if not Path(args.results).is_file():
+        raise FileNotFoundError(f"no results file at {args.results}")
+    if args.out and Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a folder; give a JSON file path")
+    result = choose_from_run(Path(args.results))
+    if args.out:
+        atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
+    return result
+
+
+def cmd_regress(args: argparse.Namespace) -> dict:
+    from envs.runner import METRICS, regress
+
+    tolerances = {}
+    for t in args.tolerance or []:
+        metric, _, value = t.partition("=")
+        if metric not in METRICS:
+            raise ValueError(f"--tolerance {t!r}: metric must be one of {', '.join(METRICS)}")
+        try:
+            tolerances[metric] = float(value)
+        except ValueError:
+            raise ValueError(f"--tolerance {t!r}: expected METRIC=VALUE") from None
+        if not tolerances[metric] >= 0:
+            raise ValueError(f"--tolerance {t!r}: a tolerance must be >= 0")
+    docs = []
+    for flag, p in (("--baseline", args.baseline), ("--current", args.current)):
+        if not Path(p).is_file():
+            raise FileNotFoundError(f"{flag}: no summary at {p}")
+        try:
+            doc = json.loads(Path(p).read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise ValueError(f"{flag}: {p} is not a JSON summary") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("models"), dict):
+            raise ValueError(f"{flag}: {p} is not a run's summary.json (no 'models')")
+        docs.append(doc)
+    failures = regress(docs[0], docs[1], tolerances)
+    if failures:
+        print(f"{'model':<16}{'metric':<22}{'baseline':>10}{'current':>10}{'tolerance':>11}", file=sys.stderr)
+        for model, metric, b, c, tol in failures:
+            cur = "missing" if c is None else f"{c:.3f}"
+            print(f"{model:<16}{metric:<22}{b:>10.3f}{cur:>10}{tol:>11.3f}", file=sys.stderr)
+    return {"regressions": len(failures), "ok": not failures}
+
+
+def cmd_bench_mission(args: argparse.Namespace) -> dict:
+    from envs.bench import bench_mission
+
+    if args.load < 0:
+        raise ValueError(f"--load must be >= 0 busy processes, got {args.load}")
+    return bench_mission(load=args.load)
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register this area's commands on the top-level subparsers."""
+    rn = sub.add_parser("run", help="an experiment sweep of closed-loop missions (resumable)")
+    rn.add_argument("experiment", help="EXPERIMENT.yaml")
+    rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")
+    rn.add_argument("--resume", action="store_true", help="run only the missions missing from results.jsonl")
+    rn.add_argument("--workers", type=int, default=1, help="local worker processes")
+    rn.add_argument("--executor", default="local", choices=("local", "ray"))
+    rn.add_argument("--ray-address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
+    rn.add_argument("--json", action="store_true")
+    rn.set_defaults(func=cmd_run)
+    cc = sub.add_parser(
+        "choose-confidence",
+        help="choose each mapping's min_confidence on validation missions run with no bar",
+    )
+    cc.add_argument("results", help="results.jsonl of `run assets/experiments/validation.yaml`")
+    cc.add_argument("--out", help="also write the choice to this JSON file")
+    cc.add_argument("--json", action="store_true")
+    cc.set_defaults(func=cmd_choose_confidence)
+    rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
+    rg.add_argument("--baseline", required=True)
+    rg.add_argument("--current", required=True)
+    rg.add_argument(
+        "--tolerance",
+        action="append",
+        help="METRIC=VALUE (absolute; defaults: precision, recall 0.05, success 0.2, spl 0.15)",
+    )
+    rg.add_argument("--json", action="store_true")
+    rg.set_defaults(func=cmd_regress)
+
+
+def add_bench(bench: argparse._SubParsersAction) -> None:
+    """Register this area's `bench` measurements."""
+    bm = bench.add_parser(
+        "mission", help="median seconds of fixed multi-room missions (scenes 1-3, ours) and their stages"
+    )
+    bm.add_argument("--load", type=int, default=0, help="also run them beside N busy-looping processes")
+    bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
+    bm.set_defaults(func=cmd_bench_mission)
