@@ -175,3 +175,46 @@ def test_bench_perception_prints_json(capsys):
 def test_unknown_model_is_named(tmp_path, capsys):
     assert main(["eval2d", "--model", "nope", "--data", str(tmp_path)]) == 2
     assert "unknown model 'nope'" in capsys.readouterr().err
+
+
+def _options(parser, path=("privnav",)):
+    """(command path, action) for every option and positional of every (sub)parser."""
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, child in action.choices.items():
+                yield from _options(child, (*path, name))
+        elif not isinstance(action, argparse._HelpAction):
+            yield " ".join(path), action
+
+
+def test_every_option_has_help_that_states_its_default():
+    """--help documents every option: a help line, and the default unless it is required,
+    a positional, or an on/off flag (off unless given)."""
+    import argparse
+
+    from envs.cli import build_parser
+    from envs.cli.common import HelpFormatter
+
+    options = list(_options(build_parser()))
+    commands = {command for command, _ in options}
+    assert {"privnav scene gen", "privnav episodes gen", "privnav bench env", "privnav run"} <= commands
+    assert len(commands) == 29  # every leaf command; a new one raises this count
+    for command, action in options:
+        name = "/".join(action.option_strings) or action.dest
+        assert action.help and action.help.strip(), f"{command} {name}: no help"
+        if action.required or not action.option_strings or isinstance(action, argparse._StoreTrueAction):
+            continue
+        shown = HelpFormatter("privnav")._get_help_string(action)
+        assert "default" in shown, f"{command} {name}: help shows no default: {shown!r}"
+
+
+def test_help_shows_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["navigate", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "(default: chair,sofa,table,door)" in out
+    assert "scene seed for --preset (default: 0)" in out
+    assert "--mapping {fused,lifted,refine3d,refine3d_nolift}" in out
+    assert "(default: refine3d for ours, lifted for oracle, else fused)" in out

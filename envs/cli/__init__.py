@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from envs.cli import agents, audit, data, mapping, navigation, perception, runs, scene
+from envs.cli.common import Parser
 
 # Top-level commands in the order `privnav --help` lists them, and the `bench`
 # measurements in theirs.
@@ -21,7 +22,7 @@ _BENCH_AREAS = (runs, scene, perception, mapping, navigation, agents)
 
 def build_parser() -> argparse.ArgumentParser:
     """The `privnav` parser: each area module registers its commands and its `bench` measurements."""
-    parser = argparse.ArgumentParser(prog="privnav", description=__doc__.splitlines()[0])
+    parser = Parser(prog="privnav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     for area in _AREAS:
         area.add_commands(sub)

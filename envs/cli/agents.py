@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def cmd_episodes_gen(args: argparse.Namespace) -> dict:
+    """`privnav episodes gen`: sample episodes in Habitat's layout (json.gz)."""
     from envs.episodes import generate_episodes, write_episodes
     from perception.datasets import parse_seeds
 
@@ -17,12 +18,14 @@ def cmd_episodes_gen(args: argparse.Namespace) -> dict:
 
 
 def cmd_eval_agent(args: argparse.Namespace) -> dict:
+    """`privnav eval-agent`: an agent on an episode file through ObjectNav-v0."""
     from envs.agents import evaluate_agent
 
     return evaluate_agent(args.episodes, args.agent, args.perception, args.limit, args.max_steps)
 
 
 def cmd_bench_env(args: argparse.Namespace) -> dict:
+    """`privnav bench env`: ObjectNav-v0 steps per second, one process and 2 vector workers."""
     from envs.bench import bench_env
 
     return bench_env(args.steps)
@@ -34,20 +37,29 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         dest="action", required=True
     )
     eg = ep.add_parser("gen", help="sample episodes in Habitat's layout (json.gz)")
-    eg.add_argument("--scene-seeds", required=True, help="e.g. 2000-2009")
-    eg.add_argument("--per-scene", type=int, default=5)
-    eg.add_argument("--targets", default="chair,sofa,table,bed,toilet,door,cabinet,bookshelf")
-    eg.add_argument("--seed", type=int, default=0)
-    eg.add_argument("--out", required=True, help="FILE.json.gz")
-    eg.add_argument("--json", action="store_true")
+    eg.add_argument("--scene-seeds", required=True, help="scene seeds, e.g. 2000-2009")
+    eg.add_argument("--per-scene", type=int, default=5, help="episodes per scene")
+    eg.add_argument(
+        "--targets",
+        default="chair,sofa,table,bed,toilet,door,cabinet,bookshelf",
+        help="comma-separated goal classes; a scene gets episodes for those it holds",
+    )
+    eg.add_argument("--seed", type=int, default=0, help="seeds the sampling of starts and goals")
+    eg.add_argument("--out", required=True, help="episode file to write, FILE.json.gz")
+    eg.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     eg.set_defaults(func=cmd_episodes_gen)
     ea = sub.add_parser("eval-agent", help="an agent on an episode file through ObjectNav-v0")
-    ea.add_argument("--episodes", required=True)
-    ea.add_argument("--agent", default="modular", choices=("modular", "random"))
+    ea.add_argument("--episodes", required=True, help="episode file of `episodes gen` (json.gz)")
+    ea.add_argument(
+        "--agent",
+        default="modular",
+        choices=("modular", "random"),
+        help="modular: map, ground, plan; random: the floor to beat",
+    )
     ea.add_argument("--perception", default="ours", help="the modular agent's 2D model")
-    ea.add_argument("--limit", type=int, default=0, help="at most this many episodes (0: all)")
-    ea.add_argument("--max-steps", type=int, default=500)
-    ea.add_argument("--json", action="store_true")
+    ea.add_argument("--limit", type=int, default=0, help="at most this many episodes; 0: all")
+    ea.add_argument("--max-steps", type=int, default=500, help="steps before an episode is truncated")
+    ea.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ea.set_defaults(func=cmd_eval_agent)
 
 

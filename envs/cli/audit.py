@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def cmd_privacy_audit(args: argparse.Namespace) -> dict:
+    """`privnav privacy-audit`: OCR on each input form of close views of private text."""
     from envs.privacy import audit, write_report
 
     if args.out is None:
@@ -20,7 +21,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register this area's commands on the top-level subparsers."""
     pa = sub.add_parser("privacy-audit", help="OCR on each input form of close views of private text")
     pa.add_argument("--frames", type=int, default=10, help="close views, cycling through the 5 kinds of text")
-    pa.add_argument("--seed", type=int, default=0)
-    pa.add_argument("--out", help="write privacy.json, privacy.md, report.html and inputs.png here")
-    pa.add_argument("--json", action="store_true")
+    pa.add_argument("--seed", type=int, default=0, help="seeds the scenes and the private text")
+    pa.add_argument(
+        "--out",
+        help="write privacy.json, privacy.md, report.html and inputs.png here (default: write nothing)",
+    )
+    pa.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     pa.set_defaults(func=cmd_privacy_audit)

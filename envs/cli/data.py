@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def cmd_data_gen(args: argparse.Namespace) -> dict:
+    """`privnav data gen`: render frames along collision-free viewpoints (resumable)."""
     from envs.datagen import generate_dataset
     from perception.datasets import parse_seeds
 
@@ -21,6 +22,7 @@ def cmd_data_gen(args: argparse.Namespace) -> dict:
 
 
 def cmd_data_scannet(args: argparse.Namespace) -> dict:
+    """`privnav data scannet`: import exported ScanNet scenes (paper protocol: 640x480, bicubic 16x12)."""
     from perception.scannet import import_scenes
 
     return import_scenes(
@@ -33,6 +35,7 @@ def cmd_data_scannet(args: argparse.Namespace) -> dict:
 
 
 def cmd_data_lift(args: argparse.Namespace) -> dict:
+    """`privnav data lift`: survey scenes and cache their lifted maps for train3d (resumable)."""
     from perception.datasets import parse_seeds
     from perception.train3d import lift_scenes
 
@@ -44,7 +47,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     data = sub.add_parser("data", help="render frame datasets").add_subparsers(dest="action", required=True)
     dg = data.add_parser("gen", help="render frames along collision-free viewpoints (resumable)")
     dg.add_argument("--seeds", required=True, help="scene seeds, e.g. 0-99 or 3,5,9")
-    dg.add_argument("--frames-per-scene", type=int, default=20)
+    dg.add_argument("--frames-per-scene", type=int, default=20, help="frames rendered per scene")
     dg.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
     dg.add_argument("--out", required=True, help="dataset directory (re-running resumes it)")
     dg.add_argument(
@@ -59,18 +62,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "scannet", help="import exported ScanNet scenes (paper protocol: 640x480, bicubic 16x12)"
     )
     ds.add_argument("--scenes", nargs="+", required=True, help="sceneXXXX_YY folders of ScanNet's 2D export")
-    ds.add_argument("--split", required=True)
-    ds.add_argument("--out", required=True)
+    ds.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
+    ds.add_argument("--out", required=True, help="dataset directory to write")
     ds.add_argument("--every", type=int, default=10, help="keep every n-th frame")
     ds.add_argument(
-        "--label-map", help="scannetv2-labels.combined.tsv, when label-filt holds raw ScanNet ids"
+        "--label-map",
+        help="scannetv2-labels.combined.tsv, when label-filt holds raw ScanNet ids "
+        "(default: none, label-filt holds NYU40 ids)",
     )
-    ds.add_argument("--json", action="store_true")
+    ds.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ds.set_defaults(func=cmd_data_scannet)
 
     dl = data.add_parser("lift", help="survey scenes and cache their lifted maps for train3d (resumable)")
     dl.add_argument("--seeds", required=True, help="scene seeds, e.g. 3000-3079")
     dl.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
     dl.add_argument("--cache", required=True, help="cache directory (train3d --cache)")
-    dl.add_argument("--json", action="store_true")
+    dl.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     dl.set_defaults(func=cmd_data_lift)

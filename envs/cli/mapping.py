@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from envs.cli.common import MAPPING_HELP, MAPPINGS
+
 
 def cmd_eval3d(args: argparse.Namespace) -> dict:
+    """`privnav eval3d`: 3D mIoU / mAcc over mesh vertices of surveyed scenes."""
     from perception.datasets import parse_seeds
     from perception.evaluate3d import evaluate3d
 
@@ -14,12 +17,14 @@ def cmd_eval3d(args: argparse.Namespace) -> dict:
 
 
 def cmd_map3d(args: argparse.Namespace) -> dict:
+    """`privnav map3d`: map one surveyed scene: semantic PLY, TSDF mesh, vertex figure."""
     from perception.evaluate3d import map_scene
 
     return map_scene(args.seed, args.model, args.mapping, Path(args.out))
 
 
 def cmd_report3d(args: argparse.Namespace) -> dict:
+    """`privnav report3d`: the 3D methods table and ablation as markdown."""
     from perception.datasets import parse_seeds
     from perception.evaluate3d import report3d
 
@@ -28,6 +33,7 @@ def cmd_report3d(args: argparse.Namespace) -> dict:
 
 
 def cmd_train3d(args: argparse.Namespace) -> dict:
+    """`privnav train3d`: train the 3D refinement on lifted maps (resumes)."""
     from perception.datasets import parse_seeds
     from perception.train3d import Train3DArgs, train3d
 
@@ -48,12 +54,14 @@ def cmd_train3d(args: argparse.Namespace) -> dict:
 
 
 def cmd_export3d(args: argparse.Namespace) -> dict:
+    """`privnav export3d`: strip a train3d run's last checkpoint for shipping (fp16)."""
     from perception.train3d import export_refiner
 
     return export_refiner(Path(args.run), Path(args.out))
 
 
 def cmd_bench_mapping(args: argparse.Namespace) -> dict:
+    """`privnav bench mapping`: SemanticMap.integrate ms per frame and 3D refinement s per scene."""
     from perception.evaluate3d import bench_mapping
 
     return bench_mapping(args.seed)
@@ -64,42 +72,45 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     e3 = sub.add_parser("eval3d", help="3D mIoU / mAcc over mesh vertices of surveyed scenes")
     e3.add_argument("--model", required=True, help="2D model (protocol name or checkpoint) or oracle")
     e3.add_argument("--scenes", required=True, help="scene seeds, e.g. 2000-2011")
-    e3.add_argument(
-        "--mapping",
-        choices=("fused", "lifted", "refine3d", "refine3d_nolift"),
-        help="how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)",
-    )
+    e3.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     e3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     e3.set_defaults(func=cmd_eval3d)
     m3 = sub.add_parser("map3d", help="map one surveyed scene: semantic PLY, TSDF mesh, vertex figure")
     m3.add_argument("--seed", type=int, required=True, help="scene seed")
     m3.add_argument("--model", default="ours", help="2D model or oracle")
-    m3.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    m3.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     m3.add_argument("--out", required=True, help="output directory")
-    m3.add_argument("--json", action="store_true")
+    m3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     m3.set_defaults(func=cmd_map3d)
     r3 = sub.add_parser("report3d", help="the 3D methods table and ablation as markdown")
     r3.add_argument("--scenes", required=True, help="held-out scene seeds, e.g. 2000-2011")
     r3.add_argument("--out", required=True, help="markdown file to write")
-    r3.add_argument("--json", action="store_true")
+    r3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     r3.set_defaults(func=cmd_report3d)
     t3 = sub.add_parser("train3d", help="train the 3D refinement on lifted maps (resumes)")
-    t3.add_argument("--out", required=True, help="run directory")
+    t3.add_argument("--out", required=True, help="run directory: checkpoints and log.csv; re-run to resume")
     t3.add_argument("--train-seeds", required=True, help="training scene seeds, e.g. 3000-3079")
-    t3.add_argument("--val-seeds", help="validation scene seeds")
-    t3.add_argument("--variant", default="full", choices=("full", "nolift"))
+    t3.add_argument("--val-seeds", help="validation scene seeds (default: none, no validation)")
+    t3.add_argument(
+        "--variant",
+        default="full",
+        choices=("full", "nolift"),
+        help="full: adapter + lifted statistics; nolift: fused probabilities only",
+    )
     t3.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
-    t3.add_argument("--cache", help="directory for the lifted maps (reused across runs)")
-    t3.add_argument("--epochs", type=int, default=30)
-    t3.add_argument("--lr", type=float, default=2e-3)
-    t3.add_argument("--seed", type=int, default=0)
-    t3.add_argument("--threads", type=int, default=2)
-    t3.add_argument("--json", action="store_true")
+    t3.add_argument(
+        "--cache", help="directory for the lifted maps, reused across runs (default: none, survey each run)"
+    )
+    t3.add_argument("--epochs", type=int, default=30, help="training epochs")
+    t3.add_argument("--lr", type=float, default=2e-3, help="learning rate")
+    t3.add_argument("--seed", type=int, default=0, help="seeds initialisation and scene order")
+    t3.add_argument("--threads", type=int, default=2, help="torch threads")
+    t3.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     t3.set_defaults(func=cmd_train3d)
     x3 = sub.add_parser("export3d", help="strip a train3d run's last checkpoint for shipping (fp16)")
-    x3.add_argument("--run", required=True)
-    x3.add_argument("--out", required=True, help="e.g. assets/models/refine3d.pt")
-    x3.add_argument("--json", action="store_true")
+    x3.add_argument("--run", required=True, help="run directory of train3d")
+    x3.add_argument("--out", required=True, help="checkpoint file to write, e.g. assets/models/refine3d.pt")
+    x3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     x3.set_defaults(func=cmd_export3d)
 
 

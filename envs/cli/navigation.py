@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from envs.cli.common import out_dir
+from envs.cli.common import MAPPING_HELP, MAPPINGS, out_dir
 
 
 def _mission_scene(args: argparse.Namespace):
@@ -21,6 +21,7 @@ def _mission_scene(args: argparse.Namespace):
 
 
 def cmd_navigate(args: argparse.Namespace) -> dict:
+    """`privnav navigate`: one closed-loop object-goal mission, scored against ground truth."""
     from envs.mission import MissionConfig, run_mission
     from envs.report import write_run
     from nav.planner import PlannerConfig
@@ -50,6 +51,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
 
 
 def cmd_demo(args: argparse.Namespace) -> dict:
+    """`privnav demo`: the lab mission with the shipped perception; prints the table."""
     from envs.mission import DEFAULT_TARGETS, MissionConfig, run_mission
     from envs.report import format_table, write_run
     from sim.scenes import generate_from_seed, preset
@@ -68,6 +70,7 @@ def cmd_demo(args: argparse.Namespace) -> dict:
 
 
 def cmd_bench_planner(args: argparse.Namespace) -> dict:
+    """`privnav bench planner`: OMPL plan time and length vs the grid geodesic, generated scenes."""
     from nav.bench import bench_planner
 
     if args.pairs < 1:
@@ -79,8 +82,14 @@ def cmd_bench_planner(args: argparse.Namespace) -> dict:
 def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register this area's commands on the top-level subparsers."""
     nv = sub.add_parser("navigate", help="one closed-loop object-goal mission, scored against ground truth")
-    nv.add_argument("--scene-seed", type=int, help="a generated scene (1 + seed %% 4 rooms)")
-    nv.add_argument("--preset", help="a scene preset, e.g. lab (with --seed)")
+    nv.add_argument(
+        "--scene-seed",
+        type=int,
+        help="a generated scene (1 + seed %% 4 rooms) (default: none; give this or --preset)",
+    )
+    nv.add_argument(
+        "--preset", help="a scene preset, e.g. lab, with --seed (default: none; give this or --scene-seed)"
+    )
     nv.add_argument("--seed", type=int, default=0, help="scene seed for --preset")
     nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
     nv.add_argument(
@@ -88,29 +97,34 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default="ours",
         help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
     )
-    nv.add_argument("--mapping", choices=("fused", "lifted", "refine3d", "refine3d_nolift"))
+    nv.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
     nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
     nv.add_argument(
         "--min-confidence", type=float, help="drop less sure clusters (default: per mapping, from validation)"
     )
-    nv.add_argument("--out", help="run folder: metrics.json, semantic_map.ply, report.html, pictures")
-    nv.add_argument("--json", action="store_true")
+    nv.add_argument(
+        "--out",
+        help="run folder: metrics.json, semantic_map.ply, report.html, pictures (default: write nothing)",
+    )
+    nv.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     nv.set_defaults(func=cmd_navigate)
     dm = sub.add_parser("demo", help="the lab mission with the shipped perception; prints the table")
     dm.add_argument(
-        "--perception", default="ours", help="the 2D model (default ours), or oracle (privileged)"
+        "--perception",
+        default="ours",
+        help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
     )
-    dm.add_argument("--out", default="out/demo")
-    dm.add_argument("--json", action="store_true")
+    dm.add_argument("--out", default="out/demo", help="run folder: report.html, metrics.json, pictures")
+    dm.add_argument("--json", action="store_true", help="print the table's metrics as JSON on stdout")
     dm.set_defaults(func=cmd_demo)
 
 
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bl = bench.add_parser("planner", help="OMPL plan time and length vs the grid geodesic, generated scenes")
-    bl.add_argument("--pairs", type=int, default=100)
-    bl.add_argument("--planner", default="rrtconnect")
+    bl.add_argument("--pairs", type=int, default=100, help="start/goal pairs to plan")
+    bl.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     bl.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bl.set_defaults(func=cmd_bench_planner)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def cmd_train2d(args: argparse.Namespace) -> dict:
+    """`privnav train2d`: train a 2D model (seeded, checkpoints each epoch, resumes)."""
     from perception.train import TrainArgs, train
 
     return train(
@@ -26,30 +27,35 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
 
 
 def cmd_eval2d(args: argparse.Namespace) -> dict:
+    """`privnav eval2d`: mIoU / mAcc of a 2D model on a dataset (ScanNet protocol)."""
     from perception.evaluate import evaluate
 
     return evaluate(args.model, Path(args.data), Path(args.out) if args.out else None, args.max_frames)
 
 
 def cmd_bench_perception(args: argparse.Namespace) -> dict:
+    """`privnav bench perception`: ms per frame of the 2D model's predict at 480x640."""
     from perception.evaluate import bench_perception
 
     return bench_perception(args.frames, args.model)
 
 
 def cmd_export2d(args: argparse.Namespace) -> dict:
+    """`privnav export2d`: strip a training run's last checkpoint for shipping (fp16)."""
     from perception.train import export_checkpoint
 
     return export_checkpoint(Path(args.run), Path(args.out))
 
 
 def cmd_report2d(args: argparse.Namespace) -> dict:
+    """`privnav report2d`: evaluate every 2D model and write the Table I markdown."""
     from perception.report import report2d
 
     return report2d(Path(args.data), Path(args.out), Path(args.figures) if args.figures else None)
 
 
 def cmd_fixture2d(args: argparse.Namespace) -> dict:
+    """`privnav fixture2d`: state every shipped model's mIoU on a small fixed set in the manifest."""
     from perception.datasets import FrameDataset
     from perception.report import record_fixture
 
@@ -62,13 +68,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     tr = sub.add_parser("train2d", help="train a 2D model (seeded, checkpoints each epoch, resumes)")
     tr.add_argument("--model", required=True, help="ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr")
     tr.add_argument("--data", required=True, help="training dataset directory")
-    tr.add_argument("--val", help="validation dataset directory (val mIoU per epoch)")
+    tr.add_argument("--val", help="validation dataset directory: val mIoU per epoch (default: none)")
     tr.add_argument("--out", required=True, help="run directory: checkpoints and log.csv; re-run to resume")
-    tr.add_argument("--epochs", type=int, default=12)
-    tr.add_argument("--batch-size", type=int, default=8)
-    tr.add_argument("--lr", type=float, default=2e-3)
-    tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--max-frames", type=int, default=0, help="use at most this many frames (0: all)")
+    tr.add_argument("--epochs", type=int, default=12, help="training epochs")
+    tr.add_argument("--batch-size", type=int, default=8, help="frames per batch")
+    tr.add_argument("--lr", type=float, default=2e-3, help="learning rate")
+    tr.add_argument("--seed", type=int, default=0, help="seeds initialisation and batch order")
+    tr.add_argument("--max-frames", type=int, default=0, help="use at most this many frames; 0: all")
     tr.add_argument("--threads", type=int, default=2, help="torch threads")
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)
@@ -81,34 +87,38 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "rgbd_hr (NOT privacy-preserving), oracle, or a checkpoint path",
     )
     ev.add_argument("--data", required=True, help="dataset directory")
-    ev.add_argument("--out", help="also write confusion.png, examples.png and result.json here")
-    ev.add_argument("--max-frames", type=int, default=0)
+    ev.add_argument(
+        "--out", help="also write confusion.png, examples.png and result.json here (default: write nothing)"
+    )
+    ev.add_argument("--max-frames", type=int, default=0, help="evaluate at most this many frames; 0: all")
     ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ev.set_defaults(func=cmd_eval2d)
 
     ex = sub.add_parser("export2d", help="strip a training run's last checkpoint for shipping (fp16)")
     ex.add_argument("--run", required=True, help="run directory of train2d")
     ex.add_argument("--out", required=True, help="checkpoint file to write, e.g. assets/models/ours.pt")
-    ex.add_argument("--json", action="store_true")
+    ex.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ex.set_defaults(func=cmd_export2d)
     fx = sub.add_parser(
         "fixture2d", help="state every shipped model's mIoU on a small fixed set in the manifest"
     )
     fx.add_argument("--data", required=True, help="the fixture dataset directory")
-    fx.add_argument("--json", action="store_true")
+    fx.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     fx.set_defaults(func=cmd_fixture2d)
     rp = sub.add_parser("report2d", help="evaluate every 2D model and write the Table I markdown")
     rp.add_argument("--data", required=True, help="test dataset directory")
     rp.add_argument("--out", required=True, help="markdown file to write")
-    rp.add_argument("--figures", help="directory for each model's confusion matrix and examples")
-    rp.add_argument("--json", action="store_true")
+    rp.add_argument(
+        "--figures", help="directory for each model's confusion matrix and examples (default: none)"
+    )
+    rp.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     rp.set_defaults(func=cmd_report2d)
 
 
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bp = bench.add_parser("perception", help="ms per frame of the 2D model's predict at 480x640")
-    bp.add_argument("--model", default="ours")
-    bp.add_argument("--frames", type=int, default=50)
+    bp.add_argument("--model", default="ours", help="2D model (protocol name)")
+    bp.add_argument("--frames", type=int, default=50, help="timed frames, the median reported")
     bp.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bp.set_defaults(func=cmd_bench_perception)

@@ -11,6 +11,7 @@ from envs.cli.common import out_dir
 
 
 def cmd_run(args: argparse.Namespace) -> dict:
+    """`privnav run`: an experiment sweep of closed-loop missions (resumable)."""
     from envs.runner import load_experiment, run_experiment
 
     if args.workers < 1:
@@ -24,6 +25,7 @@ def cmd_run(args: argparse.Namespace) -> dict:
 
 
 def cmd_choose_confidence(args: argparse.Namespace) -> dict:
+    """`privnav choose-confidence`: each mapping's min_confidence, from validation missions with no bar."""
     from envs.tuning import choose_from_run
     from sim.scenes.export import atomic_write_bytes
 
@@ -38,6 +40,7 @@ def cmd_choose_confidence(args: argparse.Namespace) -> dict:
 
 
 def cmd_regress(args: argparse.Namespace) -> dict:
+    """`privnav regress`: exit 1 when a metric fell below the baseline beyond its tolerance."""
     from envs.runner import METRICS, regress
 
     tolerances = {}
@@ -72,6 +75,7 @@ def cmd_regress(args: argparse.Namespace) -> dict:
 
 
 def cmd_bench_mission(args: argparse.Namespace) -> dict:
+    """`privnav bench mission`: median seconds of fixed multi-room missions and their stages."""
     from envs.bench import bench_mission
 
     if args.load < 0:
@@ -86,27 +90,34 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")
     rn.add_argument("--resume", action="store_true", help="run only the missions missing from results.jsonl")
     rn.add_argument("--workers", type=int, default=1, help="local worker processes")
-    rn.add_argument("--executor", default="local", choices=("local", "ray"))
+    rn.add_argument(
+        "--executor",
+        default="local",
+        choices=("local", "ray"),
+        help="where missions run: worker processes or Ray",
+    )
     rn.add_argument("--ray-address", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
-    rn.add_argument("--json", action="store_true")
+    rn.add_argument("--json", action="store_true", help="print the summary JSON on stdout")
     rn.set_defaults(func=cmd_run)
     cc = sub.add_parser(
         "choose-confidence",
         help="choose each mapping's min_confidence on validation missions run with no bar",
     )
     cc.add_argument("results", help="results.jsonl of `run assets/experiments/validation.yaml`")
-    cc.add_argument("--out", help="also write the choice to this JSON file")
-    cc.add_argument("--json", action="store_true")
+    cc.add_argument("--out", help="also write the choice to this JSON file (default: write nothing)")
+    cc.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     cc.set_defaults(func=cmd_choose_confidence)
     rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
-    rg.add_argument("--baseline", required=True)
-    rg.add_argument("--current", required=True)
+    rg.add_argument(
+        "--baseline", required=True, help="the reference summary.json, e.g. assets/baselines/small.json"
+    )
+    rg.add_argument("--current", required=True, help="the summary.json of the run to check")
     rg.add_argument(
         "--tolerance",
         action="append",
         help="METRIC=VALUE (absolute; defaults: precision, recall 0.05, success 0.2, spl 0.15)",
     )
-    rg.add_argument("--json", action="store_true")
+    rg.add_argument("--json", action="store_true", help="print the verdict JSON on stdout")
     rg.set_defaults(func=cmd_regress)
 
 

@@ -33,12 +33,17 @@ def _scene_config(args: argparse.Namespace):
 
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, required=True, help="scene seed")
-    p.add_argument("--preset", help="scene preset (assets/presets/NAME.yaml), e.g. lab")
-    p.add_argument("--rooms", type=int, help="number of rooms (1..6), overrides the preset")
-    p.add_argument("--config", help="YAML file of SceneConfig fields, overrides the preset")
+    p.add_argument(
+        "--preset", help="scene preset (assets/presets/NAME.yaml), e.g. lab (default: SceneConfig()'s fields)"
+    )
+    p.add_argument(
+        "--rooms", type=int, help="number of rooms (1..6), overrides the preset (default: the preset's)"
+    )
+    p.add_argument("--config", help="YAML file of SceneConfig fields, overrides the preset (default: none)")
 
 
 def cmd_scene_gen(args: argparse.Namespace) -> dict:
+    """`privnav scene gen`: write scene.json, the labelled PLY and the top-down PNG."""
     from sim.scenes import generate_from_seed
     from sim.scenes.export import atomic_write_bytes, topdown_png, write_ply
 
@@ -60,6 +65,7 @@ def cmd_scene_gen(args: argparse.Namespace) -> dict:
 
 
 def cmd_scene_tour(args: argparse.Namespace) -> dict:
+    """`privnav scene tour`: drive a route through every room; write frames and a contact sheet."""
     from sim.classes import colorize
     from sim.scenes import generate_from_seed
     from sim.scenes.export import atomic_write_bytes, topdown_labels
@@ -113,6 +119,7 @@ def cmd_scene_tour(args: argparse.Namespace) -> dict:
 
 
 def cmd_bench_sensors(args: argparse.Namespace) -> dict:
+    """`privnav bench sensors`: depth render vs full Observation frame rate, measured in one run."""
     from sim.bench import bench_sensors
 
     return bench_sensors(
@@ -134,7 +141,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     _add_scene_args(tour)
     tour.add_argument("--out", required=True, help="output directory")
     tour.add_argument("--frames", type=int, default=12, help="frames to write")
-    tour.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"))
+    tour.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
     tour.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     tour.set_defaults(func=cmd_scene_tour)
 
@@ -142,10 +149,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bs = bench.add_parser("sensors", help="depth render vs full Observation frame rate, measured in one run")
-    bs.add_argument("--seed", type=int, default=0)
-    bs.add_argument("--preset", default="lab")
-    bs.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"))
+    bs.add_argument("--seed", type=int, default=0, help="scene seed")
+    bs.add_argument("--preset", default="lab", help="scene preset")
+    bs.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
     bs.add_argument("--frames", type=int, default=40, help="frames per round and measurement")
-    bs.add_argument("--rounds", type=int, default=5, help="alternating rounds (the median is reported)")
+    bs.add_argument("--rounds", type=int, default=5, help="alternating rounds, the median reported")
     bs.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bs.set_defaults(func=cmd_bench_sensors)
