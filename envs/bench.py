@@ -92,14 +92,15 @@ def busy_load(processes: int):
 MISSION_SEEDS = (1, 2, 3)
 
 
-def _mission_run(seed: int) -> dict:
+def _mission_run(seed: int, backend: str = "torch") -> dict:
     from envs.mission import MissionConfig, run_mission
     from sim.scenes import scene_for_seed
 
-    return run_mission(scene_for_seed(seed), MissionConfig(perception="ours"), progress=False).metrics
+    config = MissionConfig(perception="ours", backend=backend)
+    return run_mission(scene_for_seed(seed), config, progress=False).metrics
 
 
-def bench_mission(seeds=MISSION_SEEDS, load: int = 0) -> dict:
+def bench_mission(seeds=MISSION_SEEDS, load: int = 0, backend: str = "torch") -> dict:
     """Median wall time of the fixed missions and where it goes (``envs.timing.STAGES``, summed
     over the missions); with ``load``, the same missions again beside that many busy-looping
     processes: ``loaded_ratio`` of the medians, and whether the results were the same."""
@@ -113,7 +114,7 @@ def bench_mission(seeds=MISSION_SEEDS, load: int = 0) -> dict:
         seconds, stages, results = [], dict.fromkeys(STAGES, 0.0), []
         for s in seeds:
             t = time.perf_counter()
-            m = _mission_run(s)
+            m = _mission_run(s, backend)
             seconds.append(time.perf_counter() - t)
             for k, v in m["stage_seconds"].items():
                 stages[k] += v
@@ -126,6 +127,7 @@ def bench_mission(seeds=MISSION_SEEDS, load: int = 0) -> dict:
         "benchmark": "mission",
         "scene_seeds": list(seeds),
         "perception": "ours",
+        "backend": backend,
         "seconds": [round(s, 2) for s in quiet],
         "median_s": round(float(np.median(quiet)), 2),
         "stage_seconds": {k: round(v, 2) for k, v in stages.items()},

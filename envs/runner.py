@@ -11,6 +11,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     exploration: survey      # or frontier
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
+    backend: torch           # or onnx: the 2D models' inference (perception.models.backend)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -59,23 +60,24 @@ class Mission:
     exploration: str
     plan_seed: int
     min_confidence: float | None = None
+    backend: str = "torch"
 
     @property
     def key(self) -> str:
         """Every parameter that changes the mission's result, so a resumed run never keeps a
         result of another mission."""
         conf = "default" if self.min_confidence is None else f"{self.min_confidence:g}"
-        return "|".join(
-            (
-                self.scene,
-                self.perception,
-                self.planner,
-                ",".join(self.targets),
-                self.exploration,
-                f"seed={self.plan_seed}",
-                f"min_confidence={conf}",
-            )
-        )
+        parts = [
+            self.scene,
+            self.perception,
+            self.planner,
+            ",".join(self.targets),
+            self.exploration,
+            f"seed={self.plan_seed}",
+            f"min_confidence={conf}",
+        ]
+        # torch keys stay those of results written before backends existed
+        return "|".join(parts if self.backend == "torch" else [*parts, f"backend={self.backend}"])
 
 
 def load_experiment(path: Path) -> tuple[str, list[Mission]]:
@@ -95,6 +97,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "exploration",
         "plan_seed",
         "min_confidence",
+        "backend",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -128,8 +131,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
     ):
         raise ValueError(f"{path}: min_confidence must be a number in [0, 1], got {min_confidence!r}")
+    from perception.models.backend import BACKENDS
+
+    backend = spec.get("backend", "torch")
+    if backend not in BACKENDS:
+        raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence)
+        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence, backend)
         for s, m, p in itertools.product(scenes, perception, planners)
     ]
     return str(spec.get("name", path.stem)), missions
@@ -159,6 +167,7 @@ def run_one(mission: Mission) -> dict:
         exploration=mission.exploration,
         seed=mission.plan_seed,
         min_confidence=mission.min_confidence,
+        backend=mission.backend,
         planner=PlannerConfig(planner=mission.planner),
     )
     m = run_mission(scene, config, progress=False).metrics

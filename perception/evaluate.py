@@ -39,13 +39,18 @@ def evaluate(
     max_frames: int = 0,
     batch_size: int = 8,
     examples: int = 6,
+    backend: str = "torch",
 ) -> dict:
-    """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory."""
+    """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory,
+    on an inference backend (``perception.models.backend``)."""
+    from perception.models.backend import with_backend
+
     configure_threads()
     if model_name == "oracle":
         model, meta, feed_hr, private = None, {}, False, True
     else:
         model, meta, feed_hr = resolve(model_name)
+        model = with_backend(model, backend, feed_hr)
         private = not feed_hr
     # private models read a dataset without touching its privileged field
     ds = FrameDataset(Path(data), privileged=feed_hr)
@@ -92,6 +97,7 @@ def evaluate(
         "macc": summary["macc"],
         "per_class_iou": summary["per_class_iou"],
         "frames": n,
+        "backend": backend,
         "data": str(data),
         "scene_seeds": ds.seeds,
         "seconds": round(time.time() - t0, 1),
@@ -107,7 +113,12 @@ def evaluate(
 
 
 def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
-    """Median wall time of ``predict`` at 480x640 on this CPU."""
+    """Median wall time of ``predict`` on this CPU, per backend (``perception.models.backend``)
+    and output resolution: the full 480x640 frame (eval2d, fused maps) and every third pixel
+    (what lifting reads: missions with ``refine3d`` or ``lifted``), all measured in one run in
+    alternating rounds, with ``ratio`` to eager torch at full resolution."""
+    from perception.models.backend import BACKENDS, with_backend
+
     configure_threads()
     path = ASSET_DIR / f"{model_name}.pt"
     if path.exists():
@@ -117,24 +128,36 @@ def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
         from perception.models import build
 
         model, weights = build(model_name), "random-init (no shipped checkpoint)"
+    if frames < 1:
+        raise ValueError(f"--frames must be >= 1, got {frames}")
     rng = np.random.default_rng(0)
     depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
     rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
-    for _ in range(3):
-        model.predict(depth, rgb)
-    times = []
-    for _ in range(frames):
-        t = time.perf_counter()
-        model.predict(depth, rgb)
-        times.append(time.perf_counter() - t)
+    runs = {(b, s): with_backend(model, b) for b in BACKENDS for s in (1, 3)}
+    times: dict = {k: [] for k in runs}
+    for k, m in runs.items():  # warm-up (and the ONNX export, once)
+        m.predict(depth, rgb, stride=k[1])
+    for _ in range(frames):  # alternating, so that load affects every variant alike
+        for k, m in runs.items():
+            t = time.perf_counter()
+            m.predict(depth, rgb, stride=k[1])
+            times[k].append(time.perf_counter() - t)
+    ms = {k: 1000 * float(np.median(v)) for k, v in times.items()}
+    reference = ms[("torch", 1)]
     return {
         "benchmark": "perception",
         "model": model_name,
         "weights": weights,
         "frames": frames,
-        "resolution": [480, 640],
         "threads": torch.get_num_threads(),
-        "ms_per_frame": round(1000 * float(np.median(times)), 2),
-        "ms_p90": round(1000 * float(np.percentile(times, 90)), 2),
-        "target_ms": 50,
+        "variants": {
+            f"{b}_stride{s}": {
+                "ms_per_frame": round(v, 2),
+                "ms_p90": round(1000 * float(np.percentile(times[(b, s)], 90)), 2),
+                "ratio": round(v / reference, 3),
+            }
+            for (b, s), v in ms.items()
+        },
+        "ms_per_frame": round(reference, 2),
+        "target_ms": {"onnx": 25},
     }

@@ -169,7 +169,10 @@ def test_data_train_eval_round_trip(tmp_path, capsys):
 def test_bench_perception_prints_json(capsys):
     assert main(["bench", "perception", "--frames", "3", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["ms_per_frame"] > 0 and result["resolution"] == [480, 640]
+    assert result["ms_per_frame"] > 0
+    variants = result["variants"]
+    assert set(variants) == {"torch_stride1", "torch_stride3", "onnx_stride1", "onnx_stride3"}
+    assert variants["torch_stride1"]["ratio"] == 1.0 and all(v["ms_per_frame"] > 0 for v in variants.values())
 
 
 def test_unknown_model_is_named(tmp_path, capsys):

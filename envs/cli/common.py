@@ -8,6 +8,18 @@ from pathlib import Path
 #: the --mapping choices every command that maps a scene offers.
 MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
 MAPPING_HELP = "how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)"
+#: the 2D models' inference backends (perception.models.backend; kept here so --help needs no torch)
+BACKENDS = ("torch", "onnx")
+
+
+def add_backend(parser: argparse.ArgumentParser) -> None:
+    """The ``--backend`` option of every command that runs a 2D model."""
+    parser.add_argument(
+        "--backend",
+        default="torch",
+        choices=BACKENDS,
+        help="2D inference: eager torch, or ONNX Runtime (exported at first use, cached; same argmax)",
+    )
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):

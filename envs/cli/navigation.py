@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from envs.cli.common import MAPPING_HELP, MAPPINGS, out_dir
+from envs.cli.common import MAPPING_HELP, MAPPINGS, add_backend, out_dir
 
 
 def _mission_scene(args: argparse.Namespace):
@@ -34,6 +34,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         exploration=args.exploration,
         seed=args.plan_seed,
         min_confidence=args.min_confidence,
+        backend=args.backend,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -57,7 +58,7 @@ def cmd_demo(args: argparse.Namespace) -> dict:
     from sim.scenes import generate_from_seed, preset
 
     out = out_dir(args.out)
-    config = MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS)
+    config = MissionConfig(perception=args.perception, targets=DEFAULT_TARGETS, backend=args.backend)
     scene = generate_from_seed(preset("lab"), 0)
     result = run_mission(scene, config)
     report = write_run(result, out, scene)
@@ -108,6 +109,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--out",
         help="run folder: metrics.json, semantic_map.ply, report.html, pictures (default: write nothing)",
     )
+    add_backend(nv)
     nv.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     nv.set_defaults(func=cmd_navigate)
     dm = sub.add_parser("demo", help="the lab mission with the shipped perception; prints the table")
@@ -117,6 +119,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
     )
     dm.add_argument("--out", default="out/demo", help="run folder: report.html, metrics.json, pictures")
+    add_backend(dm)
     dm.add_argument("--json", action="store_true", help="print the table's metrics as JSON on stdout")
     dm.set_defaults(func=cmd_demo)
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from envs.cli.common import add_backend
+
 
 def cmd_train2d(args: argparse.Namespace) -> dict:
     """`privnav train2d`: train a 2D model (seeded, checkpoints each epoch, resumes)."""
@@ -30,7 +32,13 @@ def cmd_eval2d(args: argparse.Namespace) -> dict:
     """`privnav eval2d`: mIoU / mAcc of a 2D model on a dataset (ScanNet protocol)."""
     from perception.evaluate import evaluate
 
-    return evaluate(args.model, Path(args.data), Path(args.out) if args.out else None, args.max_frames)
+    return evaluate(
+        args.model,
+        Path(args.data),
+        Path(args.out) if args.out else None,
+        args.max_frames,
+        backend=args.backend,
+    )
 
 
 def cmd_bench_perception(args: argparse.Namespace) -> dict:
@@ -91,6 +99,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--out", help="also write confusion.png, examples.png and result.json here (default: write nothing)"
     )
     ev.add_argument("--max-frames", type=int, default=0, help="evaluate at most this many frames; 0: all")
+    add_backend(ev)
     ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ev.set_defaults(func=cmd_eval2d)
 
@@ -117,7 +126,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
-    bp = bench.add_parser("perception", help="ms per frame of the 2D model's predict at 480x640")
+    bp = bench.add_parser(
+        "perception",
+        help="ms per frame of the 2D model's predict, per backend, at 480x640 and every 3rd pixel",
+    )
     bp.add_argument("--model", default="ours", help="2D model (protocol name)")
     bp.add_argument("--frames", type=int, default=50, help="timed frames, the median reported")
     bp.add_argument("--json", action="store_true", help="print the JSON result (always printed)")

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from envs.cli.common import out_dir
+from envs.cli.common import add_backend, out_dir
 
 
 def cmd_run(args: argparse.Namespace) -> dict:
@@ -80,7 +80,7 @@ def cmd_bench_mission(args: argparse.Namespace) -> dict:
 
     if args.load < 0:
         raise ValueError(f"--load must be >= 0 busy processes, got {args.load}")
-    return bench_mission(load=args.load)
+    return bench_mission(load=args.load, backend=args.backend)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -127,5 +127,6 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
         "mission", help="median seconds of fixed multi-room missions (scenes 1-3, ours) and their stages"
     )
     bm.add_argument("--load", type=int, default=0, help="also run them beside N busy-looping processes")
+    add_backend(bm)
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mission)
