@@ -115,6 +115,7 @@ class ObjectNavEnv(gym.Env):
         self._camera = SensorConfig().camera.scaled(width, height)
         self._max_depth = SensorConfig().max_depth
         high = 1.0 if normalize_depth else self._max_depth
+        self._depth_high = np.float32(high)
         self.observation_space = spaces.Dict(
             {
                 "depth": spaces.Box(0.0, high, (height, width, 1), np.float32),
@@ -330,11 +331,11 @@ class ObjectNavEnv(gym.Env):
         x0, y0, yaw0 = self._start
         dx, dy = p.x - x0, p.y - y0
         c, s = math.cos(yaw0), math.sin(yaw0)
-        depth = obs.depth / self._max_depth if self.normalize_depth else obs.depth
+        depth = obs.depth / np.float32(self._max_depth) if self.normalize_depth else obs.depth
+        # obs.depth is the sensor's own float32 array: clipped in place, no copies
+        np.clip(depth, 0.0, self._depth_high, out=depth)
         return {
-            "depth": np.clip(depth, 0.0, self.observation_space["depth"].high[0, 0, 0])[..., None].astype(
-                np.float32
-            ),
+            "depth": depth[..., None],
             "rgb": obs.rgb.copy(),
             "objectgoal": np.array([CLASS_NAMES.index(self.episode["object_category"])], np.int64),
             "compass": np.array([_wrap(p.yaw - yaw0)], np.float32),

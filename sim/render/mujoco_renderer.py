@@ -85,8 +85,12 @@ class MujocoRenderer:
         mujoco.mjr_render(self._rect, self._scn, self._con)
 
     def _metric(self, raw: np.ndarray) -> np.ndarray:
-        z = self._d_coef / (raw.astype(np.float64) + self._c_coef)
-        z = np.flipud(z).astype(np.float32)
+        # the same float64 arithmetic as before, in place: a third of this function's time
+        # went to temporaries
+        z = raw[::-1].astype(np.float64)
+        z += self._c_coef
+        np.divide(self._d_coef, z, out=z)
+        z = z.astype(np.float32)
         z[(raw[::-1] <= 0.0) | (z >= self.camera.far)] = 0.0  # far plane: nothing hit
         return z
 
