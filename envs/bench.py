@@ -18,12 +18,12 @@ def _make(depth_size: tuple[int, int] = (640, 480)):
     return gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=depth_size)
 
 
-def _render_fps(env, frames: int) -> float:
-    """The bare depth render of the env's scene at its resolution, from its current pose."""
-    from sim.bench import depth_render_fps
+def _render_fps(env, frames: int) -> dict[str, float]:
+    """The bare renders of the env's scene at its resolution, from its current pose."""
+    from sim.bench import render_fps
 
     e = env.unwrapped
-    return depth_render_fps(e._world, e._camera, frames)
+    return render_fps(e._world, e._camera, frames)
 
 
 def _steps_per_s(env, steps: int) -> float:
@@ -40,8 +40,11 @@ def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
     """Per depth size: ``steps_per_s`` of ObjectNav-v0 with random actions (resets included:
     STOP ends an episode every fourth step or so) in steady state, after as many untimed
     warm-up steps (the first episodes of each class compute its goal regions, once per
-    scene), and ``render_fps``, the bare depth render at the same size in the same run (the
-    ceiling); then an AsyncVectorEnv with 2 (spawned) workers at the first size."""
+    scene), and in the same run at the same size ``render_fps``, the bare shaded render pass
+    that gives an observation's depth and colour (the ceiling: every step needs one), with
+    ``ratio`` = steps_per_s / render_fps, and ``depth_render_fps``, depth alone (the flat pass
+    missions use while driving); then an AsyncVectorEnv with 2 (spawned) workers at the first
+    size."""
     if steps < 2:
         raise ValueError(f"--steps must be >= 2, got {steps}")
     out = {"benchmark": "env", "env": "privnav/ObjectNav-v0", "scene_seed": 3, "steps": steps, "sizes": {}}
@@ -54,8 +57,9 @@ def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
         env.close()
         out["sizes"][f"{size[0]}x{size[1]}"] = {
             "steps_per_s": round(rate, 2),
-            "render_fps": round(render, 2),
-            "ratio": round(rate / render, 3),
+            "render_fps": round(render["render_fps"], 2),
+            "depth_render_fps": round(render["depth_render_fps"], 2),
+            "ratio": round(rate / render["render_fps"], 3),
         }
     vec = gym.vector.AsyncVectorEnv([_make] * 2, context="spawn")
     vec.reset(seed=[0, 1])

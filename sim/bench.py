@@ -60,16 +60,24 @@ def bench_sensors(
     }
 
 
-def depth_render_fps(world: World, camera, frames: int) -> float:
-    """Frames per second of the bare depth render (no Observation) of ``world`` from its base's
-    current pose, with a sensor of ``camera`` (a ``CameraConfig``): an env's ceiling."""
+def render_fps(world: World, camera, frames: int) -> dict[str, float]:
+    """Frames per second of the bare renders (no Observation) of ``world`` from its base's
+    current pose, with a sensor of ``camera`` (a ``CameraConfig``), in alternating rounds:
+    ``render_fps``, the shaded pass that gives depth and colour (what an observation needs:
+    an env's ceiling), and ``depth_render_fps``, depth alone (the flat pass of ``render_depth``)."""
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
     with Sensor(world, SensorConfig(camera=camera)) as sensor:
         renderer = sensor.renderer
         pose = world.camera_pose()
-        renderer.render_depth(pose)  # warm-up: the first frame uploads textures
-        t = time.perf_counter()
+        renderer.render(pose)  # warm-up: the first frame uploads textures
+        renderer.render_depth(pose)
+        spent = {"render_fps": 0.0, "depth_render_fps": 0.0}
         for _ in range(frames):
+            t = time.perf_counter()
+            renderer.render(pose)
+            spent["render_fps"] += time.perf_counter() - t
+            t = time.perf_counter()
             renderer.render_depth(pose)
-        return frames / (time.perf_counter() - t)
+            spent["depth_render_fps"] += time.perf_counter() - t
+        return {k: frames / v for k, v in spent.items()}
