@@ -1,22 +1,27 @@
-"""One closed-loop object-goal mission (``privnav navigate``): map, ground, go, score.
+"""One closed-loop object-goal mission (``privnav navigate``): explore, ground, go, score.
 
-1. Mapping: the base drives the survey route (the scripted stand points of
-   ``perception.mapping.survey_poses``, the deterministic default for benchmarks,
-   or frontier exploration), planning each leg on its own nav map (unknown space
-   allowed) and following it; at each stand it turns through the survey's
-   headings. Every frame is segmented by the chosen perception and lifted into
-   the semantic map (and fused, for the baselines' mapping); depth also updates
-   the nav map, while driving too.
-2. Grounding: for each queried class, goal candidates from the semantic map.
-3. Going: the base navigates to each candidate's goal in turn (planning on known
-   free space, replanning when stuck) and its stopping pose is recorded.
-4. Scoring against ground truth (``score_mission``, ``envs.scoring``): a verdict per
-   candidate, identity-checked grounding precision / recall beside the paper's stop rule,
-   the chance reference per class, and Habitat's success and SPL over every queried class
-   present in the scene (a query without a candidate scores 0), collisions.
+Each stage is a function of its own inputs and outputs, sharing the ``Robot`` (its body, its
+camera, the maps it builds from its own frames), so that a user can swap one:
 
-Only depth and the 16x12 RGB reach perception; the oracle perception reads
-ground-truth labels (experiments only, never a deployed robot).
+1. ``explore`` (``EXPLORERS``): from a start drawn as episode starts are (``start_pose``),
+   frontier exploration on the robot's own nav map, looking around (``headings`` frames) at
+   every viewpoint it chooses, until no reachable frontier is left or the budget is spent:
+   the default, which uses nothing the robot could not sense. ``survey`` is the PRIVILEGED
+   scripted alternative (stand points from the ground-truth rooms, a start on the first).
+   Every frame is segmented by the chosen perception and lifted into the semantic map (and
+   fused, for the baselines' mapping); depth also updates the nav map, while driving too.
+2. ``ground``: the map's voxel labels (refined by the 3D network for ``ours``), then per
+   queried class goal candidates, and every cluster that gave none with its reason.
+3. ``go``: the base navigates to each candidate's goal in turn (planning on known free
+   space, replanning when stuck) and its stopping pose is recorded.
+4. ``score_mission`` against ground truth (``envs.scoring``): a verdict per candidate,
+   identity-checked grounding precision / recall beside the paper's stop rule, the chance
+   reference per class, Habitat's success and SPL over every queried class present in the
+   scene (a query without a candidate scores 0), exploration coverage, collisions.
+
+Only depth and the 16x12 RGB reach perception; the oracle perception reads ground-truth
+labels (experiments only, never a deployed robot). The answer key (``SceneGoals``) places the
+start and scores; no stage reads it.
 """
 
 from __future__ import annotations
@@ -36,6 +41,9 @@ from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
+EXPLORATIONS = ("frontier", "survey")
+#: draws of a start cell before giving up (the physics rejects a few grid cells)
+START_TRIES = 50
 #: the only fields of a mission's metrics that may differ between two runs of the same mission
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
@@ -52,13 +60,16 @@ class MissionConfig:
     """perception: a 2D model (``ours``, the default, or a baseline) or ``oracle`` (privileged).
     mapping: how frames become voxel labels (default: the paper's for ``ours``, lifting for the
     oracle, fusion otherwise).
-    targets: queried classes. headings: views per survey stand. max_candidates: per class.
+    targets: queried classes. headings: frames per look-around. max_candidates: per class.
     min_confidence: clusters less sure than this give no candidate (None: ``MIN_CONFIDENCE``
     of the mapping).
-    sense_every: control steps between nav-map updates while driving. exploration: ``survey``
-    (the scripted stand points, deterministic: the benchmark default) or ``frontier``
-    (frontier-based exploration on the robot's own map, at most ``max_frontiers`` goals).
-    seed: seeds the planners' sampling, so that a mission repeats exactly.
+    sense_every: control steps between nav-map updates while driving.
+    exploration: ``frontier`` (the default: the robot's own maps only) or ``survey``
+    (PRIVILEGED: the scripted stand points). max_frontiers, max_explore_m: the frontier
+    explorer's budget, in viewpoints after the start and in metres driven.
+    depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
+    seed: seeds the start, the depth noise and the planners' sampling, so that a mission
+    repeats exactly.
     backend: the 2D model's inference backend (``perception.models.backend``: ``torch`` or
     ``onnx``; the two agree on the argmax of every pixel we have tested, not bit for bit)."""
 
@@ -70,13 +81,17 @@ class MissionConfig:
     max_candidates: int = 8
     min_confidence: float | None = None
     sense_every: int = 3
-    exploration: str = "survey"
-    max_frontiers: int = 20
+    exploration: str = "frontier"
+    max_frontiers: int = 40
+    max_explore_m: float = 250.0
+    depth_noise: bool = False
     seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
     def __post_init__(self) -> None:
+        from perception.models.backend import BACKENDS
+
         check_perception(self.perception)
         if not self.targets:
             raise ValueError("targets: at least one class to look for")
@@ -86,12 +101,12 @@ class MissionConfig:
             raise ValueError("headings and max_candidates must be >= 1")
         if self.min_confidence is not None and not 0.0 <= self.min_confidence <= 1.0:
             raise ValueError(f"min_confidence must be in [0, 1], got {self.min_confidence}")
-        from perception.models.backend import BACKENDS
-
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
-        if self.exploration not in ("survey", "frontier"):
-            raise ValueError(f"exploration must be 'survey' or 'frontier', got {self.exploration!r}")
+        if self.exploration not in EXPLORATIONS:
+            raise ValueError(f"exploration must be 'frontier' or 'survey', got {self.exploration!r}")
+        if self.max_frontiers < 0 or not self.max_explore_m > 0:
+            raise ValueError("max_frontiers must be >= 0 and max_explore_m > 0")
 
 
 def check_perception(name: str) -> None:
@@ -142,6 +157,7 @@ class MissionResult:
     frames: list  # SurveyFrame (depth, 16x12 RGB, pose; labels only for the oracle)
     mapping_trajectory: np.ndarray
     goals: object = None  # the scene's answer key (envs.scoring.SceneGoals), for scoring pictures
+    exploration: object = None  # Exploration: the explorer's viewpoints, path and end
 
 
 def _stands(scene, headings: int) -> list[tuple[float, float]]:
@@ -155,194 +171,323 @@ def _stands(scene, headings: int) -> list[tuple[float, float]]:
     return out
 
 
-def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionResult:
-    """Run one mission in ``scene`` and score it."""
-    from tqdm import tqdm
+def start_pose(scene, config: MissionConfig, goals=None) -> BasePose:
+    """Where the robot is put down. ``frontier`` exploration: a start drawn as episode starts
+    are (a free cell with the base's clearance, uniform over the apartment's largest connected
+    free space, a uniform yaw; seeded by ``config.seed``), so the robot starts with no
+    knowledge; the base is put down again elsewhere if the physics rejects the cell.
+    ``survey`` (PRIVILEGED): the first scripted stand, facing -x."""
+    from scipy import ndimage
 
-    from perception.evaluate3d import (
-        default_mapping,
-        load_refiners,
-        predictor_for,
-        reads_fusion,
-        voxel_predictions,
-    )
-    from perception.mapping import SurveyFrame
-    from perception.semantic_map import SemanticMap
-    from sim.sensors import Sensor
-
-    t_start = time.time()
-    clock = StageClock()
-    seed_ompl(config.seed)
-    mapping = config.mapping or default_mapping(config.perception)
-    fusion = reads_fusion(mapping)
-    min_confidence = MIN_CONFIDENCE[mapping] if config.min_confidence is None else config.min_confidence
-    refiner = load_refiners([mapping]).get(mapping)
-    oracle = config.perception == "oracle"
-    world = World(scene)
-    stands = _stands(scene, config.headings)
-    world.reset(BasePose(stands[0][0], stands[0][1], 0.0))
-    navmap = NavMap(stands[0], NavMapConfig(robot_radius=world.robot.radius, robot_height=world.robot.height))
-    smap = SemanticMap()
-    # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
-    predictor = predictor_for(config.perception, config.backend, 1 if fusion else smap.stride)
-    frames: list[SurveyFrame] = []
-    trajectory = []
-    plan_ms: list[float] = []
-    collisions = 0
-
-    with Sensor(world) as sensor:
-        steps = [0]
-
-        def sense_while_driving(w: World) -> None:
-            steps[0] += 1
-            p = w.pose
-            trajectory.append((p.x, p.y, p.yaw))
-            bumps = w.contact_points()
-            if len(bumps):  # the bumper felt an obstacle the camera missed (too low, too close)
-                navmap.mark_occupied(bumps[:, :2])
-            with clock("navmap"):
-                navmap.mark_footprint(p.x, p.y)
-            if steps[0] % config.sense_every == 0:
-                with clock("render"):
-                    depth, K, pose = sensor.observe_depth()
-                with clock("navmap"):
-                    navmap.integrate(depth, K, pose)
-
-        def capture() -> None:
-            with clock("render"):
-                obs = sensor.observe()
-                label = sensor.privileged_ground_truth().semantic if oracle else None
-            frame = SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, label, None)
-            with clock("2d"):
-                probs, feats = predictor(frame)
-            with clock("integrate"):
-                smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
-                if fusion:
-                    smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
-            with clock("navmap"):
-                navmap.integrate(obs.depth, obs.K, obs.pose)
-            frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
-
-        # 1. mapping
-        explore = PlannerConfig(**{**config.planner.__dict__, "unknown_is_free": True})
-
-        def go_and_look(x: float, y: float) -> None:
-            nonlocal plan_ms, collisions
-            with clock("follow"):
-                nav = navigate_to(
-                    world, navmap, (x, y, world.pose.yaw), explore, config.follower, sense_while_driving
-                )
-            plan_ms += nav.plan_ms
-            collisions += nav.collisions
-            navmap.mark_footprint(world.pose.x, world.pose.y)
-            for h in range(config.headings):
-                with clock("follow"):
-                    turn_to(world, -math.pi + 2 * math.pi * h / config.headings)
-                capture()
-
-        if config.exploration == "survey":
-            remaining = list(stands)
-            bar = tqdm(total=len(stands), desc="mapping (survey)", unit="stand", disable=not progress)
-            while remaining:
-                p = world.pose
-                j = int(np.argmin([math.hypot(x - p.x, y - p.y) for x, y in remaining]))
-                go_and_look(*remaining.pop(j))
-                bar.update()
-        else:
-            from nav.explore import next_frontier
-
-            bar = tqdm(
-                total=config.max_frontiers, desc="mapping (frontiers)", unit="goal", disable=not progress
-            )
-            go_and_look(*stands[0])
-            visited = [stands[0]]
-            for _ in range(config.max_frontiers):
-                goal = next_frontier(navmap, (world.pose.x, world.pose.y), visited)
-                if goal is None:
-                    break
-                visited.append(goal)
-                go_and_look(*goal)
-                bar.update()
-        bar.close()
-        with clock("refine"):
-            labels, probs = voxel_predictions(smap, mapping, refiner)
-
-        # 2-3. grounding and going
-        records: list[CandidateRecord] = []
-        queries: dict[str, tuple[int | None, tuple[float, float, float]]] = {}
-        centres = smap.centres()
-        for cls in tqdm(config.targets, desc="goals", unit="class", disable=not progress):
-            p = world.pose
-            cands = goal_candidates(
-                smap, navmap, cls, (p.x, p.y), labels, probs, min_confidence=min_confidence
-            )
-            cands = cands[: config.max_candidates]
-            queries[cls] = (len(records) if cands else None, (p.x, p.y, p.yaw))
-            for cand in cands:
-                points = centres[cand.voxels]
-                if cand.goal is None:
-                    records.append(
-                        CandidateRecord(
-                            cls,
-                            None,
-                            None,
-                            cand.size,
-                            cand.confidence,
-                            "no_goal",
-                            0.0,
-                            [],
-                            np.zeros((0, 3)),
-                            points,
-                        )
-                    )
-                    continue
-                with clock("follow"):
-                    nav = navigate_to(
-                        world, navmap, cand.goal, config.planner, config.follower, sense_while_driving
-                    )
-                    turn_to(world, cand.goal[2])
-                s = world.pose
-                plan_ms += nav.plan_ms
-                collisions += nav.collisions
-                records.append(
-                    CandidateRecord(
-                        cls,
-                        cand.goal,
-                        (s.x, s.y, s.yaw),
-                        cand.size,
-                        cand.confidence,
-                        nav.status,
-                        nav.driven,
-                        nav.plan_ms,
-                        nav.trajectory,
-                        points,
-                        nav.collisions,
-                    )
-                )
-
-    # 4. scoring
     from envs.scoring import SceneGoals
 
-    goals = SceneGoals(scene)
-    score = score_mission(scene, records, queries, navmap, list(config.targets), goals)
+    if config.exploration == "survey":
+        x, y = _stands(scene, config.headings)[0]
+        return BasePose(x, y, -math.pi)
+    goals = SceneGoals(scene) if goals is None else goals
+    labels, n = ndimage.label(goals.free)
+    if n == 0:
+        raise ValueError("the scene has no free cell to start in")
+    largest = 1 + int(np.argmax(np.bincount(labels.ravel())[1:]))
+    cells = np.argwhere(labels == largest)
+    rng = np.random.default_rng(config.seed)
+    world = World(scene)
+    for _ in range(START_TRIES):
+        r, c = cells[int(rng.integers(len(cells)))]
+        x, y = goals.centres[r, c]
+        pose = BasePose(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+        try:
+            world.reset(pose)
+        except ValueError:  # the physics' collision shapes are finer than the grid
+            continue
+        return pose
+    raise ValueError(f"no collision-free start in {START_TRIES} draws")
+
+
+class Robot:
+    """The robot during a mission, shared by its stages: the body (``world``), the camera,
+    the maps it builds from its own frames (``navmap``, ``smap``) and the record of what it
+    did (frames, trajectory, plan times, collisions, where the time went). Only depth and the
+    16x12 RGB reach perception; the oracle's labels are the privileged exception."""
+
+    def __init__(self, scene, config: MissionConfig, start: BasePose):
+        from perception.evaluate3d import default_mapping, predictor_for, reads_fusion
+        from perception.semantic_map import SemanticMap
+        from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
+
+        self.config = config
+        self.clock = StageClock()
+        self.mapping = config.mapping or default_mapping(config.perception)
+        self.fusion = reads_fusion(self.mapping)
+        self.oracle = config.perception == "oracle"
+        self.world = World(scene)
+        self.world.reset(start)
+        self.navmap = NavMap(
+            (start.x, start.y),
+            NavMapConfig(robot_radius=self.world.robot.radius, robot_height=self.world.robot.height),
+        )
+        self.smap = SemanticMap()
+        # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
+        self.predictor = predictor_for(
+            config.perception, config.backend, 1 if self.fusion else self.smap.stride
+        )
+        noise = DepthNoiseConfig() if config.depth_noise else None
+        rng = np.random.default_rng([config.seed, 1]) if noise else None
+        self.sensor = Sensor(self.world, SensorConfig(noise=noise), rng)
+        self.frames: list = []
+        self.trajectory: list[tuple[float, float, float]] = []
+        self.plan_ms: list[float] = []
+        self.collisions = 0
+        self._steps = 0
+
+    def sense_while_driving(self, w: World) -> None:
+        """Each control step: the footprint and any bump go on the nav map; every
+        ``sense_every``-th step a depth frame does too."""
+        self._steps += 1
+        p = w.pose
+        self.trajectory.append((p.x, p.y, p.yaw))
+        bumps = w.contact_points()
+        if len(bumps):  # the bumper felt an obstacle the camera missed (too low, too close)
+            self.navmap.mark_occupied(bumps[:, :2])
+        with self.clock("navmap"):
+            self.navmap.mark_footprint(p.x, p.y)
+        if self._steps % self.config.sense_every == 0:
+            with self.clock("render"):
+                depth, K, pose = self.sensor.observe_depth()
+            with self.clock("navmap"):
+                self.navmap.integrate(depth, K, pose)
+
+    def capture(self) -> None:
+        """One frame into both maps: segmented by the perception and lifted (and fused, for
+        the mappings that read fusion)."""
+        from perception.mapping import SurveyFrame
+
+        with self.clock("render"):
+            obs = self.sensor.observe()
+            label = self.sensor.privileged_ground_truth().semantic if self.oracle else None
+        frame = SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, label, None)
+        with self.clock("2d"):
+            probs, feats = self.predictor(frame)
+        with self.clock("integrate"):
+            self.smap.integrate(obs.depth, obs.K, obs.pose, probs, feats, obs.rgb)
+            if self.fusion:
+                self.smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
+        with self.clock("navmap"):
+            self.navmap.integrate(obs.depth, obs.K, obs.pose)
+        self.frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
+
+    def go(self, goal: tuple[float, float, float], planner: PlannerConfig):
+        """Plan and drive to ``goal`` (x, y, yaw), sensing on the way (``nav.navigate``)."""
+        with self.clock("follow"):
+            nav = navigate_to(
+                self.world, self.navmap, goal, planner, self.config.follower, self.sense_while_driving
+            )
+        self.plan_ms += nav.plan_ms
+        self.collisions += nav.collisions
+        return nav
+
+    def look_around(self) -> None:
+        """Turn through ``headings`` evenly spaced yaws, a frame at each."""
+        self.navmap.mark_footprint(self.world.pose.x, self.world.pose.y)
+        n = self.config.headings
+        for h in range(n):
+            with self.clock("follow"):
+                turn_to(self.world, -math.pi + 2 * math.pi * h / n)
+            self.capture()
+
+    def close(self) -> None:
+        self.sensor.close()
+
+
+@dataclass
+class Exploration:
+    """What an explorer did: ``mode``, the viewpoints it looked around at, the path it drove
+    (m) and why it ended (``no_frontier``, ``max_frontiers``, ``max_explore_m`` or ``survey``)."""
+
+    mode: str
+    viewpoints: list[tuple[float, float]]
+    path_m: float
+    ended: str
+
+
+def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
+    """Frontier exploration on the robot's own nav map (``nav.explore``): look around where
+    it stands, then drive to the nearest reachable frontier and look around there, until no
+    reachable frontier is left or the config's budget (``max_frontiers`` viewpoints,
+    ``max_explore_m`` metres) is spent. Uses nothing the robot could not sense."""
+    from tqdm import tqdm
+
+    from nav.explore import next_frontier
+
+    c = robot.config
+    explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
+    p = robot.world.pose
+    viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
+    robot.look_around()
+    bar = tqdm(total=c.max_frontiers, desc="exploring (frontiers)", unit="goal", disable=not progress)
+    while True:
+        if len(viewpoints) > c.max_frontiers:
+            ended = "max_frontiers"
+            break
+        if path >= c.max_explore_m:
+            ended = "max_explore_m"
+            break
+        p = robot.world.pose
+        goal = next_frontier(robot.navmap, (p.x, p.y), viewpoints)
+        if goal is None:
+            break
+        viewpoints.append(goal)
+        path += robot.go((*goal, p.yaw), explore).driven
+        robot.look_around()
+        bar.update()
+    bar.close()
+    return Exploration("frontier", viewpoints, path, ended)
+
+
+def explore_survey(robot: Robot, progress: bool = False) -> Exploration:
+    """PRIVILEGED: the scripted survey, stand points placed from the ground-truth rooms and
+    free grid (``perception.mapping.survey_poses``), nearest first."""
+    from tqdm import tqdm
+
+    explore = PlannerConfig(**{**robot.config.planner.__dict__, "unknown_is_free": True})
+    remaining = _stands(robot.world.scene, robot.config.headings)
+    viewpoints, path = [], 0.0
+    bar = tqdm(total=len(remaining), desc="mapping (survey)", unit="stand", disable=not progress)
+    while remaining:
+        p = robot.world.pose
+        x, y = remaining.pop(int(np.argmin([math.hypot(x - p.x, y - p.y) for x, y in remaining])))
+        path += robot.go((x, y, p.yaw), explore).driven
+        viewpoints.append((x, y))
+        robot.look_around()
+        bar.update()
+    bar.close()
+    return Exploration("survey", viewpoints, path, "survey")
+
+
+#: ``MissionConfig.exploration`` -> explorer(robot, progress) -> Exploration
+EXPLORERS = {"frontier": explore_frontiers, "survey": explore_survey}
+
+
+@dataclass
+class Grounding:
+    """Per queried class, its goal candidates (most confident first), and every cluster of a
+    queried class that gave none (``GoalCandidate.dropped`` says why); the voxel labels used."""
+
+    candidates: dict[str, list]
+    dropped: list
+    labels: np.ndarray
+
+
+def ground(robot: Robot, min_confidence: float) -> Grounding:
+    """The map's voxel labels under the mission's mapping (the 3D refinement for ``ours``),
+    then each queried class's clusters as goal candidates from where the robot is now."""
+    from perception.evaluate3d import load_refiners, voxel_predictions
+
+    c = robot.config
+    with robot.clock("refine"):
+        refiner = load_refiners([robot.mapping]).get(robot.mapping)
+        labels, probs = voxel_predictions(robot.smap, robot.mapping, refiner)
+    p = robot.world.pose
+    candidates, dropped = {}, []
+    for cls in c.targets:
+        found = goal_candidates(
+            robot.smap,
+            robot.navmap,
+            cls,
+            (p.x, p.y),
+            labels,
+            probs,
+            min_confidence=min_confidence,
+            with_dropped=True,
+        )
+        kept = [g for g in found if g.dropped is None]
+        candidates[cls] = kept[: c.max_candidates]
+        dropped += [g for g in found if g.dropped is not None]
+    return Grounding(candidates, dropped, labels)
+
+
+def go(robot: Robot, grounding: Grounding, progress: bool = False):
+    """Drive to every candidate's goal, class by class, and record where the robot stopped.
+    Returns (records, queries): queries maps each class to (index of its first record or
+    None, the robot's pose when its query began), for Habitat's success and SPL."""
+    from tqdm import tqdm
+
+    centres = robot.smap.centres()
+    records: list[CandidateRecord] = []
+    queries: dict[str, tuple[int | None, tuple[float, float, float]]] = {}
+    for cls in tqdm(robot.config.targets, desc="goals", unit="class", disable=not progress):
+        p = robot.world.pose
+        cands = grounding.candidates[cls]
+        queries[cls] = (len(records) if cands else None, (p.x, p.y, p.yaw))
+        for cand in cands:
+            nav = robot.go(cand.goal, robot.config.planner)
+            with robot.clock("follow"):
+                turn_to(robot.world, cand.goal[2])
+            s = robot.world.pose
+            records.append(
+                CandidateRecord(
+                    cls,
+                    cand.goal,
+                    (s.x, s.y, s.yaw),
+                    cand.size,
+                    cand.confidence,
+                    nav.status,
+                    nav.driven,
+                    nav.plan_ms,
+                    nav.trajectory,
+                    centres[cand.voxels],
+                    nav.collisions,
+                )
+            )
+    return records, queries
+
+
+def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=None) -> MissionResult:
+    """Run one mission in ``scene`` and score it: explore -> ground -> go -> score. explorer:
+    a function (robot, progress) -> ``Exploration`` to use instead of ``config.exploration``'s
+    (``EXPLORERS``); it may drive and capture through the ``Robot`` it is given."""
+    from envs.scoring import SceneGoals
+
+    t_start = time.time()
+    seed_ompl(config.seed)
+    goals = SceneGoals(scene)  # the answer key: the start's placement and scoring only
+    start = start_pose(scene, config, goals)
+    robot = Robot(scene, config, start)
+    try:
+        exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
+        min_confidence = (
+            MIN_CONFIDENCE[robot.mapping] if config.min_confidence is None else config.min_confidence
+        )
+        grounding = ground(robot, min_confidence)
+        records, queries = go(robot, grounding, progress)
+    finally:
+        robot.close()
+    score = score_mission(scene, records, queries, robot.navmap, list(config.targets), goals)
     metrics = {
         **score,
-        "collisions": int(collisions),
-        "plan_ms_median": float(np.median(plan_ms)) if plan_ms else None,
+        "exploration": exploration.mode,
+        "explore_ended": exploration.ended,
+        "explore_path_m": round(exploration.path_m, 3),
+        "viewpoints": len(exploration.viewpoints),
+        "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
+        "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
+        "depth_noise": config.depth_noise,
+        "collisions": int(robot.collisions),
+        "plan_ms_median": float(np.median(robot.plan_ms)) if robot.plan_ms else None,
         "path_length": float(sum(r.driven for r in records)),
         "perception": config.perception,
-        "mapping": mapping,
+        "mapping": robot.mapping,
         "min_confidence": min_confidence,
         "targets": list(config.targets),
-        "frames": len(frames),
-        "voxels": len(smap),
+        "frames": len(robot.frames),
+        "voxels": len(robot.smap),
         "seconds": round(time.time() - t_start, 1),
-        "stage_seconds": clock.split(sum(plan_ms) / 1000),
+        "stage_seconds": robot.clock.split(sum(robot.plan_ms) / 1000),
         "candidates": [
             {
                 "class": r.cls,
-                "goal": None if r.goal is None else [round(v, 3) for v in r.goal],
-                "stop": None if r.stop is None else [round(v, 3) for v in r.stop],
+                "goal": [round(v, 3) for v in r.goal],
+                "stop": [round(v, 3) for v in r.stop],
                 "verdict": r.verdict,
                 "valid": r.valid,
                 "instance": r.instance,
@@ -356,9 +501,55 @@ def run_mission(scene, config: MissionConfig, progress: bool = True) -> MissionR
             }
             for r in records
         ],
+        "dropped": dropped_clusters(scene, grounding.dropped, robot.smap.centres(), list(config.targets)),
     }
-    trajectory = np.array(trajectory).reshape(-1, 3)
-    return MissionResult(metrics, records, smap, labels, navmap, frames, trajectory, goals)
+    trajectory = np.array(robot.trajectory).reshape(-1, 3)
+    return MissionResult(
+        metrics,
+        records,
+        robot.smap,
+        grounding.labels,
+        robot.navmap,
+        robot.frames,
+        trajectory,
+        goals,
+        exploration,
+    )
+
+
+def dropped_clusters(scene, dropped: list, centres: np.ndarray, targets: list[str]) -> list[dict]:
+    """The clusters that gave no candidate, as ``--json`` reports them: class, reason, size,
+    confidence, and (scored, never used) the instance they are made of and their box."""
+    from envs.scoring import cluster_instance, scene_instances
+
+    instances = scene_instances(scene, targets)
+    out = []
+    for g in dropped:
+        points = centres[g.voxels]
+        out.append(
+            {
+                "class": g.cls,
+                "reason": g.dropped,
+                "size": g.size,
+                "confidence": round(g.confidence, 3),
+                "cluster_instance": cluster_instance(points, instances),
+                "cluster_bbox": [round(float(v), 3) for v in (*points.min(0), *points.max(0))],
+            }
+        )
+    return out
+
+
+def coverage(navmap: NavMap, goals, start) -> float | None:
+    """Scored, never used: the share of the ground truth's floor reachable from ``start``
+    (the base's free cells connected to it) that the robot's nav map holds as free."""
+    from scipy import ndimage
+
+    cell = goals.cell(start[:2])
+    labels, _ = ndimage.label(goals.free)
+    if cell is None or labels[cell] == 0:
+        return None
+    reachable = labels == labels[cell]
+    return round(float((explored_cells(navmap, goals.spec) & reachable).sum() / reachable.sum()), 4)
 
 
 def explored_cells(navmap: NavMap, spec) -> np.ndarray:

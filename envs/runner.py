@@ -8,7 +8,8 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     targets: [chair, sofa, table, door]
     perception: [oracle, ours]
     planners: [rrtconnect]
-    exploration: survey      # or frontier
+    exploration: frontier    # the default (the robot's own maps); survey is PRIVILEGED
+    depth_noise: [false, true]  # optional: a row per model with the sensor's depth noise on
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
     backend: torch           # or onnx: the 2D models' inference (perception.models.backend)
@@ -61,6 +62,7 @@ class Mission:
     plan_seed: int
     min_confidence: float | None = None
     backend: str = "torch"
+    depth_noise: bool = False
 
     @property
     def key(self) -> str:
@@ -76,8 +78,17 @@ class Mission:
             f"seed={self.plan_seed}",
             f"min_confidence={conf}",
         ]
-        # torch keys stay those of results written before backends existed
-        return "|".join(parts if self.backend == "torch" else [*parts, f"backend={self.backend}"])
+        # keys stay those of results written before backends and noise rows existed
+        if self.backend != "torch":
+            parts.append(f"backend={self.backend}")
+        if self.depth_noise:
+            parts.append("depth_noise")
+        return "|".join(parts)
+
+    @property
+    def row(self) -> str:
+        """The table row the mission counts in: its model, and whether depth noise was on."""
+        return f"{self.perception} + depth noise" if self.depth_noise else self.perception
 
 
 def load_experiment(path: Path) -> tuple[str, list[Mission]]:
@@ -98,6 +109,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "plan_seed",
         "min_confidence",
         "backend",
+        "depth_noise",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -125,7 +137,17 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
             check_perception(str(name))
         except ValueError as e:
             raise ValueError(f"{path}: {e}") from None
-    exploration = spec.get("exploration", "survey")
+    from envs.mission import EXPLORATIONS
+
+    exploration = spec.get("exploration", "frontier")
+    if exploration not in EXPLORATIONS:
+        raise ValueError(f"{path}: exploration must be one of {', '.join(EXPLORATIONS)}, got {exploration!r}")
+    noise = spec.get("depth_noise", False)
+    noise = noise if isinstance(noise, list) else [noise]
+    if not noise or not all(isinstance(n, bool) for n in noise):
+        raise ValueError(
+            f"{path}: depth_noise must be true, false or a list of them, got {spec['depth_noise']!r}"
+        )
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (
         isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
@@ -137,8 +159,8 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if backend not in BACKENDS:
         raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence, backend)
-        for s, m, p in itertools.product(scenes, perception, planners)
+        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence, backend, n)
+        for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
     return str(spec.get("name", path.stem)), missions
 
@@ -168,11 +190,13 @@ def run_one(mission: Mission) -> dict:
         seed=mission.plan_seed,
         min_confidence=mission.min_confidence,
         backend=mission.backend,
+        depth_noise=mission.depth_noise,
         planner=PlannerConfig(planner=mission.planner),
     )
     m = run_mission(scene, config, progress=False).metrics
     return {
         "key": mission.key,
+        "row": mission.row,
         "scene": mission.scene,
         "perception": mission.perception,
         "planner": mission.planner,
@@ -186,6 +210,11 @@ def run_one(mission: Mission) -> dict:
             "per_class",
             "per_query",
             "absent_classes",
+            "exploration",
+            "depth_noise",
+            "coverage",
+            "explore_path_m",
+            "dropped",
             "min_confidence",
             "collisions",
             "plan_ms_median",
@@ -296,15 +325,31 @@ COUNTS = ("gt", "generated", "valid", "covered", "duplicates", "wrong_object", "
 
 
 def summarize(name: str, results: list[dict]) -> dict:
-    """Per perception model, pooled over its missions: per class and total counts, precision
-    (identity-checked and stop rule), recall, the chance reference (a random stop's stop
-    precision, weighted as the candidates are), and success and SPL over every query."""
+    """Per row (perception model, with depth noise or not), pooled over its missions: per
+    class and total counts, precision (identity-checked and stop rule), recall, the chance
+    reference (a random stop's stop precision, weighted as the candidates are), success and
+    SPL over every query, mean exploration coverage and path, and the dropped clusters' reasons."""
     by_model: dict[str, dict] = {}
     for r in sorted(results, key=lambda r: r["key"]):
         s = by_model.setdefault(
-            r["perception"], {"missions": 0, "per_class": {}, "queries": [], "chance": []}
+            r.get("row", r["perception"]),
+            {
+                "missions": 0,
+                "per_class": {},
+                "queries": [],
+                "chance": [],
+                "coverage": [],
+                "path": [],
+                "dropped": {},
+            },
         )
         s["missions"] += 1
+        if r.get("coverage") is not None:
+            s["coverage"].append(r["coverage"])
+        if r.get("explore_path_m") is not None:
+            s["path"].append(r["explore_path_m"])
+        for d in r.get("dropped", []):
+            s["dropped"][d["reason"]] = s["dropped"].get(d["reason"], 0) + 1
         for cls, c in r["per_class"].items():
             t = s["per_class"].setdefault(cls, dict.fromkeys(COUNTS, 0))
             for k in COUNTS:
@@ -334,6 +379,9 @@ def summarize(name: str, results: list[dict]) -> dict:
             "stop_recall": ratio("stop_covered", tot["gt"]),
             "success": mean("success"),
             "spl": mean("spl"),
+            "coverage": sum(s["coverage"]) / len(s["coverage"]) if s["coverage"] else None,
+            "explore_path_m": sum(s["path"]) / len(s["path"]) if s["path"] else None,
+            "dropped": dict(sorted(s["dropped"].items())),
         }
     absent = {r["scene"]: r.get("absent_classes", []) for r in sorted(results, key=lambda r: r["key"])}
     return {
@@ -350,9 +398,9 @@ def summary_markdown(summary: dict) -> str:
     rule, chance, claimed / instances, success and SPL over every query, and the classes."""
     head = (
         "| perception | missions | precision (valid / generated) | stop precision | chance "
-        "| recall (claimed / instances) | success | SPL | duplicates | wrong object |"
+        "| recall (claimed / instances) | success | SPL | duplicates | wrong object | coverage |"
     )
-    lines = [head, "| --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+    lines = [head, "| --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |"]
     for model, s in summary["models"].items():
         tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
         spl = "-" if s["spl"] is None else f"{s['spl']:.3f}"
@@ -367,6 +415,7 @@ def summary_markdown(summary: dict) -> str:
             spl,
             str(tot["duplicates"]),
             str(tot["wrong_object"]),
+            f"{_pct(s.get('coverage'))}%",
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

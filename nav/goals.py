@@ -3,7 +3,8 @@
 Voxels labelled with the class are grouped into connected components (voxels
 within ``link`` voxels of each other are connected: a chair's legs and seat are
 one object even where a voxel between them was never seen), components smaller
-than ``min_voxels`` are dropped as noise. Each hypothesis's footprint (its
+than ``min_voxels`` or less sure than ``min_confidence`` are dropped as noise, and so are
+those with no reachable goal (each with its reason, ``DROP_REASONS``). Each hypothesis's footprint (its
 voxels projected onto the navigation map) gets a goal pose: the reachable,
 known-free cell within ``approach`` of the footprint that is nearest to it
 (ties go to the cell nearer the robot), facing the hypothesis's centre; failing
@@ -25,10 +26,14 @@ from nav.navmap import NavMap
 from perception.sparse_conv import SparseIndex
 from sim.classes import CLASS_NAMES
 
+#: why a cluster of the queried class gave no candidate
+DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
+
 
 @dataclass
 class GoalCandidate:
-    """One object hypothesis of class ``cls`` and where to stop for it."""
+    """One object hypothesis of class ``cls`` and where to stop for it; ``dropped`` names the
+    reason (``DROP_REASONS``) when it is not a candidate."""
 
     cls: str
     voxels: np.ndarray  # indices into the semantic map's voxels
@@ -36,6 +41,7 @@ class GoalCandidate:
     size: int  # voxels
     confidence: float  # mean probability of the class over the voxels
     goal: tuple[float, float, float] | None  # x, y, yaw; None when no reachable cell is near
+    dropped: str | None = None
 
     @property
     def reachable(self) -> bool:
@@ -79,6 +85,7 @@ def goal_candidates(
     min_confidence: float = 0.0,
     approach: float = 0.7,
     link: int = 2,
+    with_dropped: bool = False,
 ) -> list[GoalCandidate]:
     """Object hypotheses of ``cls`` in the map, most confident first.
 
@@ -86,7 +93,9 @@ def goal_candidates(
     (default: the map's lifted ones; pass refined ones to use the 3D network).
     robot_xy: where the robot is: goals must be reachable from there on the nav map.
     min_voxels, min_confidence: clusters smaller, or whose mean probability of ``cls`` is
-    lower, are noise and give no candidate.
+    lower, are noise and give no candidate; so are clusters with no reachable goal.
+    with_dropped: also return those clusters, after the candidates, each with its ``dropped``
+    reason (and no goal).
     """
     k = class_id(cls)
     if approach <= 0:
@@ -116,13 +125,16 @@ def goal_candidates(
     except ValueError:
         reachable = reachable_unknown = np.zeros(spec.shape, bool)
     cell_xy = spec.cell_centres()
-    out = []
+    out, dropped = [], []
     for c in np.unique(comp):
         members = idx[comp == c]
         confidence = float(probs[members, k].mean())
-        if len(members) < min_voxels or confidence < min_confidence:
-            continue
         centre = centres[members].mean(0)
+        reason = "too_small" if len(members) < min_voxels else None
+        reason = reason or ("low_confidence" if confidence < min_confidence else None)
+        if reason:
+            dropped.append(GoalCandidate(cls, members, centre, len(members), confidence, None, reason))
+            continue
         footprint = np.zeros(spec.shape, bool)
         cells = spec.to_cell(centres[members, :2])
         inside = spec.contains(cells)
@@ -141,14 +153,11 @@ def goal_candidates(
                 r, col = np.unravel_index(int(np.argmin(score)), score.shape)
                 x, y = cell_xy[r, col]
                 goal = (float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
-        out.append(
-            GoalCandidate(
-                cls=cls,
-                voxels=members,
-                centre=centre,
-                size=len(members),
-                confidence=confidence,
-                goal=goal,
-            )
-        )
-    return sorted(out, key=lambda g: -g.confidence)
+        candidate = GoalCandidate(cls, members, centre, len(members), confidence, goal)
+        if goal is None:
+            candidate.dropped = "no_reachable_goal"
+            dropped.append(candidate)
+        else:
+            out.append(candidate)
+    out.sort(key=lambda g: -g.confidence)
+    return out + sorted(dropped, key=lambda g: -g.size) if with_dropped else out

@@ -62,3 +62,48 @@ def test_a_queried_class_absent_from_the_scene_is_reported_not_scored(tmp_path, 
     assert metrics["absent_classes"] == ["bed"]
     assert [q["class"] for q in metrics["per_query"]] == ["chair"]  # one episode: the chair
     assert metrics["per_class"]["bed"]["gt"] == 0 and metrics["per_class"]["bed"]["generated"] == 0
+
+
+def test_the_default_exploration_reads_no_stand_point_and_covers_the_lab(monkeypatch):
+    """Frontier exploration from a sampled start: the scripted survey (ground-truth stands) is
+    never consulted, the start is no stand, and the robot still sees the whole lab."""
+    import perception.mapping
+    from envs.mission import MissionConfig, _stands, run_mission, start_pose
+    from sim.scenes import generate_from_seed, preset
+
+    scene = generate_from_seed(preset("lab"), 0)
+    stands = _stands(scene, 12)
+    config = MissionConfig(perception="oracle", targets=("chair",))
+    start = start_pose(scene, config)
+    assert (start.x, start.y) not in stands
+    assert start == start_pose(scene, config) != start_pose(scene, MissionConfig(perception="oracle", seed=1))
+
+    def privileged(*args, **kwargs):
+        raise AssertionError("the default mission read the scripted survey")
+
+    monkeypatch.setattr(perception.mapping, "survey_poses", privileged)
+    result = run_mission(scene, config, progress=False)
+    m = result.metrics
+    assert m["exploration"] == "frontier" and m["explore_ended"] == "no_frontier"
+    assert m["coverage"] >= 0.95 and m["explore_path_m"] > 1.0 and m["viewpoints"] >= 2
+    assert m["start"] == [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)]
+    assert m["grounding_recall"] == 1.0
+    assert all(d["reason"] in ("too_small", "low_confidence", "no_reachable_goal") for d in m["dropped"])
+
+
+def test_a_user_explorer_replaces_the_stage(monkeypatch):
+    """A mission's stages can be swapped: an explorer that only looks around where it starts
+    sees one view's worth, and the rest of the mission runs on what it mapped."""
+    from envs.mission import Exploration, MissionConfig, run_mission
+    from sim.scenes import generate_from_seed, preset
+
+    def look_once(robot, progress):
+        robot.look_around()
+        p = robot.world.pose
+        return Exploration("look_once", [(p.x, p.y)], 0.0, "done")
+
+    scene = generate_from_seed(preset("lab"), 0)
+    config = MissionConfig(perception="oracle", targets=("chair",), headings=4)
+    m = run_mission(scene, config, progress=False, explorer=look_once).metrics
+    assert m["exploration"] == "look_once" and m["frames"] == 4 and m["explore_path_m"] == 0.0
+    assert 0 < m["coverage"] < 0.95

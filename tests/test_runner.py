@@ -89,6 +89,29 @@ def test_bad_experiments_are_named(tmp_path):
         runner.load_experiment(bad)
 
 
+def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
+    exp = tmp_path / "noise.yaml"
+    exp.write_text("scenes: {seeds: [1]}\nperception: [ours, oracle]\ndepth_noise: [false, true]\n")
+    _, missions = runner.load_experiment(exp)
+    assert sorted(m.row for m in missions) == ["oracle", "oracle + depth noise", "ours", "ours + depth noise"]
+    assert len({m.key for m in missions}) == 4
+    assert all(m.exploration == "frontier" for m in missions)  # the default: no ground truth
+    quiet = [m for m in missions if not m.depth_noise]
+    assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
+    exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [maybe]\n")
+    with pytest.raises(ValueError, match="depth_noise must be true, false"):
+        runner.load_experiment(exp)
+    exp.write_text("scenes: {seeds: [1]}\nexploration: oracle\n")
+    with pytest.raises(ValueError, match="exploration must be one of frontier, survey"):
+        runner.load_experiment(exp)
+    # rows pool apart in the summary
+    line = {"per_class": {}, "per_query": [], "coverage": 0.9, "explore_path_m": 10.0, "dropped": []}
+    results = [
+        {**line, "key": m.key, "row": m.row, "scene": m.scene, "perception": m.perception} for m in missions
+    ]
+    assert sorted(summarize("n", results)["models"]) == sorted(m.row for m in missions)
+
+
 def test_regress_fails_on_a_lowered_metric_and_passes_on_an_equal_one(tmp_path):
     from envs.cli import main
 

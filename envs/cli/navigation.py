@@ -32,6 +32,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         mapping=args.mapping,
         targets=targets,
         exploration=args.exploration,
+        depth_noise=args.depth_noise,
         seed=args.plan_seed,
         min_confidence=args.min_confidence,
         backend=args.backend,
@@ -100,8 +101,20 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     nv.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
-    nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
-    nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
+    nv.add_argument(
+        "--exploration",
+        default="frontier",
+        choices=("frontier", "survey"),
+        help="frontier: from a sampled start, on the robot's own maps; survey: PRIVILEGED scripted "
+        "stand points from the ground-truth rooms",
+    )
+    nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
+    nv.add_argument(
+        "--plan-seed",
+        type=int,
+        default=0,
+        help="seeds the start, the depth noise and the planners: a run repeats",
+    )
     nv.add_argument(
         "--min-confidence", type=float, help="drop less sure clusters (default: per mapping, from validation)"
     )

@@ -101,6 +101,29 @@ def test_unsure_clusters_give_no_candidate():
         goal_candidates(smap, navmap, "chair", (0.7, -2.0), min_confidence=1.5)
 
 
+def test_every_cluster_without_a_candidate_is_dropped_with_its_reason():
+    smap, navmap = _chair_map(), _open_map()
+    n = len(smap)
+    probs = np.zeros((n, 20))
+    probs[:, CHAIR] = np.where(smap.centres()[:, 0] < 1.0, 0.9, 0.3)
+    labels = np.full(n, CHAIR)
+    found = goal_candidates(
+        smap, navmap, "chair", (0.7, -2.0), labels, probs, min_confidence=0.5, with_dropped=True
+    )
+    assert [(round(c.centre[0]), c.dropped) for c in found] == [(0, None), (2, "low_confidence")]
+    assert found[1].goal is None
+    small = goal_candidates(smap, navmap, "chair", (0.7, -2.0), min_voxels=10_000, with_dropped=True)
+    assert [c.dropped for c in small] == ["too_small", "too_small"]
+    # walled in: the robot's side of the map cannot reach the chairs
+    walled = _open_map()
+    wall = np.zeros(walled.spec.shape, bool)
+    wall[walled.cell(0.0, -1.0)[0], :] = True
+    walled.set_cells(wall, OCCUPIED)
+    unreachable = goal_candidates(smap, walled, "chair", (0.7, -2.0), with_dropped=True)
+    assert [c.dropped for c in unreachable] == ["no_reachable_goal"] * 2
+    assert goal_candidates(smap, walled, "chair", (0.7, -2.0)) == []  # candidates only, by default
+
+
 def test_cluster_linking_bridges_small_gaps_only():
     a = np.array([[0, 0, 0], [1, 0, 0], [3, 0, 0], [9, 0, 0]])
     assert len(set(cluster_voxels(a, link=2).tolist())) == 2  # 0-1-3 linked across one gap; 9 alone
