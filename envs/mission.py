@@ -48,11 +48,12 @@ START_TRIES = 50
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: per mapping, the mean class probability below which a cluster gives no goal candidate.
-#: Chosen on validation scenes 1000-1007 by ``privnav choose-confidence`` (best F1 of the
-#: identity-checked grounding precision and recall; docs/results/min_confidence.json, from
-#: assets/experiments/validation.yaml) for the baselines' fused maps and the paper's refined
-#: ones (sharper probabilities, a higher bar); lifted maps (the oracle's) keep every cluster.
-MIN_CONFIDENCE = {"lifted": 0.0, "fused": 0.45, "refine3d": 0.7, "refine3d_nolift": 0.7}
+#: Chosen on validation scenes 1000-1007 with the default (frontier) exploration by
+#: ``privnav choose-confidence`` (best F1 of the identity-checked grounding precision and
+#: recall; docs/results/min_confidence.json, from assets/experiments/validation.yaml) for the
+#: baselines' fused maps, the paper's refined ones and the oracle's lifted ones;
+#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar.
+MIN_CONFIDENCE = {"lifted": 0.8, "fused": 0.5, "refine3d": 0.7, "refine3d_nolift": 0.7}
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,13 @@ A frontier is a free cell next to unknown space; 8-connected frontier cells form
 a frontier region, and regions smaller than ``min_cells`` are ignored (gaps
 between observed floor cells, not openings). The next goal is the nearest
 region (grid geodesic over space the base may enter, unknown counted as free) at
-its cell nearest to its centroid; the robot drives there with the same planner
-as everywhere, looks around, and repeats until no region is left or the budget
-is spent.
+its reachable cell nearest to its centroid (a region whose middle lies beside
+furniture is still entered from its reachable side). A region the base cannot
+enter at all (a pocket behind a bed, narrower than the inflated base) is looked
+into once, from the reachable cell nearest to its centroid within ``look_radius``,
+unless the robot has already looked around from within that radius. The
+robot drives there with the same planner as everywhere, looks around, and repeats
+until no region is left or the budget is spent.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ def next_frontier(
     min_cells: int = 8,
     visited_radius: float = 0.75,
     margin: int = 10,
+    look_radius: float = 2.5,
 ) -> tuple[float, float] | None:
     """World xy of the next frontier goal, or None when every reachable frontier is explored.
     Frontier cells within ``visited_radius`` of an earlier goal are skipped: looking from there
@@ -60,6 +65,10 @@ def next_frontier(
     dist = geodesic(window, sub, (sr - r0, sc - c0))[0]
     best, best_d = None, np.inf
     centres = spec.cell_centres()
+    window_xy = centres[r0:r1, c0:c1]
+    lookout = np.isfinite(dist)  # reachable cells not yet looked around from
+    for vx, vy in visited:
+        lookout &= np.hypot(window_xy[..., 0] - vx, window_xy[..., 1] - vy) > visited_radius
     for cells in regions:
         ok = free[cells[:, 0], cells[:, 1]]
         xy = centres[cells[:, 0], cells[:, 1]]
@@ -69,10 +78,26 @@ def next_frontier(
         if len(cells) == 0:
             continue
         centroid = cells.mean(0)
-        target = cells[int(np.argmin(np.linalg.norm(cells - centroid, axis=1)))]
-        d = dist[target[0] - r0, target[1] - c0] if r0 <= target[0] < r1 and c0 <= target[1] < c1 else np.inf
-        if d < best_d:
-            best, best_d = target, d
+        inside = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)
+        d = np.full(len(cells), np.inf)
+        d[inside] = dist[cells[inside, 0] - r0, cells[inside, 1] - c0]
+        reachable = np.isfinite(d)
+        if reachable.any():
+            cells, d = cells[reachable], d[reachable]
+            k = int(np.argmin(np.linalg.norm(cells - centroid, axis=1)))
+            target, target_d = cells[k], d[k]
+        else:  # no way in: look into it once, from the nearest reachable cell near it
+            cx, cy = centres[int(round(centroid[0])), int(round(centroid[1]))]
+            if any(np.hypot(vx - cx, vy - cy) <= look_radius for vx, vy in visited):
+                continue
+            gap = np.hypot(window_xy[..., 0] - cx, window_xy[..., 1] - cy)
+            near = lookout & (gap <= look_radius)
+            if not near.any():
+                continue
+            k = np.unravel_index(int(np.argmin(np.where(near, gap, np.inf))), gap.shape)
+            target, target_d = np.array([k[0] + r0, k[1] + c0]), dist[k]
+        if target_d < best_d:
+            best, best_d = target, target_d
     if best is None or not np.isfinite(best_d):
         return None
     x, y = centres[best[0], best[1]]

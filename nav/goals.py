@@ -8,7 +8,8 @@ those with no reachable goal (each with its reason, ``DROP_REASONS``). Each hypo
 voxels projected onto the navigation map) gets a goal pose: the reachable,
 known-free cell within ``approach`` of the footprint that is nearest to it
 (ties go to the cell nearer the robot), facing the hypothesis's centre; failing
-that, a cell 0.2 m farther, then one reached across unknown space.
+that, a cell up to ``FARTHER`` farther (chairs tucked under tables), then one reached
+across unknown space.
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ from nav.navmap import NavMap
 from perception.sparse_conv import SparseIndex
 from sim.classes import CLASS_NAMES
 
+#: how much farther than ``approach`` a goal may be when nothing nearer is reachable: 0.3 m
+#: keeps it within the 1.0 m of a view point
+FARTHER = 0.3
 #: why a cluster of the queried class gave no candidate
 DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
 
@@ -144,9 +148,9 @@ def goal_candidates(
             dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
             ok = reachable & (dist <= approach)
             if not ok.any():  # crowded objects (a chair at a desk): accept a farther goal
-                ok = reachable & (dist <= approach + 0.2)
+                ok = reachable & (dist <= approach + FARTHER)
             if not ok.any():
-                ok = reachable_unknown & (dist <= approach)
+                ok = reachable_unknown & (dist <= approach + FARTHER)
             if ok.any():
                 r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
                 score = np.where(ok, dist + 0.05 * r_xy, np.inf)

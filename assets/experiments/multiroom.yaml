@@ -1,11 +1,13 @@
-# README's multi-room navigation table: twelve test apartments 6000-6011 (1 to 4 rooms, three
-# of each), chosen before any tuning and used by no choice; every perception model; the
-# privileged scripted survey (ground-truth stand points). `make tablenav` runs it and writes
-# docs/results/multiroom.json.
+# README's multi-room navigation table: twelve test apartments 8000-8011 (1 to 4 rooms, three
+# of each), chosen before this round's tuning and used by no choice (validation: 1000-1007);
+# every perception model, each with and without the sensor's depth noise; the default
+# exploration (frontiers from a sampled start, no ground truth). `make tablenav` runs it and
+# writes docs/results/multiroom.json.
 name: multiroom
-scenes: {seeds: [6000, 6001, 6002, 6003, 6004, 6005, 6006, 6007, 6008, 6009, 6010, 6011]}
+scenes: {seeds: [8000, 8001, 8002, 8003, 8004, 8005, 8006, 8007, 8008, 8009, 8010, 8011]}
 targets: [chair, sofa, table, bed, toilet, door]
 perception: [oracle, ours, rgbd_fusion, depth_only, ulr_only]
 planners: [rrtconnect]
-exploration: survey
+exploration: frontier
+depth_noise: [false, true]
 plan_seed: 0
