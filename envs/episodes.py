@@ -20,6 +20,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -134,12 +135,20 @@ def load_episodes(path) -> list[dict]:
         raise FileNotFoundError(f"no episode file at {path}")
     try:
         data = json.loads(gzip.decompress(path.read_bytes()))
-    except (OSError, json.JSONDecodeError) as e:
+    except EOFError:  # a file cut short: gzip raises EOFError, not OSError
+        raise ValueError(f"{path}: a truncated gzip file; expected a whole episode file") from None
+    except (OSError, zlib.error, json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ValueError(f"{path}: not a gzip JSON episode file ({e})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: holds a JSON {type(data).__name__}; expected an episode file (a mapping)")
     if data.get("format") != FORMAT:
         raise ValueError(f"{path}: format {data.get('format')!r} is not {FORMAT!r}")
+    if not isinstance(data.get("episodes"), list):
+        raise ValueError(f"{path}: no 'episodes' list")
     need = ("episode_id", "scene_seed", "start_position", "start_rotation", "object_category")
     for ep in data["episodes"]:
+        if not isinstance(ep, dict):
+            raise ValueError(f"{path}: an episode is a {type(ep).__name__}; expected a mapping")
         missing = [k for k in need if k not in ep]
         if missing:
             raise ValueError(f"{path}: episode {ep.get('episode_id')!r} lacks {', '.join(missing)}")

@@ -89,14 +89,17 @@ class MissionConfig:
 
 def check_perception(name: str) -> None:
     """``ValueError`` naming the known models unless ``name`` is ``oracle``, a shipped 2D model
-    or a checkpoint file (checked before any work: a misspelt model must not wait for a
-    mission to fail)."""
+    or a readable 2D checkpoint file (checked before any work: a misspelt model or a damaged
+    file must not wait for a mission to fail)."""
     from pathlib import Path
 
-    from perception.models import PROTOCOLS
+    from perception.models import PROTOCOLS, load_checkpoint
 
-    if name != "oracle" and name not in PROTOCOLS and not Path(name).is_file():
+    if name == "oracle" or name in PROTOCOLS:
+        return
+    if not Path(name).is_file():
         raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
+    load_checkpoint(Path(name))  # ValueError: what the file is, and that a 2D checkpoint was expected
 
 
 @dataclass

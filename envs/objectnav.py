@@ -23,6 +23,7 @@ Coordinates are privnav's: world frame z up, metres; yaw counter-clockwise from 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -43,6 +44,11 @@ RESAMPLE_TRIES = 50
 
 def _wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
+
+
+def _is_seed(value) -> bool:
+    """A non-negative integer (a bool is not one, though Python counts it as an int)."""
+    return not isinstance(value, bool) and isinstance(value, int | np.integer) and value >= 0
 
 
 class ObjectNavEnv(gym.Env):
@@ -74,15 +80,30 @@ class ObjectNavEnv(gym.Env):
     ):
         if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
             raise ValueError("give at most one of scene_seed, preset, episodes")
-        if scene_seed is not None and (
-            isinstance(scene_seed, bool) or not isinstance(scene_seed, int | np.integer) or scene_seed < 0
-        ):
+        if scene_seed is not None and not _is_seed(scene_seed):
             raise ValueError(f"scene_seed must be a non-negative integer, got {scene_seed!r}")
         if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        if not _is_seed(preset_seed):
+            raise ValueError(f"preset_seed must be a non-negative integer, got {preset_seed!r}")
+        if preset is not None:
+            from sim.scenes import preset as load_preset
+
+            load_preset(preset)  # names the known presets now, not at the first reset
+        if isinstance(targets, str):  # a bare "chair" would be read letter by letter
+            raise TypeError(f"targets must be a sequence of class names, got the string {targets!r}")
+        if not targets:
+            raise ValueError("targets: give at least one class")
         for t in targets:
             if t not in CLASS_NAMES:
                 raise ValueError(f"unknown target class {t!r}")
+        for name, flag in (
+            ("continuous", continuous),
+            ("depth_noise", depth_noise),
+            ("normalize_depth", normalize_depth),
+        ):
+            if not isinstance(flag, bool | np.bool_):
+                raise TypeError(f"{name} must be True or False, got {flag!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.scene_seed, self.preset, self.preset_seed = scene_seed, preset, preset_seed
@@ -187,6 +208,10 @@ class ObjectNavEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode; ``options`` may fix its ``start_position`` [x, y], ``start_rotation``
         (yaw) and ``object_category`` in the episode's scene."""
+        if seed is not None and not _is_seed(seed):
+            raise ValueError(f"reset seed must be None or a non-negative integer, got {seed!r}")
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"reset options must be a mapping, got {type(options).__name__}")
         super().reset(seed=seed)
         from envs.episodes import sample_episode
 
@@ -203,10 +228,20 @@ class ObjectNavEnv(gym.Env):
         extra = sorted(set(overrides) - known)
         if extra:
             raise ValueError(f"unknown reset options {extra}; known: {sorted(known)}")
-        if "object_category" in overrides and not scene.objects_of(overrides["object_category"]):
-            raise ValueError(f"the scene has no {overrides['object_category']!r}")
+        if "object_category" in overrides:
+            category = overrides["object_category"]
+            if category not in CLASS_NAMES:
+                raise ValueError(f"object_category: unknown class {category!r}")
+            if not scene.objects_of(category):
+                raise ValueError(f"the scene has no {category!r}")
         if "start_position" in overrides:
             self._check_start(scene, overrides["start_position"])
+        if "start_rotation" in overrides:
+            rotation = overrides["start_rotation"]
+            if isinstance(rotation, bool) or not isinstance(rotation, int | float | np.number):
+                raise ValueError(f"start_rotation must be a yaw in radians, got {rotation!r}")
+            if not math.isfinite(rotation):
+                raise ValueError(f"start_rotation must be finite, got {rotation!r}")
         self.episode = {**ep, **overrides}
         from sim.world import BasePose
 

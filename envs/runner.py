@@ -100,39 +100,69 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if extra:
         raise ValueError(f"{path}: unknown keys {extra}; known: {sorted(known)}")
     scenes_spec = spec.get("scenes") or {}
-    scenes = [f"seed:{int(s)}" for s in scenes_spec.get("seeds", [])]
-    scenes += [f"preset:{p}" for p in scenes_spec.get("presets", [])]
+    if not isinstance(scenes_spec, dict) or set(scenes_spec) - {"seeds", "presets"}:
+        raise ValueError(f"{path}: scenes must be a mapping of seeds and/or presets, got {scenes_spec!r}")
+    seeds = _names(path, scenes_spec, "seeds", [], kind=int)
+    if any(isinstance(s, bool) or s < 0 for s in seeds):
+        raise ValueError(f"{path}: scenes: seeds must be non-negative integers, got {seeds}")
+    presets = _names(path, scenes_spec, "presets", [])
+    from sim.scenes import preset as load_preset
+
+    for name in presets:
+        try:
+            load_preset(name)
+        except ValueError as e:
+            raise ValueError(f"{path}: scenes: {e}") from None
+    scenes = [f"seed:{s}" for s in seeds] + [f"preset:{p}" for p in presets]
     if not scenes:
         raise ValueError(f"{path}: scenes: give seeds and/or presets")
     from nav.goals import class_id
     from nav.planner import PLANNERS
 
-    targets = tuple(spec.get("targets") or ("chair", "sofa", "table", "door"))
+    targets = tuple(_names(path, spec, "targets", ["chair", "sofa", "table", "door"]))
     for t in targets:
-        class_id(t)
-    planners = list(spec.get("planners") or ["rrtconnect"])
+        try:
+            class_id(t)
+        except ValueError as e:
+            raise ValueError(f"{path}: targets: {e}") from None
+    planners = _names(path, spec, "planners", ["rrtconnect"])
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
-    perception = list(spec.get("perception") or ["ours"])
+    perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
     for name in perception:
         try:
-            check_perception(str(name))
+            check_perception(name)
         except ValueError as e:
             raise ValueError(f"{path}: {e}") from None
     exploration = spec.get("exploration", "survey")
+    if exploration not in ("survey", "frontier"):
+        raise ValueError(f"{path}: exploration must be survey or frontier, got {exploration!r}")
+    plan_seed = spec.get("plan_seed", 0)
+    if isinstance(plan_seed, bool) or not isinstance(plan_seed, int) or plan_seed < 0:
+        raise ValueError(f"{path}: plan_seed must be a non-negative integer, got {plan_seed!r}")
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (
         isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
     ):
         raise ValueError(f"{path}: min_confidence must be a number in [0, 1], got {min_confidence!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence)
+        Mission(s, m, p, targets, exploration, plan_seed, min_confidence)
         for s, m, p in itertools.product(scenes, perception, planners)
     ]
     return str(spec.get("name", path.stem)), missions
+
+
+def _names(path: Path, spec: dict, key: str, default: list, kind: type = str) -> list:
+    """The list under ``key`` (``default`` when absent or empty); a bare value or an item of
+    another type is an error naming the key (a bare ``targets: chair`` would otherwise be
+    read letter by letter)."""
+    value = spec.get(key) or default
+    if not isinstance(value, list) or not all(isinstance(v, kind) for v in value):
+        raise ValueError(f"{path}: {key} must be a list of {kind.__name__} values, got {value!r}")
+    return value
 
 
 def run_one(mission: Mission) -> dict:

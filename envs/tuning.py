@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs.runner import read_results
-
 BARS = tuple(round(float(b), 2) for b in np.arange(0.0, 0.951, 0.05))
 
 
@@ -62,8 +60,3 @@ def choose_min_confidence(results: list[dict], bars=BARS) -> dict:
             "bars": rows,
         }
     return {"scenes": sorted({r["scene"] for r in results}), "mappings": out}
-
-
-def choose_from_run(results_path) -> dict:
-    """``choose_min_confidence`` over a run folder's results.jsonl."""
-    return choose_min_confidence(read_results(results_path))

@@ -206,8 +206,8 @@ def check_disjoint(*datasets: FrameDataset) -> None:
                 )
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0-99"`` or ``"3,5,9"`` or ``"0-9,20-29"`` -> sorted unique seeds."""
+def parse_seeds(text: str, flag: str = "--seeds") -> list[int]:
+    """``"0-99"`` or ``"3,5,9"`` or ``"0-9,20-29"`` -> sorted unique seeds; errors name ``flag``."""
     seeds: set[int] = set()
     try:
         for part in text.split(","):
@@ -219,7 +219,7 @@ def parse_seeds(text: str) -> list[int]:
             else:
                 seeds.add(int(part))
     except ValueError:
-        raise ValueError(f"--seeds: expected 'A-B' or comma-separated integers, got {text!r}") from None
+        raise ValueError(f"{flag}: expected 'A-B' or comma-separated integers, got {text!r}") from None
     if not seeds or min(seeds) < 0:
-        raise ValueError(f"--seeds: need non-negative seeds, got {text!r}")
+        raise ValueError(f"{flag}: need non-negative seeds, got {text!r}")
     return sorted(seeds)

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from perception.checkpoints import SEGMENTATION_2D, read_checkpoint
 from perception.datasets import PRIVILEGED_FIELD, FrameDataset, check_disjoint
 from perception.losses import semantic_loss, sr_loss
 from perception.metrics import ConfusionMatrix
@@ -174,7 +175,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     start = 0
     last = out / "last.pt"
     if last.exists():  # resume
-        ckpt = torch.load(last, map_location="cpu", weights_only=True)
+        ckpt = read_checkpoint(last, SEGMENTATION_2D)
         if ckpt["args"] != asdict(args):
             raise ValueError(f"{out} holds a run with other arguments {ckpt['args']}; use another --out")
         model.load_state_dict(ckpt["state_dict"])
@@ -244,7 +245,7 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
     weights) and record it in ``manifest.json`` beside ``dest``; returns that record."""
     import json
 
-    ckpt = torch.load(Path(run_dir) / "last.pt", map_location="cpu", weights_only=True)
+    ckpt = read_checkpoint(Path(run_dir) / "last.pt", SEGMENTATION_2D)
     slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator")}
     slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
     dest = Path(dest)

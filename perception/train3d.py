@@ -23,13 +23,13 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from perception.checkpoints import CHECKPOINT_FORMAT, REFINEMENT_3D, read_checkpoint
 from perception.losses import lovasz_softmax
 from perception.metrics import ConfusionMatrix
 from perception.refine3d import NUM_CLASSES, VARIANTS, Geometry, RefineNet, voxel_inputs
 from sim.classes import IGNORE
 from sim.scenes.export import atomic_write_bytes
 
-CHECKPOINT_FORMAT = 1
 NORMAL_COLS = slice(NUM_CLASSES + 4, NUM_CLASSES + 7)  # the normal inside voxel_inputs' stats
 
 
@@ -180,7 +180,7 @@ def train3d(args: Train3DArgs, progress: bool = True) -> dict:
     history, start = [], 0
     last = out / "last.pt"
     if last.exists():
-        ckpt = torch.load(last, map_location="cpu", weights_only=True)
+        ckpt = read_checkpoint(last, REFINEMENT_3D)
         if ckpt["args"] != asdict(args):
             raise ValueError(f"{last} was trained with other arguments; use a new --out")
         net.load_state_dict(ckpt["state_dict"])
@@ -241,12 +241,7 @@ def _write_log(history: list[dict], path: Path) -> None:
 
 def load_refiner(path: Path) -> tuple[RefineNet, dict]:
     """A refinement network and its metadata from a checkpoint (``weights_only``)."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no 3D refinement checkpoint at {path}")
-    ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    if ckpt.get("format") != CHECKPOINT_FORMAT or ckpt.get("kind") != "refine3d":
-        raise ValueError(f"{path} is not a 3D refinement checkpoint (format {CHECKPOINT_FORMAT})")
+    ckpt = read_checkpoint(path, REFINEMENT_3D)
     net = RefineNet(**ckpt["net"])
     net.load_state_dict({k: v.float() for k, v in ckpt["state_dict"].items()})
     net.eval()
@@ -258,7 +253,7 @@ def export_refiner(run_dir: Path, dest: Path) -> dict:
     ``manifest.json`` beside it; returns that record."""
     import json
 
-    ckpt = torch.load(Path(run_dir) / "last.pt", map_location="cpu", weights_only=True)
+    ckpt = read_checkpoint(Path(run_dir) / "last.pt", REFINEMENT_3D)
     keep = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler")}
     keep["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
     buf = io.BytesIO()

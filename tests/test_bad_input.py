@@ -38,14 +38,14 @@ CASES = [
     (["scene", "gen", "--seed", "1", "--out", "{afile}"], "is an existing file"),
     (["run", "{bad_yaml}", "--out", "{tmp}/r"], "not valid YAML"),
     (["run", "{exp}", "--out", "{afile}"], "is an existing file"),
-    (["run", "{exp}", "--out", "{tmp}/r", "--workers", "0"], "--workers must be >= 1"),
-    (["run", "{exp}", "--out", "{tmp}/r", "--workers", "-3"], "--workers must be >= 1"),
+    (["run", "{exp}", "--out", "{tmp}/r", "--workers", "0"], "--workers: must be >= 1"),
+    (["run", "{exp}", "--out", "{tmp}/r", "--workers", "-3"], "--workers: must be >= 1"),
     (["run", "{typo_exp}", "--out", "{tmp}/r"], "unknown model 'ourz'"),
     (["demo", "--out", "{afile}"], "is an existing file"),
     (["navigate", "--preset", "lab", "--out", "{afile}"], "is an existing file"),
     (["navigate", "--preset", "lab", "--perception", "ourz"], "unknown model 'ourz'"),
-    (["bench", "planner", "--pairs", "0"], "--pairs must be >= 1"),
-    (["bench", "mission", "--load", "-1"], "--load must be >= 0"),
+    (["bench", "planner", "--pairs", "0"], "--pairs: must be >= 1"),
+    (["bench", "mission", "--load", "-1"], "--load: must be >= 0"),
     (
         ["regress", "--baseline", "{summary}", "--current", "{not_json}"],
         "--current: .* is not a JSON summary",
@@ -67,9 +67,13 @@ def test_bad_cli_input_exits_2_with_one_line(argv, message, files, tmp_path, cap
 
     names = {k: str(v) for k, v in files.items()} | {"tmp": str(tmp_path)}
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
-    assert main([a.format(**names) for a in argv]) == 2
+    try:
+        rc = main([a.format(**names) for a in argv])
+    except SystemExit as e:  # argparse refuses a flag's value before main's handler runs
+        rc = e.code
+    assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("privnav: error: "), err
+    assert len(err) == 1 and re.match(r"privnav( [\w-]+)*: error: ", err[0]), err
     assert re.search(message, err[0]), err[0]
     after = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert after == before  # nothing written, nothing lost

@@ -5,14 +5,19 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from envs.cli.common import at_least, check_model, classes
+
 
 def cmd_episodes_gen(args: argparse.Namespace) -> dict:
     """`privnav episodes gen`: sample episodes in Habitat's layout (json.gz)."""
     from envs.episodes import generate_episodes, write_episodes
     from perception.datasets import parse_seeds
 
-    targets = tuple(t.strip() for t in args.targets.split(",") if t.strip())
-    data = generate_episodes(parse_seeds(args.scene_seeds), args.per_scene, targets, seed=args.seed)
+    scene_seeds = parse_seeds(args.scene_seeds, "--scene-seeds")
+    targets = classes(args.targets)
+    if Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a folder; give a FILE.json.gz path")
+    data = generate_episodes(scene_seeds, args.per_scene, targets, seed=args.seed)
     write_episodes(data, Path(args.out))
     return {"episodes": len(data["episodes"]), "out": args.out}
 
@@ -20,7 +25,11 @@ def cmd_episodes_gen(args: argparse.Namespace) -> dict:
 def cmd_eval_agent(args: argparse.Namespace) -> dict:
     """`privnav eval-agent`: an agent on an episode file through ObjectNav-v0."""
     from envs.agents import evaluate_agent
+    from envs.episodes import load_episodes
 
+    load_episodes(args.episodes)  # the whole file is checked before the first episode
+    if args.agent == "modular":
+        check_model(args.perception, "--perception", oracle=False)
     return evaluate_agent(args.episodes, args.agent, args.perception, args.limit, args.max_steps)
 
 
@@ -38,13 +47,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     eg = ep.add_parser("gen", help="sample episodes in Habitat's layout (json.gz)")
     eg.add_argument("--scene-seeds", required=True, help="scene seeds, e.g. 2000-2009")
-    eg.add_argument("--per-scene", type=int, default=5, help="episodes per scene")
+    eg.add_argument("--per-scene", type=at_least(1), default=5, help="episodes per scene")
     eg.add_argument(
         "--targets",
         default="chair,sofa,table,bed,toilet,door,cabinet,bookshelf",
         help="comma-separated goal classes; a scene gets episodes for those it holds",
     )
-    eg.add_argument("--seed", type=int, default=0, help="seeds the sampling of starts and goals")
+    eg.add_argument("--seed", type=at_least(0), default=0, help="seeds the sampling of starts and goals")
     eg.add_argument("--out", required=True, help="episode file to write, FILE.json.gz")
     eg.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     eg.set_defaults(func=cmd_episodes_gen)
@@ -57,8 +66,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="modular: map, ground, plan; random: the floor to beat",
     )
     ea.add_argument("--perception", default="ours", help="the modular agent's 2D model")
-    ea.add_argument("--limit", type=int, default=0, help="at most this many episodes; 0: all")
-    ea.add_argument("--max-steps", type=int, default=500, help="steps before an episode is truncated")
+    ea.add_argument("--limit", type=at_least(0), default=0, help="at most this many episodes; 0: all")
+    ea.add_argument("--max-steps", type=at_least(1), default=500, help="steps before an episode is truncated")
     ea.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ea.set_defaults(func=cmd_eval_agent)
 
@@ -67,7 +76,7 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     be = bench.add_parser("env", help="ObjectNav-v0 steps per second, one process and 2 vector workers")
     be.add_argument(
-        "--steps", type=int, default=300, help="timed steps per size (after as many warm-up steps)"
+        "--steps", type=at_least(2), default=300, help="timed steps per size (after as many warm-up steps)"
     )
     be.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     be.set_defaults(func=cmd_bench_env)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from envs.cli.common import at_least, out_dir
 
 
 def cmd_privacy_audit(args: argparse.Namespace) -> dict:
@@ -12,16 +13,19 @@ def cmd_privacy_audit(args: argparse.Namespace) -> dict:
 
     if args.out is None:
         return audit(args.frames, args.seed)
-    result = audit(args.frames, args.seed, Path(args.out) / "inputs.png")
-    write_report(result, Path(args.out))
+    out = out_dir(args.out)
+    result = audit(args.frames, args.seed, out / "inputs.png")
+    write_report(result, out)
     return result
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register this area's commands on the top-level subparsers."""
     pa = sub.add_parser("privacy-audit", help="OCR on each input form of close views of private text")
-    pa.add_argument("--frames", type=int, default=10, help="close views, cycling through the 5 kinds of text")
-    pa.add_argument("--seed", type=int, default=0, help="seeds the scenes and the private text")
+    pa.add_argument(
+        "--frames", type=at_least(1), default=10, help="close views, cycling through the 5 kinds of text"
+    )
+    pa.add_argument("--seed", type=at_least(0), default=0, help="seeds the scenes and the private text")
     pa.add_argument(
         "--out",
         help="write privacy.json, privacy.md, report.html and inputs.png here (default: write nothing)",

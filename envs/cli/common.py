@@ -32,14 +32,18 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose help uses :class:`HelpFormatter`.
+    """An ArgumentParser whose help uses :class:`HelpFormatter` and whose errors are one line.
 
     A subclass, not a ``formatter_class=`` argument at each ``add_parser``: nested
-    subparsers are built with ``type(parent)``, so every level inherits the layout."""
+    subparsers are built with ``type(parent)``, so every level inherits both."""
 
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> None:
+        """Exit 2 with one line (argparse's own prints the whole usage first)."""
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def out_dir(path, flag: str = "--out") -> Path:
@@ -48,3 +52,63 @@ def out_dir(path, flag: str = "--out") -> Path:
     if out.exists() and not out.is_dir():
         raise ValueError(f"{flag} {out} is an existing file; give a folder")
     return out
+
+
+def at_least(minimum: int):
+    """An argparse ``type``: an integer >= ``minimum``, refused at parse time in one line."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+def positive_float(text: str) -> float:
+    """An argparse ``type``: a finite number > 0 (learning rates)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def classes(text: str, flag: str = "--targets") -> tuple[str, ...]:
+    """Comma-separated class names; an empty list or an unknown class names ``flag``."""
+    from sim.classes import class_index
+
+    names = tuple(t.strip() for t in text.split(",") if t.strip())
+    if not names:
+        raise ValueError(f"{flag}: give at least one class, got {text!r}")
+    for name in names:
+        try:
+            class_index(name)
+        except ValueError as e:
+            raise ValueError(f"{flag}: {e}") from None
+    return names
+
+
+def check_model(name: str, flag: str, oracle: bool = True, private: bool = False) -> None:
+    """Refuse, before any work, a 2D model that is neither a shipped protocol (nor ``oracle``
+    where it is allowed) nor a readable 2D checkpoint file; a file of another kind is named.
+    ``private``: also refuse models fed high-resolution RGB (``NON_PRIVATE``)."""
+    from perception.models import NON_PRIVATE, PROTOCOLS, load_checkpoint
+
+    if oracle and name == "oracle":
+        return
+    if name in PROTOCOLS:
+        model_name = name
+    elif Path(name).is_file():
+        model_name = load_checkpoint(Path(name))[0].name  # ValueError: what the file is instead
+    else:
+        known = ", ".join((*PROTOCOLS, "oracle") if oracle else PROTOCOLS)
+        raise ValueError(f"{flag}: unknown model {name!r}; known: {known}, or a checkpoint file")
+    if private and model_name in NON_PRIVATE:
+        raise ValueError(f"{flag}: {name} reads high-resolution RGB; give a privacy-preserving model")

@@ -5,15 +5,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from envs.cli.common import at_least, check_model, out_dir
+
 
 def cmd_data_gen(args: argparse.Namespace) -> dict:
     """`privnav data gen`: render frames along collision-free viewpoints (resumable)."""
     from envs.datagen import generate_dataset
     from perception.datasets import parse_seeds
 
+    seeds = parse_seeds(args.seeds)
     return generate_dataset(
-        Path(args.out),
-        parse_seeds(args.seeds),
+        out_dir(args.out),
+        seeds,
         args.frames_per_scene,
         args.split,
         privileged=not args.public,
@@ -27,7 +30,7 @@ def cmd_data_scannet(args: argparse.Namespace) -> dict:
 
     return import_scenes(
         [Path(p) for p in args.scenes],
-        Path(args.out),
+        out_dir(args.out),
         args.split,
         args.every,
         Path(args.label_map) if args.label_map else None,
@@ -39,7 +42,9 @@ def cmd_data_lift(args: argparse.Namespace) -> dict:
     from perception.datasets import parse_seeds
     from perception.train3d import lift_scenes
 
-    return lift_scenes(parse_seeds(args.seeds), args.model2d, Path(args.cache))
+    seeds = parse_seeds(args.seeds)
+    check_model(args.model2d, "--model2d", oracle=False, private=True)
+    return lift_scenes(seeds, args.model2d, out_dir(args.cache, "--cache"))
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -47,7 +52,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     data = sub.add_parser("data", help="render frame datasets").add_subparsers(dest="action", required=True)
     dg = data.add_parser("gen", help="render frames along collision-free viewpoints (resumable)")
     dg.add_argument("--seeds", required=True, help="scene seeds, e.g. 0-99 or 3,5,9")
-    dg.add_argument("--frames-per-scene", type=int, default=20, help="frames rendered per scene")
+    dg.add_argument("--frames-per-scene", type=at_least(1), default=20, help="frames rendered per scene")
     dg.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
     dg.add_argument("--out", required=True, help="dataset directory (re-running resumes it)")
     dg.add_argument(
@@ -64,7 +69,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     ds.add_argument("--scenes", nargs="+", required=True, help="sceneXXXX_YY folders of ScanNet's 2D export")
     ds.add_argument("--split", required=True, help="split name recorded in the manifest (train, val, test)")
     ds.add_argument("--out", required=True, help="dataset directory to write")
-    ds.add_argument("--every", type=int, default=10, help="keep every n-th frame")
+    ds.add_argument("--every", type=at_least(1), default=10, help="keep every n-th frame")
     ds.add_argument(
         "--label-map",
         help="scannetv2-labels.combined.tsv, when label-filt holds raw ScanNet ids "

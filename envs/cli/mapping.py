@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from envs.cli.common import MAPPING_HELP, MAPPINGS
+from envs.cli.common import MAPPING_HELP, MAPPINGS, at_least, check_model, out_dir, positive_float
 
 
 def cmd_eval3d(args: argparse.Namespace) -> dict:
@@ -13,14 +13,17 @@ def cmd_eval3d(args: argparse.Namespace) -> dict:
     from perception.datasets import parse_seeds
     from perception.evaluate3d import evaluate3d
 
-    return evaluate3d(args.model, parse_seeds(args.scenes), args.mapping)
+    scenes = parse_seeds(args.scenes, "--scenes")
+    check_model(args.model, "--model")
+    return evaluate3d(args.model, scenes, args.mapping)
 
 
 def cmd_map3d(args: argparse.Namespace) -> dict:
     """`privnav map3d`: map one surveyed scene: semantic PLY, TSDF mesh, vertex figure."""
     from perception.evaluate3d import map_scene
 
-    return map_scene(args.seed, args.model, args.mapping, Path(args.out))
+    check_model(args.model, "--model")
+    return map_scene(args.seed, args.model, args.mapping, out_dir(args.out))
 
 
 def cmd_report3d(args: argparse.Namespace) -> dict:
@@ -28,7 +31,7 @@ def cmd_report3d(args: argparse.Namespace) -> dict:
     from perception.datasets import parse_seeds
     from perception.evaluate3d import report3d
 
-    results = report3d(parse_seeds(args.scenes), Path(args.out))
+    results = report3d(parse_seeds(args.scenes, "--scenes"), Path(args.out))
     return {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
 
 
@@ -37,11 +40,17 @@ def cmd_train3d(args: argparse.Namespace) -> dict:
     from perception.datasets import parse_seeds
     from perception.train3d import Train3DArgs, train3d
 
+    train_seeds = tuple(parse_seeds(args.train_seeds, "--train-seeds"))
+    val_seeds = tuple(parse_seeds(args.val_seeds, "--val-seeds")) if args.val_seeds else ()
+    check_model(args.model2d, "--model2d", oracle=False, private=True)
+    out_dir(args.out)  # the paths, as given, are part of the resumable arguments
+    if args.cache:
+        out_dir(args.cache, "--cache")
     return train3d(
         Train3DArgs(
             out=args.out,
-            train_seeds=tuple(parse_seeds(args.train_seeds)),
-            val_seeds=tuple(parse_seeds(args.val_seeds)) if args.val_seeds else (),
+            train_seeds=train_seeds,
+            val_seeds=val_seeds,
             variant=args.variant,
             model2d=args.model2d,
             cache=args.cache,
@@ -76,7 +85,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     e3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     e3.set_defaults(func=cmd_eval3d)
     m3 = sub.add_parser("map3d", help="map one surveyed scene: semantic PLY, TSDF mesh, vertex figure")
-    m3.add_argument("--seed", type=int, required=True, help="scene seed")
+    m3.add_argument("--seed", type=at_least(0), required=True, help="scene seed")
     m3.add_argument("--model", default="ours", help="2D model or oracle")
     m3.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     m3.add_argument("--out", required=True, help="output directory")
@@ -101,10 +110,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     t3.add_argument(
         "--cache", help="directory for the lifted maps, reused across runs (default: none, survey each run)"
     )
-    t3.add_argument("--epochs", type=int, default=30, help="training epochs")
-    t3.add_argument("--lr", type=float, default=2e-3, help="learning rate")
-    t3.add_argument("--seed", type=int, default=0, help="seeds initialisation and scene order")
-    t3.add_argument("--threads", type=int, default=2, help="torch threads")
+    t3.add_argument("--epochs", type=at_least(1), default=30, help="training epochs")
+    t3.add_argument("--lr", type=positive_float, default=2e-3, help="learning rate")
+    t3.add_argument("--seed", type=at_least(0), default=0, help="seeds initialisation and scene order")
+    t3.add_argument("--threads", type=at_least(1), default=2, help="torch threads")
     t3.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     t3.set_defaults(func=cmd_train3d)
     x3 = sub.add_parser("export3d", help="strip a train3d run's last checkpoint for shipping (fp16)")
@@ -117,6 +126,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bm = bench.add_parser("mapping", help="SemanticMap.integrate ms per frame and 3D refinement s per scene")
-    bm.add_argument("--seed", type=int, default=2001, help="scene seed of the survey")
+    bm.add_argument("--seed", type=at_least(0), default=2001, help="scene seed of the survey")
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mapping)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from envs.cli.common import MAPPING_HELP, MAPPINGS, out_dir
+from envs.cli.common import MAPPING_HELP, MAPPINGS, at_least, classes, out_dir
 
 
 def _mission_scene(args: argparse.Namespace):
@@ -26,7 +26,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
     from envs.report import write_run
     from nav.planner import PlannerConfig
 
-    targets = tuple(t.strip() for t in args.targets.split(",") if t.strip())
+    targets = classes(args.targets)
     config = MissionConfig(
         perception=args.perception,
         mapping=args.mapping,
@@ -73,9 +73,6 @@ def cmd_bench_planner(args: argparse.Namespace) -> dict:
     """`privnav bench planner`: OMPL plan time and length vs the grid geodesic, generated scenes."""
     from nav.bench import bench_planner
 
-    if args.pairs < 1:
-        raise ValueError(f"--pairs must be >= 1, got {args.pairs}")
-
     return bench_planner(args.pairs, planner=args.planner)
 
 
@@ -84,13 +81,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     nv = sub.add_parser("navigate", help="one closed-loop object-goal mission, scored against ground truth")
     nv.add_argument(
         "--scene-seed",
-        type=int,
+        type=at_least(0),
         help="a generated scene (1 + seed %% 4 rooms) (default: none; give this or --preset)",
     )
     nv.add_argument(
         "--preset", help="a scene preset, e.g. lab, with --seed (default: none; give this or --scene-seed)"
     )
-    nv.add_argument("--seed", type=int, default=0, help="scene seed for --preset")
+    nv.add_argument("--seed", type=at_least(0), default=0, help="scene seed for --preset")
     nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
     nv.add_argument(
         "--perception",
@@ -100,7 +97,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     nv.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     nv.add_argument("--exploration", default="survey", choices=("survey", "frontier"), help="how to map")
-    nv.add_argument("--plan-seed", type=int, default=0, help="seeds the planners: a run repeats exactly")
+    nv.add_argument(
+        "--plan-seed", type=at_least(0), default=0, help="seeds the planners: a run repeats exactly"
+    )
     nv.add_argument(
         "--min-confidence", type=float, help="drop less sure clusters (default: per mapping, from validation)"
     )
@@ -124,7 +123,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bl = bench.add_parser("planner", help="OMPL plan time and length vs the grid geodesic, generated scenes")
-    bl.add_argument("--pairs", type=int, default=100, help="start/goal pairs to plan")
+    bl.add_argument("--pairs", type=at_least(1), default=100, help="start/goal pairs to plan")
     bl.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")
     bl.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bl.set_defaults(func=cmd_bench_planner)

@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from envs.cli.common import at_least, check_model, out_dir, positive_float
+
 
 def cmd_train2d(args: argparse.Namespace) -> dict:
     """`privnav train2d`: train a 2D model (seeded, checkpoints each epoch, resumes)."""
     from perception.train import TrainArgs, train
 
+    out_dir(args.out)  # the run folder's path, as given, is part of the resumable arguments
     return train(
         TrainArgs(
             model=args.model,
@@ -30,7 +33,9 @@ def cmd_eval2d(args: argparse.Namespace) -> dict:
     """`privnav eval2d`: mIoU / mAcc of a 2D model on a dataset (ScanNet protocol)."""
     from perception.evaluate import evaluate
 
-    return evaluate(args.model, Path(args.data), Path(args.out) if args.out else None, args.max_frames)
+    check_model(args.model, "--model")
+    out = out_dir(args.out) if args.out else None
+    return evaluate(args.model, Path(args.data), out, args.max_frames)
 
 
 def cmd_bench_perception(args: argparse.Namespace) -> dict:
@@ -51,7 +56,8 @@ def cmd_report2d(args: argparse.Namespace) -> dict:
     """`privnav report2d`: evaluate every 2D model and write the Table I markdown."""
     from perception.report import report2d
 
-    return report2d(Path(args.data), Path(args.out), Path(args.figures) if args.figures else None)
+    figures = out_dir(args.figures, "--figures") if args.figures else None
+    return report2d(Path(args.data), Path(args.out), figures)
 
 
 def cmd_fixture2d(args: argparse.Namespace) -> dict:
@@ -70,12 +76,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--data", required=True, help="training dataset directory")
     tr.add_argument("--val", help="validation dataset directory: val mIoU per epoch (default: none)")
     tr.add_argument("--out", required=True, help="run directory: checkpoints and log.csv; re-run to resume")
-    tr.add_argument("--epochs", type=int, default=12, help="training epochs")
-    tr.add_argument("--batch-size", type=int, default=8, help="frames per batch")
-    tr.add_argument("--lr", type=float, default=2e-3, help="learning rate")
-    tr.add_argument("--seed", type=int, default=0, help="seeds initialisation and batch order")
-    tr.add_argument("--max-frames", type=int, default=0, help="use at most this many frames; 0: all")
-    tr.add_argument("--threads", type=int, default=2, help="torch threads")
+    tr.add_argument("--epochs", type=at_least(1), default=12, help="training epochs")
+    tr.add_argument("--batch-size", type=at_least(1), default=8, help="frames per batch")
+    tr.add_argument("--lr", type=positive_float, default=2e-3, help="learning rate")
+    tr.add_argument("--seed", type=at_least(0), default=0, help="seeds initialisation and batch order")
+    tr.add_argument("--max-frames", type=at_least(0), default=0, help="use at most this many frames; 0: all")
+    tr.add_argument("--threads", type=at_least(1), default=2, help="torch threads")
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)
 
@@ -90,7 +96,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     ev.add_argument(
         "--out", help="also write confusion.png, examples.png and result.json here (default: write nothing)"
     )
-    ev.add_argument("--max-frames", type=int, default=0, help="evaluate at most this many frames; 0: all")
+    ev.add_argument(
+        "--max-frames", type=at_least(0), default=0, help="evaluate at most this many frames; 0: all"
+    )
     ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ev.set_defaults(func=cmd_eval2d)
 
@@ -119,6 +127,6 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bp = bench.add_parser("perception", help="ms per frame of the 2D model's predict at 480x640")
     bp.add_argument("--model", default="ours", help="2D model (protocol name)")
-    bp.add_argument("--frames", type=int, default=50, help="timed frames, the median reported")
+    bp.add_argument("--frames", type=at_least(1), default=50, help="timed frames, the median reported")
     bp.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bp.set_defaults(func=cmd_bench_perception)

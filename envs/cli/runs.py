@@ -7,15 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from envs.cli.common import out_dir
+from envs.cli.common import at_least, out_dir
 
 
 def cmd_run(args: argparse.Namespace) -> dict:
     """`privnav run`: an experiment sweep of closed-loop missions (resumable)."""
     from envs.runner import load_experiment, run_experiment
 
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     out_dir(args.out)
     load_experiment(Path(args.experiment))  # the whole file is checked before any mission
 
@@ -26,14 +24,21 @@ def cmd_run(args: argparse.Namespace) -> dict:
 
 def cmd_choose_confidence(args: argparse.Namespace) -> dict:
     """`privnav choose-confidence`: each mapping's min_confidence, from validation missions with no bar."""
-    from envs.tuning import choose_from_run
+    from envs.runner import read_results
+    from envs.tuning import choose_min_confidence
     from sim.scenes.export import atomic_write_bytes
 
     if not Path(args.results).is_file():
         raise FileNotFoundError(f"no results file at {args.results}")
     if args.out and Path(args.out).is_dir():
         raise ValueError(f"--out {args.out} is a folder; give a JSON file path")
-    result = choose_from_run(Path(args.results))
+    try:
+        results = read_results(Path(args.results))
+    except UnicodeDecodeError:
+        raise ValueError(f"{args.results} is a binary file; expected a run's results.jsonl") from None
+    if not results or not all(isinstance(r, dict) and "per_class" in r for r in results):
+        raise ValueError(f"{args.results} holds no mission records; expected a run's results.jsonl")
+    result = choose_min_confidence(results)
     if args.out:
         atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
     return result
@@ -78,8 +83,6 @@ def cmd_bench_mission(args: argparse.Namespace) -> dict:
     """`privnav bench mission`: median seconds of fixed multi-room missions and their stages."""
     from envs.bench import bench_mission
 
-    if args.load < 0:
-        raise ValueError(f"--load must be >= 0 busy processes, got {args.load}")
     return bench_mission(load=args.load)
 
 
@@ -89,7 +92,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rn.add_argument("experiment", help="EXPERIMENT.yaml")
     rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")
     rn.add_argument("--resume", action="store_true", help="run only the missions missing from results.jsonl")
-    rn.add_argument("--workers", type=int, default=1, help="local worker processes")
+    rn.add_argument("--workers", type=at_least(1), default=1, help="local worker processes")
     rn.add_argument(
         "--executor",
         default="local",
@@ -126,6 +129,8 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
     bm = bench.add_parser(
         "mission", help="median seconds of fixed multi-room missions (scenes 1-3, ours) and their stages"
     )
-    bm.add_argument("--load", type=int, default=0, help="also run them beside N busy-looping processes")
+    bm.add_argument(
+        "--load", type=at_least(0), default=0, help="also run them beside N busy-looping processes"
+    )
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mission)

@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from envs.cli.common import out_dir
+from envs.cli.common import at_least, out_dir
 
 
 def _scene_config(args: argparse.Namespace):
@@ -32,7 +31,7 @@ def _scene_config(args: argparse.Namespace):
 
 
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, required=True, help="scene seed")
+    p.add_argument("--seed", type=at_least(0), required=True, help="scene seed")
     p.add_argument(
         "--preset", help="scene preset (assets/presets/NAME.yaml), e.g. lab (default: SceneConfig()'s fields)"
     )
@@ -74,9 +73,9 @@ def cmd_scene_tour(args: argparse.Namespace) -> dict:
     from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
     from sim.world import World
 
+    out = out_dir(args.out)
     scene = generate_from_seed(_scene_config(args), args.seed)
     world = World(scene)
-    out = Path(args.out)
     with Sensor(world, SensorConfig(backend=args.backend)) as sensor:
         route = tour_route(scene, np.random.default_rng(args.seed))
         print(f"driving {len(route)} waypoints through {len(scene.rooms)} rooms", file=sys.stderr)
@@ -140,7 +139,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     tour = scene.add_parser("tour", help="drive a route through every room; write frames and a contact sheet")
     _add_scene_args(tour)
     tour.add_argument("--out", required=True, help="output directory")
-    tour.add_argument("--frames", type=int, default=12, help="frames to write")
+    tour.add_argument("--frames", type=at_least(1), default=12, help="frames to write")
     tour.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
     tour.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     tour.set_defaults(func=cmd_scene_tour)
@@ -149,10 +148,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bs = bench.add_parser("sensors", help="depth render vs full Observation frame rate, measured in one run")
-    bs.add_argument("--seed", type=int, default=0, help="scene seed")
+    bs.add_argument("--seed", type=at_least(0), default=0, help="scene seed")
     bs.add_argument("--preset", default="lab", help="scene preset")
     bs.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
-    bs.add_argument("--frames", type=int, default=40, help="frames per round and measurement")
-    bs.add_argument("--rounds", type=int, default=5, help="alternating rounds, the median reported")
+    bs.add_argument("--frames", type=at_least(1), default=40, help="frames per round and measurement")
+    bs.add_argument("--rounds", type=at_least(1), default=5, help="alternating rounds, the median reported")
     bs.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bs.set_defaults(func=cmd_bench_sensors)

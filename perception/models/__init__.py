@@ -11,12 +11,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import torch
-
+from perception.checkpoints import CHECKPOINT_FORMAT, SEGMENTATION_2D, read_checkpoint
 from perception.models.nets import DepthOnly, Ours, RGBDFusion, SegmentationModel, UlrOnly
 
 ASSET_DIR = Path(__file__).resolve().parents[2] / "assets" / "models"
-CHECKPOINT_FORMAT = 1
 
 TRAINABLE = ("ours", "ulr_only", "depth_only", "rgbd_fusion", "rgbd_hr")
 #: evaluation name -> (checkpoint, whether the model is fed the privileged 120x160 RGB)
@@ -50,15 +48,15 @@ def build(name: str) -> SegmentationModel:
 
 
 def load_checkpoint(path: Path) -> tuple[SegmentationModel, dict]:
-    """Model and metadata from a checkpoint file (loaded with ``weights_only=True``)."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no checkpoint at {path}")
-    ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    if ckpt.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: checkpoint format {ckpt.get('format')!r} is not {CHECKPOINT_FORMAT}")
+    """Model and metadata from a checkpoint file (loaded with ``weights_only=True``); a file
+    that is not a 2D checkpoint is a ``ValueError`` saying what it is (``read_checkpoint``)."""
+    ckpt = read_checkpoint(path, SEGMENTATION_2D)
     model = build(ckpt["model"]["name"])
-    model.load_state_dict(ckpt["state_dict"])
+    try:
+        model.load_state_dict(ckpt["state_dict"])
+    except (KeyError, RuntimeError) as e:  # weights of another shape or none at all
+        reason = str(e).strip().splitlines()[0]
+        raise ValueError(f"{path}: its weights do not fit the {model.name} model ({reason})") from None
     model.eval()
     return model, {k: v for k, v in ckpt.items() if k not in ("state_dict", "optimizer")}
 
@@ -82,6 +80,7 @@ def resolve(name_or_path: str) -> tuple[SegmentationModel, dict, bool]:
 
 __all__ = [
     "ASSET_DIR",
+    "CHECKPOINT_FORMAT",
     "NON_PRIVATE",
     "PROTOCOLS",
     "TRAINABLE",
