@@ -14,7 +14,10 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
-missions missing from it. At the end ``summary.json`` (per perception model and class:
+missions missing from it. A mission's key holds every parameter of the experiment that
+changes its result, and ``run.json`` records the experiment's sha256: ``--resume`` on an
+edited experiment runs exactly the missions whose key changed and summarises only the
+experiment's current missions and classes. At the end ``summary.json`` (per perception model and class:
 counts; precision, stop precision, chance, recall, success, SPL), ``summary.md`` (the table
 as markdown) and ``report.html``.
 Missions run in this process, in ``--workers N`` local processes (spawned: each has its
@@ -23,6 +26,7 @@ own GL context), or as Ray tasks (``--executor ray``, ``--ray-address``).
 
 from __future__ import annotations
 
+import hashlib
 import html
 import itertools
 import json
@@ -245,20 +249,44 @@ def run_experiment(
     ray_address: str | None = None,
     progress: bool = True,
 ) -> dict:
-    """Run (or resume) an experiment; returns its summary."""
+    """Run (or resume) an experiment; returns its summary.
+
+    The run folder's ``run.json`` records the experiment's content hash (sha256 of the file)
+    and its mission keys. ``resume`` runs exactly the missions whose key is not in
+    results.jsonl: after a change to the experiment, those whose parameters changed (a key
+    holds every one); results of missions no longer in the experiment stay in results.jsonl
+    but out of the summary, and one stderr line says so."""
     from tqdm import tqdm
 
     name, missions = load_experiment(experiment)
+    digest = hashlib.sha256(Path(experiment).read_bytes()).hexdigest()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     results_path = out / "results.jsonl"
+    _check_results_file(results_path)
     finished = read_results(results_path)
     done = {r["key"] for r in finished}
     if done and not resume:
         raise ValueError(f"{results_path} already holds {len(done)} missions: pass --resume, or a new --out")
+    todo = [m for m in missions if m.key not in done]
+    before = _read_run_record(out / "run.json")
+    if resume and before is not None and before.get("experiment_sha256") != digest:
+        left_out = done - {m.key for m in missions}
+        was = str(before.get("experiment_sha256"))[:12]
+        print(
+            f"privnav: {experiment} changed since this run began (sha256 {was} -> {digest[:12]}): "
+            f"{len(todo)} missions to run, {len(missions) - len(todo)} kept, "
+            f"{len(left_out)} earlier results left out of the summary",
+            file=sys.stderr,
+        )
+    out.mkdir(parents=True, exist_ok=True)
     if results_path.exists():  # drop a line torn by a kill before appending after it
         atomic_write_bytes(results_path, "".join(json.dumps(r) + "\n" for r in finished).encode())
-    todo = [m for m in missions if m.key not in done]
+    record = {
+        "experiment": str(experiment),
+        "experiment_sha256": digest,
+        "missions": [m.key for m in missions],
+    }
+    atomic_write_bytes(out / "run.json", (json.dumps(record, indent=1) + "\n").encode())
     bar = tqdm(
         total=len(missions),
         initial=len(missions) - len(todo),
@@ -286,7 +314,7 @@ def run_experiment(
     bar.close()
     keys = {m.key for m in missions}
     results = [r for r in read_results(results_path) if r["key"] in keys]
-    summary = summarize(name, results)
+    summary = summarize(name, results, missions[0].targets) | {"experiment_sha256": digest}
     for scene, classes in summary["absent_classes"].items():
         print(
             f"privnav: {scene} has no {', '.join(classes)}: reported as absent, not scored", file=sys.stderr
@@ -295,6 +323,39 @@ def run_experiment(
     atomic_write_bytes(out / "report.html", experiment_html(summary).encode())
     atomic_write_bytes(out / "summary.md", summary_markdown(summary).encode())
     return summary
+
+
+def _check_results_file(path: Path) -> None:
+    """Refuse a results.jsonl that resuming would damage: only its last line may be torn (a
+    kill mid-write, dropped on resume); any other line that is not a mission result is."""
+    if not path.is_file():
+        return
+    try:
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is a binary file, not a run's results; give a new --out") from None
+    for n, line in enumerate(lines, 1):
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            if n == len(lines):
+                continue
+            record = None
+        if not isinstance(record, dict) or not isinstance(record.get("key"), str):
+            raise ValueError(f"{path}: line {n} is not a mission result; give a new --out")
+
+
+def _read_run_record(path: Path) -> dict | None:
+    """A run folder's ``run.json``, or None for a new folder (or one made before it existed)."""
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ValueError(f"{path} is not a run record (JSON); give a new --out") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} is not a run record (a JSON mapping); give a new --out")
+    return record
 
 
 def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) -> None:
@@ -316,10 +377,14 @@ def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) 
 COUNTS = ("gt", "generated", "valid", "covered", "duplicates", "wrong_object", "stop_valid", "stop_covered")
 
 
-def summarize(name: str, results: list[dict]) -> dict:
+def summarize(name: str, results: list[dict], targets: tuple[str, ...] | None = None) -> dict:
     """Per perception model, pooled over its missions: per class and total counts, precision
     (identity-checked and stop rule), recall, the chance reference (a random stop's stop
-    precision, weighted as the candidates are), and success and SPL over every query."""
+    precision, weighted as the candidates are), and success and SPL over every query.
+
+    ``targets``: the experiment's queried classes; a class outside them is counted nowhere,
+    so a summary never reports a class its experiment did not query."""
+    queried = (lambda cls: True) if targets is None else (lambda cls: cls in targets)
     by_model: dict[str, dict] = {}
     for r in sorted(results, key=lambda r: r["key"]):
         s = by_model.setdefault(
@@ -327,12 +392,14 @@ def summarize(name: str, results: list[dict]) -> dict:
         )
         s["missions"] += 1
         for cls, c in r["per_class"].items():
+            if not queried(cls):
+                continue
             t = s["per_class"].setdefault(cls, dict.fromkeys(COUNTS, 0))
             for k in COUNTS:
                 t[k] += c[k]
             if c["generated"] and c.get("chance_stop_precision") is not None:
                 s["chance"].append((c["generated"], c["chance_stop_precision"]))
-        s["queries"] += r["per_query"]
+        s["queries"] += [q for q in r["per_query"] if queried(q["class"])]
     models = {}
     for model, s in by_model.items():
         tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
@@ -356,9 +423,13 @@ def summarize(name: str, results: list[dict]) -> dict:
             "success": mean("success"),
             "spl": mean("spl"),
         }
-    absent = {r["scene"]: r.get("absent_classes", []) for r in sorted(results, key=lambda r: r["key"])}
+    absent = {
+        r["scene"]: [c for c in r.get("absent_classes", []) if queried(c)]
+        for r in sorted(results, key=lambda r: r["key"])
+    }
     return {
         "name": name,
+        "targets": None if targets is None else list(targets),
         "missions": len(results),
         "models": models,
         # per scene, the queried classes it does not hold (counted nowhere above)

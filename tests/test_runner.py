@@ -146,6 +146,85 @@ def test_a_changed_plan_seed_or_bar_is_another_mission_on_resume(tmp_path, monke
     assert summary["missions"] == 1  # the seed-0 result is kept on disk but not summarised
 
 
+def test_resume_after_an_edit_reruns_exactly_the_changed_missions(tmp_path, monkeypatch, capsys):
+    """The policy: the run folder records the experiment's hash; --resume on an edited
+    experiment runs exactly the missions whose key changed, keeps the others, says so in one
+    line, and the summary holds only the edited experiment's missions and classes."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: t\nscenes: {seeds: [1, 2]}\nperception: [oracle, ours]\ntargets: [chair]\n")
+    ran = []
+
+    def fake(m):
+        ran.append(m.key)
+        cls = m.targets[0]
+        r = _fake_result(m)
+        return r | {
+            "per_class": {cls: r["per_class"]["chair"]},
+            "per_query": [{"class": cls, "success": 1.0, "spl": 0.8}],
+        }
+
+    monkeypatch.setattr(runner, "run_one", fake)
+    out = tmp_path / "out"
+    run_experiment(exp, out, progress=False)
+    first = json.loads((out / "run.json").read_text())
+    import hashlib
+
+    assert first["experiment_sha256"] == hashlib.sha256(exp.read_bytes()).hexdigest()
+    assert len(ran) == 4 and sorted(first["missions"]) == sorted(ran)
+    capsys.readouterr()
+    # one scene swapped and one model's targets unchanged: only the missions on scene 3 are new
+    exp.write_text("name: t\nscenes: {seeds: [1, 3]}\nperception: [oracle, ours]\ntargets: [chair]\n")
+    summary = run_experiment(exp, out, resume=True, progress=False)
+    assert ran[4:] == [k for k in json.loads((out / "run.json").read_text())["missions"] if "seed:3|" in k]
+    assert len(ran) == 6 and summary["missions"] == 4
+    err = capsys.readouterr().err
+    assert "changed since this run began" in err and "2 missions to run, 2 kept, 2 earlier results" in err
+    # the targets are in every key: all missions run again, and no chair is left in the summary
+    exp.write_text("name: t\nscenes: {seeds: [1, 3]}\nperception: [oracle, ours]\ntargets: [bed]\n")
+    summary = run_experiment(exp, out, resume=True, progress=False)
+    assert len(ran) == 10 and all("|bed|" in k for k in ran[6:])
+    assert summary["targets"] == ["bed"] and summary["missions"] == 4
+    for model in summary["models"].values():
+        assert set(model["per_class"]) == {"bed"}
+    assert "4 missions to run, 0 kept, 6 earlier results" in capsys.readouterr().err
+    # an unchanged experiment runs nothing and says nothing
+    run_experiment(exp, out, resume=True, progress=False)
+    assert len(ran) == 10 and "changed" not in capsys.readouterr().err
+
+
+def test_a_summary_never_reports_a_class_its_experiment_did_not_query(tmp_path, monkeypatch):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: t\nscenes: {seeds: [1]}\nperception: [ours]\ntargets: [chair]\n")
+
+    def with_a_stray_class(m):
+        r = _fake_result(m)
+        stray = r["per_class"]["chair"] | {"gt": 5, "generated": 3, "valid": 0}
+        return r | {
+            "per_class": {"chair": r["per_class"]["chair"], "sofa": stray},
+            "per_query": [*r["per_query"], {"class": "sofa", "success": 0.0, "spl": 0.0}],
+            "absent_classes": ["bed"],
+        }
+
+    monkeypatch.setattr(runner, "run_one", with_a_stray_class)
+    summary = run_experiment(exp, tmp_path / "out", progress=False)
+    ours = summary["models"]["ours"]
+    assert set(ours["per_class"]) == {"chair"} and ours["queries"] == 1
+    assert ours["grounding_precision"] == 1.0 and summary["absent_classes"] == {}
+    assert "sofa" not in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_a_damaged_results_file_is_refused_before_any_mission(tmp_path, monkeypatch):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: t\nscenes: {seeds: [1]}\nperception: [ours]\n")
+    monkeypatch.setattr(runner, "run_one", lambda m: pytest.fail("a mission ran"))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.jsonl").write_text('{"key": "a"}\nnot json\n{"key": "b"}\n')
+    with pytest.raises(ValueError, match="line 2 is not a mission result"):
+        run_experiment(exp, out, resume=True, progress=False)
+    assert (out / "results.jsonl").read_text() == '{"key": "a"}\nnot json\n{"key": "b"}\n'
+
+
 def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     from envs.tuning import choose_min_confidence, replay
 

@@ -91,7 +91,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rn = sub.add_parser("run", help="an experiment sweep of closed-loop missions (resumable)")
     rn.add_argument("experiment", help="EXPERIMENT.yaml")
     rn.add_argument("--out", required=True, help="run folder: results.jsonl, summary.json, report.html")
-    rn.add_argument("--resume", action="store_true", help="run only the missions missing from results.jsonl")
+    rn.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the missions whose key is not in results.jsonl (after an edit: the changed ones)",
+    )
     rn.add_argument("--workers", type=at_least(1), default=1, help="local worker processes")
     rn.add_argument(
         "--executor",
