@@ -281,7 +281,10 @@ class ObjectNavEnv(gym.Env):
     # ------------------------------------------------------------------ stepping
     def _check_action(self, action):
         if self.continuous:
-            a = np.asarray(action, dtype=np.float64)
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = np.full(1, np.nan)  # not numbers: refused below with the same message
             if a.shape != (3,) or not np.all(np.isfinite(a)):
                 raise ValueError(f"action must be 3 finite numbers (linear, angular, stop), got {action!r}")
             lo, hi = self.action_space.low, self.action_space.high

@@ -294,24 +294,26 @@ def run_experiment(
         unit="mission",
         disable=not progress,
     )
-    if executor == "ray":
-        _run_ray(todo, results_path, bar, ray_address)
-    elif executor != "local":
-        raise ValueError(f"--executor must be local or ray, got {executor!r}")
-    elif workers <= 1:
-        for m in todo:
-            _append(results_path, run_one(m))
-            bar.update()
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = [pool.submit(run_one, m) for m in todo]
-            for f in as_completed(futures):
-                _append(results_path, f.result())
+    try:
+        if executor == "ray":
+            _run_ray(todo, results_path, bar, ray_address)
+        elif executor != "local":
+            raise ValueError(f"--executor must be local or ray, got {executor!r}")
+        elif workers <= 1:
+            for m in todo:
+                _append(results_path, run_one(m))
                 bar.update()
-    bar.close()
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+                futures = [pool.submit(run_one, m) for m in todo]
+                for f in as_completed(futures):
+                    _append(results_path, f.result())
+                    bar.update()
+    finally:  # also on Ctrl-C: the bar ends its line, so the message after it has its own
+        bar.close()
     keys = {m.key for m in missions}
     results = [r for r in read_results(results_path) if r["key"] in keys]
     summary = summarize(name, results, missions[0].targets) | {"experiment_sha256": digest}
