@@ -278,13 +278,13 @@ def audit(n: int = 10, seed: int = 0, figure=None) -> dict:
             for key in ("char_similarity", "char_similarity_any"):
                 r[key] = round(r[key] / max(r["total"], 1), 4)
     if figure is not None:
-        from sim.viz import contact_sheet, write_png
+        from sim.viz import contact_sheet, with_depth_colorbar, write_png
 
         shown = ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr")
         first = [next(v for v in views if v["kind"] == g) for g in kinds]
         tiles = [v[k][::2, ::2] for v in first for k in shown]
         labels = [f"{v['kind']}: {name}" for v in first for name in FIGURE_LABELS]
-        write_png(figure, contact_sheet(tiles, cols=4, labels=labels))
+        write_png(figure, with_depth_colorbar(contact_sheet(tiles, cols=4, labels=labels)))
     by_kind = {g: tally[g] for g in kinds}
     return {"frames": n, "seed": seed, "confidence": CONFIDENCE, **tally["all"], "by_kind": by_kind}
 

@@ -18,7 +18,17 @@ from PIL import Image, ImageDraw
 
 from sim.classes import CLASS_NAMES, IGNORE, PALETTE, colorize
 from sim.scenes.export import atomic_write_bytes
-from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+from sim.viz import (
+    contact_sheet,
+    depth_to_rgb,
+    draw_labels,
+    enlarge,
+    font,
+    metric_axes,
+    stack,
+    with_depth_colorbar,
+    write_png,
+)
 
 SCALE = 4  # pixels per nav-map cell in the pictures
 
@@ -37,11 +47,39 @@ def _crop(result) -> tuple[int, int, int, int]:
     return max(r0, 0), min(r1, h), max(c0, 0), min(c1, w)
 
 
+ROUTE, PATHS = (40, 90, 255), (255, 140, 0)
+VALID, INVALID = (0, 170, 0), (220, 0, 0)
+
+
+def _goal_region_overlay(img: np.ndarray, result, scene, goals, px, cell_px: float) -> None:
+    """Paint each queried class's goal regions (view points) on ``img``: a 2-px outline in the
+    class's colour edged in black, so that it stands out on any floor, over a sparse hatch
+    that leaves the map under it readable."""
+    from scipy import ndimage
+
+    centres = goals.spec.cell_centres()
+    rows, cols = np.indices(img.shape[:2])
+    hatch = (rows + cols) % 6 == 0
+    half = cell_px / 2
+    for cls in result.metrics["targets"]:
+        mask = np.zeros(img.shape[:2], bool)
+        for o in scene.objects_of(cls):
+            for x, y in centres[goals.region(o.instance_id)]:
+                gx, gy = px(x, y)
+                r0, c0 = max(int(gy - half), 0), max(int(gx - half), 0)
+                mask[r0 : int(gy + half) + 1, c0 : int(gx + half) + 1] = True
+        colour = np.array(PALETTE[CLASS_NAMES.index(cls)])
+        img[mask & hatch] = colour
+        img[ndimage.binary_dilation(mask) & ~mask] = (30, 30, 30)
+        img[mask & ~ndimage.binary_erosion(mask, iterations=2)] = colour
+
+
 def mission_picture(result, scene=None) -> np.ndarray:
-    """Top-down picture: the semantic map over the nav map (unknown grey, occupied dark),
-    the mapping route (blue), candidate paths (orange), goals (rings), stops (green valid,
-    red otherwise), and the ground-truth goal regions (view points) of the queried classes
-    (dots in the class's colour)."""
+    """Top-down picture in metres: the semantic map over the nav map (unknown grey, occupied
+    dark), the ground-truth goal regions (view points) of the queried classes (outlined and
+    hatched in the class's colour), the mapping route (blue) with its start and the mission's
+    end, candidate paths (orange), goals (rings), stops (green valid, red otherwise) labelled
+    by class off the markers, and a key to the marks below."""
     spec = result.navmap.spec
     r0, r1, c0, c1 = _crop(result)
     grid = result.navmap.grid
@@ -50,10 +88,7 @@ def mission_picture(result, scene=None) -> np.ndarray:
     base[grid == 1] = (90, 90, 90)
     sem = semantic_topdown(result)
     base[sem != IGNORE] = colorize(sem[sem != IGNORE])
-    img = Image.fromarray(np.ascontiguousarray(base[r0:r1, c0:c1][::-1])).resize(
-        ((c1 - c0) * SCALE, (r1 - r0) * SCALE), Image.NEAREST
-    )
-    draw = ImageDraw.Draw(img)
+    pixels = np.repeat(np.repeat(base[r0:r1, c0:c1][::-1], SCALE, 0), SCALE, 1)
     height = (r1 - r0) * SCALE
 
     def px(x: float, y: float) -> tuple[float, float]:
@@ -62,32 +97,103 @@ def mission_picture(result, scene=None) -> np.ndarray:
             height - ((y - spec.origin[1]) / spec.resolution - r0) * SCALE,
         )
 
-    if scene is not None:  # the goal regions (view points) of the queried classes, as dots
+    if scene is not None:
         from envs.scoring import SceneGoals
 
         goals = result.goals if result.goals is not None else SceneGoals(scene)  # scoring's, cached
-        centres = goals.spec.cell_centres()
-        for cls in result.metrics["targets"]:
-            colour = tuple(int(v) for v in PALETTE[CLASS_NAMES.index(cls)])
-            for o in scene.objects_of(cls):
-                for x, y in centres[goals.region(o.instance_id)][::3]:
-                    gx, gy = px(x, y)
-                    draw.point((gx, gy), fill=colour)
-    if len(result.mapping_trajectory) > 1:
-        draw.line([px(x, y) for x, y, _ in result.mapping_trajectory], fill=(40, 90, 255), width=2)
+        cell_px = SCALE * goals.spec.resolution / spec.resolution
+        _goal_region_overlay(pixels, result, scene, goals, px, cell_px)
+    img = Image.fromarray(np.ascontiguousarray(pixels))
+    draw = ImageDraw.Draw(img)
+    route = [px(x, y) for x, y, _ in result.mapping_trajectory]
+    if len(route) > 1:
+        draw.line(route, fill=ROUTE, width=2)
     for r in result.candidates:
         if len(r.path) > 1:
-            draw.line([px(x, y) for x, y, _ in r.path], fill=(255, 140, 0), width=2)
+            draw.line([px(x, y) for x, y, _ in r.path], fill=PATHS, width=2)
+    markers, labels = [], []
     for r in result.candidates:
         if r.goal is not None:
             gx, gy = px(*r.goal[:2])
             draw.ellipse([gx - 6, gy - 6, gx + 6, gy + 6], outline=(0, 0, 0), width=2)
+            markers.append((gx - 7, gy - 7, gx + 7, gy + 7))
         if r.stop is not None:
             sx, sy = px(*r.stop[:2])
-            colour = (0, 170, 0) if r.valid else (220, 0, 0)
-            draw.ellipse([sx - 4, sy - 4, sx + 4, sy + 4], fill=colour, outline=(0, 0, 0))
-            draw.text((sx + 6, sy - 6), r.cls, fill=(0, 0, 0))
+            draw.ellipse(
+                [sx - 4, sy - 4, sx + 4, sy + 4], fill=VALID if r.valid else INVALID, outline=(0, 0, 0)
+            )
+            markers.append((sx - 5, sy - 5, sx + 5, sy + 5))
+            labels.append((sx, sy, r.cls))
+    if route:  # the start, filled; the end, hollow: it frames the last stop rather than hiding it
+        x, y = route[0]
+        draw.rectangle([x - 6, y - 6, x + 6, y + 6], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+        markers.append((x - 7, y - 7, x + 7, y + 7))
+        labels.append((x, y, "start"))
+    for x, y in _mission_end(result, px):
+        draw.rectangle([x - 9, y - 9, x + 9, y + 9], outline=(0, 0, 0), width=3)
+        markers.append((x - 10, y - 10, x + 10, y + 10))
+        labels.append((x, y, "end"))
+    draw_labels(img, labels, markers)
+    origin = (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution)
+    framed = metric_axes(np.asarray(img), origin, spec.resolution / SCALE)
+    return stack([framed, _marker_key(framed.shape[1])])
+
+
+def _mission_end(result, px) -> list[tuple[float, float]]:
+    """Where the robot ended: the end of its last driven path, else of its mapping route."""
+    for r in reversed(result.candidates):
+        if len(r.path):
+            return [px(*r.path[-1][:2])]
+    if len(result.mapping_trajectory):
+        return [px(*result.mapping_trajectory[-1][:2])]
+    return []
+
+
+def _marker_key(width: int) -> np.ndarray:
+    """One row per kind of mark in :func:`mission_picture`, drawn as it is drawn there."""
+    f = font(12)
+    entries = [
+        ("line", ROUTE, "mapping route"),
+        ("line", PATHS, "path to a candidate"),
+        ("ring", None, "goal"),
+        ("dot", VALID, "stop: valid"),
+        ("dot", INVALID, "stop: not valid"),
+        ("square", (255, 255, 255), "start"),
+        ("end", None, "end (where the robot stopped last)"),
+        ("region", (188, 189, 34), "goal region (view points), in the class's colour"),
+    ]
+    img = Image.new("RGB", (width, 20 * ((len(entries) + 1) // 2) + 8), (255, 255, 255))
+    draw = ImageDraw.Draw(img)
+    for k, (kind, colour, text) in enumerate(entries):
+        x, y = 8 + (k % 2) * (width // 2), 6 + 20 * (k // 2)
+        cx, cy = x + 10, y + 7
+        if kind == "line":
+            draw.line([(x, cy), (x + 20, cy)], fill=colour, width=2)
+        elif kind == "ring":
+            draw.ellipse([cx - 6, cy - 6, cx + 6, cy + 6], outline=(0, 0, 0), width=2)
+        elif kind == "dot":
+            draw.ellipse([cx - 4, cy - 4, cx + 4, cy + 4], fill=colour, outline=(0, 0, 0))
+        elif kind == "square":
+            draw.rectangle([cx - 6, cy - 6, cx + 6, cy + 6], fill=colour, outline=(0, 0, 0), width=2)
+        elif kind == "end":
+            draw.rectangle([cx - 8, cy - 8, cx + 8, cy + 8], outline=(0, 0, 0), width=3)
+        else:
+            for d in range(0, 20, 6):
+                draw.line([(x + d, y + 13), (x + d + 6, y + 1)], fill=colour)
+            draw.rectangle([x - 1, y - 1, x + 21, y + 15], outline=(30, 30, 30))
+            draw.rectangle([x, y, x + 20, y + 14], outline=colour, width=2)
+        draw.text((x + 28, y), text, fill=(0, 0, 0), font=f)
     return np.asarray(img)
+
+
+def navmap_picture(result) -> np.ndarray:
+    """The robot's nav map (free white, occupied black, unknown grey) on the crop of
+    :func:`mission_picture`, in metres."""
+    spec = result.navmap.spec
+    r0, r1, c0, c1 = _crop(result)
+    cells = result.navmap.image()[::-1][r0:r1, c0:c1][::-1]
+    origin = (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution)
+    return metric_axes(np.repeat(np.repeat(cells, SCALE, 0), SCALE, 1), origin, spec.resolution / SCALE)
 
 
 def frame_thumbnails(result, n: int = 8) -> np.ndarray:
@@ -98,7 +204,8 @@ def frame_thumbnails(result, n: int = 8) -> np.ndarray:
         np.concatenate([depth_to_rgb(frames[i].depth[::4, ::4]), enlarge(frames[i].rgb_ulr, 10)], axis=1)
         for i in pick
     ]
-    return contact_sheet(tiles, cols=2, labels=[f"frame {i}: depth | 16x12 RGB" for i in pick])
+    sheet = contact_sheet(tiles, cols=2, labels=[f"frame {i}: depth | 16x12 RGB" for i in pick])
+    return with_depth_colorbar(sheet)
 
 
 def _png_b64(rgb: np.ndarray) -> str:
@@ -179,9 +286,8 @@ def write_run(result, out: Path, scene=None) -> Path:
     write_semantic_ply(result.semantic_map.points(), result.voxel_labels, out / "semantic_map.ply")
     picture = mission_picture(result, scene)
     write_png(out / "map.png", picture)
-    r0, r1, c0, c1 = _crop(result)
-    navmap = np.repeat(np.repeat(result.navmap.image()[::-1][r0:r1, c0:c1][::-1], SCALE, 0), SCALE, 1)
-    write_png(out / "navmap.png", np.ascontiguousarray(navmap))
+    navmap = navmap_picture(result)
+    write_png(out / "navmap.png", navmap)
     thumbs = frame_thumbnails(result)
     write_png(out / "frames.png", thumbs)
     rows = "".join(
@@ -259,13 +365,14 @@ that is a view point of the class, what a random stop would score by the stop ru
 <table><tr><th>class</th><th>success</th><th>SPL</th><th>shortest (m)</th><th>driven (m)</th>
 <th>start</th></tr>{query_rows}</table>{absent}
 <h2>Semantic map, nav map, route and candidates</h2>
-<p>Robot's semantic map (top-down) over its nav map (grey unknown, dark occupied). Blue: mapping route;
-orange: paths to candidates; rings: goals; dots with a black edge: stops (green valid, red
-otherwise); small dots in a class's colour: the ground-truth goal regions (view points within 1.0 m).</p>
+<p>Robot's semantic map (top-down, in metres) over its nav map (grey unknown, dark occupied), with
+the key to its marks below it. The ground-truth goal regions of the queried classes (view points:
+free cells within 1.0 m that see the instance) are outlined and hatched in the class's colour;
+the robot never reads them, the scoring does.</p>
 <img src="data:image/png;base64,{_png_b64(picture)}" alt="semantic top-down map">
 <p>{legend}</p>
 <h2>Navigation map</h2>
-<img src="data:image/png;base64,{_png_b64(np.ascontiguousarray(navmap))}" alt="navigation map">
+<img src="data:image/png;base64,{_png_b64(navmap)}" alt="navigation map">
 <h2>Candidates</h2>
 <table><tr><th>class</th><th>goal</th><th>stop</th><th>status</th><th>verdict</th><th>instance (stop)</th>
 <th>instance (cluster)</th><th>voxels</th><th>confidence</th></tr>{cand_rows}</table>

@@ -30,12 +30,11 @@ import hashlib
 import html
 import itertools
 import json
+import math
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from sim.scenes.export import atomic_write_bytes
 
@@ -470,6 +469,107 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f}"
 
 
+#: one colour (Tableau 10) and one marker per model, in the summary's order
+PLOT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+PLOT_MARKERS = ("circle", "square", "triangle", "diamond", "down", "cross", "plus", "star")
+
+
+def _marker_svg(kind: str, x: float, y: float, colour: str, r: float = 6.0) -> str:
+    """One marker of ``PLOT_MARKERS`` centred on (x, y), white-edged so overlaps stay visible."""
+    style = f'fill="{colour}" fill-opacity="0.85" stroke="#fff" stroke-width="1.2"'
+    if kind == "circle":
+        return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{r}" {style}/>'
+    if kind == "square":
+        return f'<rect x="{x - r:.1f}" y="{y - r:.1f}" width="{2 * r}" height="{2 * r}" {style}/>'
+    shapes = {
+        "triangle": [(0, -1.2), (1.1, 0.8), (-1.1, 0.8)],
+        "down": [(0, 1.2), (1.1, -0.8), (-1.1, -0.8)],
+        "diamond": [(0, -1.3), (1.1, 0), (0, 1.3), (-1.1, 0)],
+        "cross": [(-1, -0.4), (-0.4, -1), (0, -0.6), (0.4, -1), (1, -0.4), (0.6, 0), (1, 0.4), (0.4, 1),
+                  (0, 0.6), (-0.4, 1), (-1, 0.4), (-0.6, 0)],
+        "plus": [(-0.35, -1), (0.35, -1), (0.35, -0.35), (1, -0.35), (1, 0.35), (0.35, 0.35), (0.35, 1),
+                 (-0.35, 1), (-0.35, 0.35), (-1, 0.35), (-1, -0.35), (-0.35, -0.35)],
+        "star": [(0.95 * math.sin(k * math.pi / 5) * (1 if k % 2 == 0 else 0.45),
+                  -0.95 * math.cos(k * math.pi / 5) * (1 if k % 2 == 0 else 0.45)) for k in range(10)],
+    }  # fmt: skip
+    pts = " ".join(f"{x + r * dx:.1f},{y + r * dy:.1f}" for dx, dy in shapes[kind])
+    return f'<polygon points="{pts}" {style}/>'
+
+
+def _dodge(xy: list[tuple[float, float]], apart: float = 11.0) -> list[tuple[float, float]]:
+    """Spread points that would cover each other (closer than ``apart`` px) along a short
+    horizontal row around their mean, so that every marker shows; the legend keeps the values."""
+    out = list(xy)
+    groups: list[list[int]] = []
+    for i, (x, y) in enumerate(xy):
+        for g in groups:
+            if any(math.dist((x, y), xy[j]) < apart for j in g):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    for g in groups:
+        if len(g) > 1:
+            cx = sum(xy[j][0] for j in g) / len(g)
+            cy = sum(xy[j][1] for j in g) / len(g)
+            for k, j in enumerate(g):
+                out[j] = (cx + (k - (len(g) - 1) / 2) * apart, cy)
+    return out
+
+
+def precision_recall_svg(points: list[tuple[str, float, float]]) -> str:
+    """Grounding precision over recall, one colour and marker per model, on axes with ticks
+    every 0.1 and a grid; points that would hide each other are spread apart (the legend
+    gives every model's exact values)."""
+    size, left, top = 340, 52, 14  # the square plot spans top..top + inner; the axis text sits below
+    inner = size - left - top
+
+    def xy(recall: float, precision: float) -> tuple[float, float]:
+        return left + recall * inner, top + (1 - precision) * inner
+
+    parts = [f'<rect x="{left}" y="{top}" width="{inner}" height="{inner}" fill="#fff" stroke="#444"/>']
+    for k in range(11):
+        v = k / 10
+        gx, gy = xy(v, v)
+        grid = 'stroke="#ddd" stroke-width="1"' if k % 5 else 'stroke="#bbb" stroke-width="1"'
+        parts.append(f'<line x1="{gx:.1f}" y1="{top}" x2="{gx:.1f}" y2="{top + inner}" {grid}/>')
+        parts.append(f'<line x1="{left}" y1="{gy:.1f}" x2="{left + inner}" y2="{gy:.1f}" {grid}/>')
+        parts.append(
+            f'<line x1="{gx:.1f}" y1="{top + inner}" x2="{gx:.1f}" y2="{top + inner + 5}" stroke="#444"/>'
+        )
+        parts.append(f'<line x1="{left - 5}" y1="{gy:.1f}" x2="{left}" y2="{gy:.1f}" stroke="#444"/>')
+        if k % 2 == 0:
+            parts.append(
+                f'<text x="{gx:.1f}" y="{top + inner + 17}" font-size="11" text-anchor="middle">'
+                f"{v:.1f}</text>"
+            )
+            parts.append(
+                f'<text x="{left - 8}" y="{gy + 4:.1f}" font-size="11" text-anchor="end">{v:.1f}</text>'
+            )
+    parts.append(
+        f'<text x="{left + inner / 2}" y="{size - 6}" font-size="12" text-anchor="middle">'
+        "grounding recall</text>"
+        f'<text x="14" y="{top + inner / 2}" font-size="12" text-anchor="middle" '
+        f'transform="rotate(-90 14 {top + inner / 2})">grounding precision</text>'
+    )
+    placed = _dodge([xy(r, p) for _, r, p in points])
+    legend = []
+    for k, ((model, r, p), (x, y)) in enumerate(zip(points, placed, strict=True)):
+        colour, marker = PLOT_COLOURS[k % len(PLOT_COLOURS)], PLOT_MARKERS[k % len(PLOT_MARKERS)]
+        parts.append(_marker_svg(marker, x, y, colour))
+        ly = top + 10 + 20 * k
+        legend.append(
+            _marker_svg(marker, size + 16, ly, colour)
+            + f'<text x="{size + 28}" y="{ly + 4}" font-size="12">{html.escape(model)}: '
+            f"precision {_pct(p)}%, recall {_pct(r)}%</text>"
+        )
+    height = max(size, top + 20 * len(points) + 10)
+    return (
+        f'<svg width="{size + 300}" height="{height}" xmlns="http://www.w3.org/2000/svg" '
+        f'font-family="sans-serif">{"".join(parts)}{"".join(legend)}</svg>'
+    )
+
+
 def experiment_html(summary: dict) -> str:
     """Tables per model and class, and a precision / recall plot (inline SVG)."""
     rows, points = [], []
@@ -492,31 +592,7 @@ def experiment_html(summary: dict) -> str:
         + "</tr>"
         for model, s in summary["models"].items()
     )
-    size, pad = 320, 40
-    inner = size - 2 * pad
-
-    def xy(recall: float, precision: float) -> tuple[float, float]:
-        return pad + recall * inner, size - pad - precision * inner
-
-    dots, last_label_y = [], -np.inf
-    for m, r, p in sorted(points, key=lambda t: -t[2]):  # top to bottom
-        x, y = xy(r, p)
-        label_y = max(y + 4, last_label_y + 13)  # models close in the plot keep legible labels
-        last_label_y = label_y
-        dots.append(
-            f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#2a6"/>'
-            f'<text x="{x + 7:.1f}" y="{label_y:.1f}" font-size="12">{html.escape(m)}</text>'
-        )
-    dots = "".join(dots)
-    svg = (
-        f'<svg width="{size + 100}" height="{size}" xmlns="http://www.w3.org/2000/svg">'
-        f'<rect x="{pad}" y="{pad}" width="{inner}" height="{inner}" fill="none" stroke="#888"/>'
-        f'<text x="{size / 2 - 20}" y="{size - 8}" font-size="12">recall</text>'
-        f'<text x="4" y="{size / 2}" font-size="12">precision</text>'
-        f'<text x="{pad - 8}" y="{size - pad + 14}" font-size="10">0</text>'
-        f'<text x="{size - pad - 4}" y="{size - pad + 14}" font-size="10">1</text>'
-        f'<text x="{pad - 14}" y="{pad + 4}" font-size="10">1</text>{dots}</svg>'
-    )
+    svg = precision_recall_svg(points)
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>{html.escape(summary["name"])}</title>
 <style>body {{ font-family: sans-serif; margin: 24px; }}
 td, th {{ border: 1px solid #bbb; padding: 3px 8px; }}

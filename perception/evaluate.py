@@ -20,9 +20,9 @@ from perception.metrics import ConfusionMatrix, confusion_png
 from perception.models import ASSET_DIR, resolve
 from perception.models.oracle import oracle_predict
 from perception.threads import configure_threads
-from sim.classes import colorize
+from sim.classes import IGNORE, colorize
 from sim.scenes.export import atomic_write_bytes
-from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+from sim.viz import class_legend, contact_sheet, depth_to_rgb, enlarge, stack, with_depth_colorbar, write_png
 
 
 def _batches(ds: FrameDataset, n: int, size: int):
@@ -53,7 +53,11 @@ def evaluate(
     cm = ConfusionMatrix()
     shown: list[np.ndarray] = []
     captions: list[str] = []
+    shown_classes: set[int] = set()
+    # examples spread over the evaluated frames (stored scene by scene): several scenes
+    pick = set(np.linspace(0, n - 1, min(examples, n)).astype(int).tolist()) if n else set()
     t0 = time.time()
+    index = 0
     for frames in _batches(ds, n, batch_size):
         labels = np.stack([f["label"] for f in frames])
         if model is None:
@@ -75,15 +79,13 @@ def evaluate(
             )
         cm.update(pred, labels)
         for f, p in zip(frames, pred, strict=True):
-            if len(shown) < examples:
-                tiles = [
-                    depth_to_rgb(f["depth"][::2, ::2]),
-                    enlarge(f["rgb_ulr"], 20),
-                    colorize(f["label"][::2, ::2]),
-                    colorize(p[::2, ::2].astype(np.uint8)),
-                ]
-                shown.append(np.concatenate(tiles, axis=1))
+            if index in pick:
+                label, predicted = f["label"][::2, ::2], p[::2, ::2].astype(np.uint8)
+                tiles = [depth_to_rgb(f["depth"][::2, ::2]), enlarge(f["rgb_ulr"], 20)]
+                shown.append(np.concatenate([*tiles, colorize(label), colorize(predicted)], axis=1))
                 captions.append(f"scene {f['scene_seed']}: depth | 16x12 RGB | ground truth | {model_name}")
+                shown_classes |= {int(c) for c in np.unique(np.concatenate([label, predicted], axis=None))}
+            index += 1
     summary = cm.summary()
     result = {
         "model": model_name,
@@ -101,7 +103,10 @@ def evaluate(
     if out is not None:
         out = Path(out)
         confusion_png(cm.matrix, out / "confusion.png")
-        write_png(out / "examples.png", contact_sheet(shown, cols=1, labels=captions))
+        sheet = with_depth_colorbar(contact_sheet(shown, cols=1, labels=captions))
+        classes = sorted(c for c in shown_classes if c != IGNORE)
+        legend = class_legend(classes, sheet.shape[1], unlabelled="unlabelled (not scored)")
+        write_png(out / "examples.png", stack([sheet, legend]))
         atomic_write_bytes(out / "result.json", json.dumps(result, indent=1).encode())
     return result
 

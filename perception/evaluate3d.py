@@ -274,7 +274,9 @@ def vertex_topdown(
     vertices: np.ndarray, labels: np.ndarray, bounds: tuple[float, float, float, float], resolution: float
 ) -> np.ndarray:
     """RGB top-down image of labelled vertices: per cell the colour of the highest vertex
-    (ScanNet colours; unlabelled black, empty cells white); +y up as in an image."""
+    (ScanNet colours; unlabelled black, empty cells white); +y up as in an image. Each vertex
+    covers the cells up to its neighbour (``VERTEX_SPACING``), so surfaces read as surfaces
+    rather than as a sparse pattern of dots."""
     from sim.classes import colorize
 
     x0, y0, x1, y1 = bounds
@@ -285,7 +287,10 @@ def vertex_topdown(
     order = np.argsort(vertices[:, 2])  # higher vertices drawn last
     colours = colorize(labels)
     colours[labels == 255] = 0
-    img[row[order], col[order]] = colours[order]
+    reach = max(1, round(VERTEX_SPACING / resolution))
+    for dr in range(reach):
+        for dc in range(reach):
+            img[np.minimum(row[order] + dr, h - 1), np.minimum(col[order] + dc, w - 1)] = colours[order]
     return img
 
 
@@ -298,8 +303,9 @@ def map_scene(seed: int, model: str, mapping: str | None, out: Path) -> dict:
 
     from perception.mapping import build_map
     from perception.reconstruction import TSDFReconstruction, write_semantic_ply
+    from sim.classes import IGNORE
     from sim.scenes.export import atomic_write_bytes
-    from sim.viz import contact_sheet, write_png
+    from sim.viz import class_legend, contact_sheet, metric_axes, stack, write_png
 
     mapping = mapping or default_mapping(model)
     if mapping in REFINERS and model != "ours":
@@ -318,12 +324,15 @@ def map_scene(seed: int, model: str, mapping: str | None, out: Path) -> dict:
     tsdf.write_ply(out / "mesh.ply")
     lo, hi = truth.vertices.min(0) - 0.1, truth.vertices.max(0) + 0.1
     bounds = (lo[0], lo[1], hi[0], hi[1])
-    tiles = [vertex_topdown(truth.vertices, lab, bounds, 0.02) for lab in (truth.labels, pred)]
+    tiles = [
+        metric_axes(vertex_topdown(truth.vertices, lab, bounds, 0.02), (lo[0], lo[1]), 0.02)
+        for lab in (truth.labels, pred)
+    ]
     summary = cm.summary()
-    write_png(
-        out / "vertices.png",
-        contact_sheet(tiles, cols=2, labels=["ground truth (observed vertices)", f"{model} / {mapping}"]),
-    )
+    sheet = contact_sheet(tiles, cols=2, labels=["ground truth (observed vertices)", f"{model} / {mapping}"])
+    present = sorted({int(c) for c in np.unique(np.concatenate([truth.labels, pred])) if c != IGNORE})
+    legend = class_legend(present, sheet.shape[1], unlabelled="unlabelled, or not mapped")
+    write_png(out / "vertices.png", stack([sheet, legend]))
     result = {
         "seed": seed,
         "model": model,

@@ -87,3 +87,40 @@ def drive_route(
         if (step + 1) % frame_every == 0:
             frames.append(sensor.observe())
     return Tour(frames, route, np.array(traj), world.collisions)
+
+
+def route_picture(
+    scene: Scene, trajectory: np.ndarray, frames: dict[int, tuple[float, float]], resolution: float = 0.02
+) -> np.ndarray:
+    """The driven route on the ground-truth top-down map, in metres: its start and end marked,
+    each frame of the contact sheet numbered where it was taken (``frames``: number -> x, y),
+    and a legend of the classes present."""
+    from PIL import Image, ImageDraw
+
+    from sim.classes import colorize
+    from sim.scenes.export import topdown_labels
+    from sim.viz import class_legend, draw_labels, metric_axes, stack
+
+    labels, origin = topdown_labels(scene, resolution)
+    img = Image.fromarray(colorize(labels))
+    draw = ImageDraw.Draw(img)
+    height = labels.shape[0]
+
+    def px(x: float, y: float) -> tuple[float, float]:
+        return (x - origin[0]) / resolution, height - (y - origin[1]) / resolution
+
+    draw.line([px(x, y) for x, y, _ in trajectory], fill=(0, 0, 0), width=3)
+    markers, texts = [], []
+    for n, (x, y) in frames.items():
+        fx, fy = px(x, y)
+        draw.ellipse([fx - 4, fy - 4, fx + 4, fy + 4], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+        markers.append((fx - 5, fy - 5, fx + 5, fy + 5))
+        texts.append((fx, fy, str(n)))
+    (sx, sy), (ex, ey) = px(*trajectory[0][:2]), px(*trajectory[-1][:2])
+    draw.rectangle([sx - 7, sy - 7, sx + 7, sy + 7], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+    draw.rectangle([ex - 7, ey - 7, ex + 7, ey + 7], fill=(0, 0, 0))
+    markers += [(sx - 8, sy - 8, sx + 8, sy + 8), (ex - 8, ey - 8, ex + 8, ey + 8)]
+    draw_labels(img, [(sx, sy, "start"), (ex, ey, "end"), *texts], markers)
+    framed = metric_axes(np.asarray(img), origin, resolution)
+    present = [int(c) for c in np.unique(labels) if c < 255]
+    return stack([framed, class_legend(present, framed.shape[1])])

@@ -264,3 +264,24 @@ def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch
     assert summary["absent_classes"] == {"seed:1": ["bed"]}
     err = capsys.readouterr().err
     assert err.count("has no bed") == 1 and "seed:1" in err
+
+
+def test_the_precision_recall_plot_has_ticks_a_legend_and_no_hidden_points():
+    import re
+
+    from envs.runner import PLOT_COLOURS, precision_recall_svg
+
+    points = [("oracle", 1.0, 1.0), ("ours", 1.0, 1.0), ("depth_only", 0.5, 0.6)]
+    svg = precision_recall_svg(points)
+    for tick in ("0.0", "0.2", "0.4", "0.6", "0.8", "1.0"):
+        assert f">{tick}</text>" in svg
+    assert "grounding recall" in svg and "grounding precision" in svg
+    for model, r, p in points:
+        assert f"{model}: precision {100 * p:.1f}%, recall {100 * r:.1f}%" in svg
+    assert all(colour in svg for colour in PLOT_COLOURS[:3])
+    # oracle and ours share a point: their markers (circle and square) sit apart
+    circle = re.search(r'<circle cx="([\d.]+)" cy="([\d.]+)"', svg)
+    square = re.search(r'<rect x="([\d.]+)" y="([\d.]+)" width="12.0"', svg)
+    cx, cy = float(circle[1]), float(circle[2])
+    sx, sy = float(square[1]) + 6, float(square[2]) + 6
+    assert abs(cx - sx) >= 10 and abs(cy - sy) < 1

@@ -65,12 +65,11 @@ def cmd_scene_gen(args: argparse.Namespace) -> dict:
 
 def cmd_scene_tour(args: argparse.Namespace) -> dict:
     """`privnav scene tour`: drive a route through every room; write frames and a contact sheet."""
-    from sim.classes import colorize
     from sim.scenes import generate_from_seed
-    from sim.scenes.export import atomic_write_bytes, topdown_labels
+    from sim.scenes.export import atomic_write_bytes
     from sim.sensors import Sensor, SensorConfig
-    from sim.tour import drive_route, tour_route
-    from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+    from sim.tour import drive_route, route_picture, tour_route
+    from sim.viz import contact_sheet, depth_to_rgb, enlarge, with_depth_colorbar, write_png
     from sim.world import World
 
     out = out_dir(args.out)
@@ -92,16 +91,11 @@ def cmd_scene_tour(args: argparse.Namespace) -> dict:
         tiles.append(np.concatenate([half, rgb_img], axis=1))
         x, y = obs.pose[0, 3], obs.pose[1, 3]
         labels.append(f"frame {n}  x={x:.2f} y={y:.2f}  depth | 16x12 RGB")
-    write_png(out / "contact_sheet.png", contact_sheet(tiles, cols=2, labels=labels))
-    # the route on the ground-truth map
-    res = 0.02
-    td, origin = topdown_labels(scene, res)
-    img = colorize(td)
-    for x, y, _ in tour.trajectory:
-        r = td.shape[0] - 1 - int((y - origin[1]) / res)
-        c = int((x - origin[0]) / res)
-        img[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2] = (0, 0, 0)
-    write_png(out / "route.png", img)
+    write_png(out / "contact_sheet.png", with_depth_colorbar(contact_sheet(tiles, cols=2, labels=labels)))
+    where = {
+        n: (float(tour.frames[k].pose[0, 3]), float(tour.frames[k].pose[1, 3])) for n, k in enumerate(keep)
+    }
+    write_png(out / "route.png", route_picture(scene, tour.trajectory, where))
     summary = {
         "seed": args.seed,
         "frames": int(len(keep)),

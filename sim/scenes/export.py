@@ -138,20 +138,27 @@ def topdown_labels(scene: Scene, resolution: float = 0.02) -> tuple[np.ndarray, 
 
 
 def topdown_png(scene: Scene, path: Path, resolution: float = 0.02) -> None:
-    """Top-down ground-truth map in ScanNet colours with a legend of the classes present."""
-    labels, _ = topdown_labels(scene, resolution)
-    img = Image.fromarray(colorize(labels))
+    """Top-down ground-truth map in ScanNet colours, on axes in metres, with a legend of the
+    classes present."""
+    from sim.viz import font, metric_axes
+
+    labels, origin = topdown_labels(scene, resolution)
+    img = Image.fromarray(metric_axes(colorize(labels), origin, resolution))
     present = [c for c in range(len(CLASS_NAMES)) if (labels == c).any()]
     legend_w = 150
     canvas = Image.new(
-        "RGB", (img.width + legend_w, max(img.height, 16 * len(present) + 10)), (255, 255, 255)
+        "RGB", (img.width + legend_w, max(img.height, 16 * len(present) + 30)), (255, 255, 255)
     )
     canvas.paste(img, (0, 0))
     draw = ImageDraw.Draw(canvas)
     for i, c in enumerate(present):
-        y = 5 + 16 * i
-        draw.rectangle([img.width + 6, y, img.width + 18, y + 12], fill=tuple(int(v) for v in PALETTE[c]))
-        draw.text((img.width + 24, y), CLASS_NAMES[c], fill=(0, 0, 0))
+        y = 22 + 16 * i  # level with the top of the map inside its axes
+        draw.rectangle(
+            [img.width + 6, y, img.width + 18, y + 12],
+            fill=tuple(int(v) for v in PALETTE[c]),
+            outline=(60, 60, 60),
+        )
+        draw.text((img.width + 24, y - 1), CLASS_NAMES[c], fill=(0, 0, 0), font=font(12))
     from io import BytesIO
 
     buf = BytesIO()
