@@ -16,7 +16,10 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
-missions missing from it. At the end ``summary.json`` (per perception model and class:
+missions missing from it. A mission's key holds every parameter of the experiment that
+changes its result, and ``run.json`` records the experiment's sha256: ``--resume`` on an
+edited experiment runs exactly the missions whose key changed and summarises only the
+experiment's current missions and classes. At the end ``summary.json`` (per perception model and class:
 counts; precision, stop precision, chance, recall, success, SPL), ``summary.md`` (the table
 as markdown) and ``report.html``.
 Missions run in this process, in ``--workers N`` local processes (spawned: each has its
@@ -25,15 +28,15 @@ own GL context), or as Ray tasks (``--executor ray``, ``--ray-address``).
 
 from __future__ import annotations
 
+import hashlib
 import html
 import itertools
 import json
+import math
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from sim.scenes.export import atomic_write_bytes
 
@@ -115,26 +118,41 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if extra:
         raise ValueError(f"{path}: unknown keys {extra}; known: {sorted(known)}")
     scenes_spec = spec.get("scenes") or {}
-    scenes = [f"seed:{int(s)}" for s in scenes_spec.get("seeds", [])]
-    scenes += [f"preset:{p}" for p in scenes_spec.get("presets", [])]
+    if not isinstance(scenes_spec, dict) or set(scenes_spec) - {"seeds", "presets"}:
+        raise ValueError(f"{path}: scenes must be a mapping of seeds and/or presets, got {scenes_spec!r}")
+    seeds = _names(path, scenes_spec, "seeds", [], kind=int)
+    if any(isinstance(s, bool) or s < 0 for s in seeds):
+        raise ValueError(f"{path}: scenes: seeds must be non-negative integers, got {seeds}")
+    presets = _names(path, scenes_spec, "presets", [])
+    from sim.scenes import preset as load_preset
+
+    for name in presets:
+        try:
+            load_preset(name)
+        except ValueError as e:
+            raise ValueError(f"{path}: scenes: {e}") from None
+    scenes = [f"seed:{s}" for s in seeds] + [f"preset:{p}" for p in presets]
     if not scenes:
         raise ValueError(f"{path}: scenes: give seeds and/or presets")
     from nav.goals import class_id
     from nav.planner import PLANNERS
 
-    targets = tuple(spec.get("targets") or ("chair", "sofa", "table", "door"))
+    targets = tuple(_names(path, spec, "targets", ["chair", "sofa", "table", "door"]))
     for t in targets:
-        class_id(t)
-    planners = list(spec.get("planners") or ["rrtconnect"])
+        try:
+            class_id(t)
+        except ValueError as e:
+            raise ValueError(f"{path}: targets: {e}") from None
+    planners = _names(path, spec, "planners", ["rrtconnect"])
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
-    perception = list(spec.get("perception") or ["ours"])
+    perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
     for name in perception:
         try:
-            check_perception(str(name))
+            check_perception(name)
         except ValueError as e:
             raise ValueError(f"{path}: {e}") from None
     from envs.mission import EXPLORATIONS
@@ -148,6 +166,9 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         raise ValueError(
             f"{path}: depth_noise must be true, false or a list of them, got {spec['depth_noise']!r}"
         )
+    plan_seed = spec.get("plan_seed", 0)
+    if isinstance(plan_seed, bool) or not isinstance(plan_seed, int) or plan_seed < 0:
+        raise ValueError(f"{path}: plan_seed must be a non-negative integer, got {plan_seed!r}")
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (
         isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
@@ -159,10 +180,20 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if backend not in BACKENDS:
         raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, int(spec.get("plan_seed", 0)), min_confidence, backend, n)
+        Mission(s, m, p, targets, exploration, plan_seed, min_confidence, backend, n)
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
     return str(spec.get("name", path.stem)), missions
+
+
+def _names(path: Path, spec: dict, key: str, default: list, kind: type = str) -> list:
+    """The list under ``key`` (``default`` when absent or empty); a bare value or an item of
+    another type is an error naming the key (a bare ``targets: chair`` would otherwise be
+    read letter by letter)."""
+    value = spec.get(key) or default
+    if not isinstance(value, list) or not all(isinstance(v, kind) for v in value):
+        raise ValueError(f"{path}: {key} must be a list of {kind.__name__} values, got {value!r}")
+    return value
 
 
 def run_one(mission: Mission) -> dict:
@@ -253,20 +284,44 @@ def run_experiment(
     ray_address: str | None = None,
     progress: bool = True,
 ) -> dict:
-    """Run (or resume) an experiment; returns its summary."""
+    """Run (or resume) an experiment; returns its summary.
+
+    The run folder's ``run.json`` records the experiment's content hash (sha256 of the file)
+    and its mission keys. ``resume`` runs exactly the missions whose key is not in
+    results.jsonl: after a change to the experiment, those whose parameters changed (a key
+    holds every one); results of missions no longer in the experiment stay in results.jsonl
+    but out of the summary, and one stderr line says so."""
     from tqdm import tqdm
 
     name, missions = load_experiment(experiment)
+    digest = hashlib.sha256(Path(experiment).read_bytes()).hexdigest()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     results_path = out / "results.jsonl"
+    _check_results_file(results_path)
     finished = read_results(results_path)
     done = {r["key"] for r in finished}
     if done and not resume:
         raise ValueError(f"{results_path} already holds {len(done)} missions: pass --resume, or a new --out")
+    todo = [m for m in missions if m.key not in done]
+    before = _read_run_record(out / "run.json")
+    if resume and before is not None and before.get("experiment_sha256") != digest:
+        left_out = done - {m.key for m in missions}
+        was = str(before.get("experiment_sha256"))[:12]
+        print(
+            f"privnav: {experiment} changed since this run began (sha256 {was} -> {digest[:12]}): "
+            f"{len(todo)} missions to run, {len(missions) - len(todo)} kept, "
+            f"{len(left_out)} earlier results left out of the summary",
+            file=sys.stderr,
+        )
+    out.mkdir(parents=True, exist_ok=True)
     if results_path.exists():  # drop a line torn by a kill before appending after it
         atomic_write_bytes(results_path, "".join(json.dumps(r) + "\n" for r in finished).encode())
-    todo = [m for m in missions if m.key not in done]
+    record = {
+        "experiment": str(experiment),
+        "experiment_sha256": digest,
+        "missions": [m.key for m in missions],
+    }
+    atomic_write_bytes(out / "run.json", (json.dumps(record, indent=1) + "\n").encode())
     bar = tqdm(
         total=len(missions),
         initial=len(missions) - len(todo),
@@ -274,27 +329,29 @@ def run_experiment(
         unit="mission",
         disable=not progress,
     )
-    if executor == "ray":
-        _run_ray(todo, results_path, bar, ray_address)
-    elif executor != "local":
-        raise ValueError(f"--executor must be local or ray, got {executor!r}")
-    elif workers <= 1:
-        for m in todo:
-            _append(results_path, run_one(m))
-            bar.update()
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            futures = [pool.submit(run_one, m) for m in todo]
-            for f in as_completed(futures):
-                _append(results_path, f.result())
+    try:
+        if executor == "ray":
+            _run_ray(todo, results_path, bar, ray_address)
+        elif executor != "local":
+            raise ValueError(f"--executor must be local or ray, got {executor!r}")
+        elif workers <= 1:
+            for m in todo:
+                _append(results_path, run_one(m))
                 bar.update()
-    bar.close()
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+                futures = [pool.submit(run_one, m) for m in todo]
+                for f in as_completed(futures):
+                    _append(results_path, f.result())
+                    bar.update()
+    finally:  # also on Ctrl-C: the bar ends its line, so the message after it has its own
+        bar.close()
     keys = {m.key for m in missions}
     results = [r for r in read_results(results_path) if r["key"] in keys]
-    summary = summarize(name, results)
+    summary = summarize(name, results, missions[0].targets) | {"experiment_sha256": digest}
     for scene, classes in summary["absent_classes"].items():
         print(
             f"privnav: {scene} has no {', '.join(classes)}: reported as absent, not scored", file=sys.stderr
@@ -303,6 +360,39 @@ def run_experiment(
     atomic_write_bytes(out / "report.html", experiment_html(summary).encode())
     atomic_write_bytes(out / "summary.md", summary_markdown(summary).encode())
     return summary
+
+
+def _check_results_file(path: Path) -> None:
+    """Refuse a results.jsonl that resuming would damage: only its last line may be torn (a
+    kill mid-write, dropped on resume); any other line that is not a mission result is."""
+    if not path.is_file():
+        return
+    try:
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is a binary file, not a run's results; give a new --out") from None
+    for n, line in enumerate(lines, 1):
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            if n == len(lines):
+                continue
+            record = None
+        if not isinstance(record, dict) or not isinstance(record.get("key"), str):
+            raise ValueError(f"{path}: line {n} is not a mission result; give a new --out")
+
+
+def _read_run_record(path: Path) -> dict | None:
+    """A run folder's ``run.json``, or None for a new folder (or one made before it existed)."""
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ValueError(f"{path} is not a run record (JSON); give a new --out") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} is not a run record (a JSON mapping); give a new --out")
+    return record
 
 
 def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) -> None:
@@ -324,11 +414,15 @@ def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) 
 COUNTS = ("gt", "generated", "valid", "covered", "duplicates", "wrong_object", "stop_valid", "stop_covered")
 
 
-def summarize(name: str, results: list[dict]) -> dict:
+def summarize(name: str, results: list[dict], targets: tuple[str, ...] | None = None) -> dict:
     """Per row (perception model, with depth noise or not), pooled over its missions: per
     class and total counts, precision (identity-checked and stop rule), recall, the chance
     reference (a random stop's stop precision, weighted as the candidates are), success and
-    SPL over every query, mean exploration coverage and path, and the dropped clusters' reasons."""
+    SPL over every query, mean exploration coverage and path, and the dropped clusters' reasons.
+
+    ``targets``: the experiment's queried classes; a class outside them is counted nowhere,
+    so a summary never reports a class its experiment did not query."""
+    queried = (lambda cls: True) if targets is None else (lambda cls: cls in targets)
     by_model: dict[str, dict] = {}
     for r in sorted(results, key=lambda r: r["key"]):
         s = by_model.setdefault(
@@ -351,12 +445,14 @@ def summarize(name: str, results: list[dict]) -> dict:
         for d in r.get("dropped", []):
             s["dropped"][d["reason"]] = s["dropped"].get(d["reason"], 0) + 1
         for cls, c in r["per_class"].items():
+            if not queried(cls):
+                continue
             t = s["per_class"].setdefault(cls, dict.fromkeys(COUNTS, 0))
             for k in COUNTS:
                 t[k] += c[k]
             if c["generated"] and c.get("chance_stop_precision") is not None:
                 s["chance"].append((c["generated"], c["chance_stop_precision"]))
-        s["queries"] += r["per_query"]
+        s["queries"] += [q for q in r["per_query"] if queried(q["class"])]
     models = {}
     for model, s in by_model.items():
         tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
@@ -383,9 +479,13 @@ def summarize(name: str, results: list[dict]) -> dict:
             "explore_path_m": sum(s["path"]) / len(s["path"]) if s["path"] else None,
             "dropped": dict(sorted(s["dropped"].items())),
         }
-    absent = {r["scene"]: r.get("absent_classes", []) for r in sorted(results, key=lambda r: r["key"])}
+    absent = {
+        r["scene"]: [c for c in r.get("absent_classes", []) if queried(c)]
+        for r in sorted(results, key=lambda r: r["key"])
+    }
     return {
         "name": name,
+        "targets": None if targets is None else list(targets),
         "missions": len(results),
         "models": models,
         # per scene, the queried classes it does not hold (counted nowhere above)
@@ -425,6 +525,107 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f}"
 
 
+#: one colour (Tableau 10) and one marker per model, in the summary's order
+PLOT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+PLOT_MARKERS = ("circle", "square", "triangle", "diamond", "down", "cross", "plus", "star")
+
+
+def _marker_svg(kind: str, x: float, y: float, colour: str, r: float = 6.0) -> str:
+    """One marker of ``PLOT_MARKERS`` centred on (x, y), white-edged so overlaps stay visible."""
+    style = f'fill="{colour}" fill-opacity="0.85" stroke="#fff" stroke-width="1.2"'
+    if kind == "circle":
+        return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{r}" {style}/>'
+    if kind == "square":
+        return f'<rect x="{x - r:.1f}" y="{y - r:.1f}" width="{2 * r}" height="{2 * r}" {style}/>'
+    shapes = {
+        "triangle": [(0, -1.2), (1.1, 0.8), (-1.1, 0.8)],
+        "down": [(0, 1.2), (1.1, -0.8), (-1.1, -0.8)],
+        "diamond": [(0, -1.3), (1.1, 0), (0, 1.3), (-1.1, 0)],
+        "cross": [(-1, -0.4), (-0.4, -1), (0, -0.6), (0.4, -1), (1, -0.4), (0.6, 0), (1, 0.4), (0.4, 1),
+                  (0, 0.6), (-0.4, 1), (-1, 0.4), (-0.6, 0)],
+        "plus": [(-0.35, -1), (0.35, -1), (0.35, -0.35), (1, -0.35), (1, 0.35), (0.35, 0.35), (0.35, 1),
+                 (-0.35, 1), (-0.35, 0.35), (-1, 0.35), (-1, -0.35), (-0.35, -0.35)],
+        "star": [(0.95 * math.sin(k * math.pi / 5) * (1 if k % 2 == 0 else 0.45),
+                  -0.95 * math.cos(k * math.pi / 5) * (1 if k % 2 == 0 else 0.45)) for k in range(10)],
+    }  # fmt: skip
+    pts = " ".join(f"{x + r * dx:.1f},{y + r * dy:.1f}" for dx, dy in shapes[kind])
+    return f'<polygon points="{pts}" {style}/>'
+
+
+def _dodge(xy: list[tuple[float, float]], apart: float = 11.0) -> list[tuple[float, float]]:
+    """Spread points that would cover each other (closer than ``apart`` px) along a short
+    horizontal row around their mean, so that every marker shows; the legend keeps the values."""
+    out = list(xy)
+    groups: list[list[int]] = []
+    for i, (x, y) in enumerate(xy):
+        for g in groups:
+            if any(math.dist((x, y), xy[j]) < apart for j in g):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    for g in groups:
+        if len(g) > 1:
+            cx = sum(xy[j][0] for j in g) / len(g)
+            cy = sum(xy[j][1] for j in g) / len(g)
+            for k, j in enumerate(g):
+                out[j] = (cx + (k - (len(g) - 1) / 2) * apart, cy)
+    return out
+
+
+def precision_recall_svg(points: list[tuple[str, float, float]]) -> str:
+    """Grounding precision over recall, one colour and marker per model, on axes with ticks
+    every 0.1 and a grid; points that would hide each other are spread apart (the legend
+    gives every model's exact values)."""
+    size, left, top = 340, 52, 14  # the square plot spans top..top + inner; the axis text sits below
+    inner = size - left - top
+
+    def xy(recall: float, precision: float) -> tuple[float, float]:
+        return left + recall * inner, top + (1 - precision) * inner
+
+    parts = [f'<rect x="{left}" y="{top}" width="{inner}" height="{inner}" fill="#fff" stroke="#444"/>']
+    for k in range(11):
+        v = k / 10
+        gx, gy = xy(v, v)
+        grid = 'stroke="#ddd" stroke-width="1"' if k % 5 else 'stroke="#bbb" stroke-width="1"'
+        parts.append(f'<line x1="{gx:.1f}" y1="{top}" x2="{gx:.1f}" y2="{top + inner}" {grid}/>')
+        parts.append(f'<line x1="{left}" y1="{gy:.1f}" x2="{left + inner}" y2="{gy:.1f}" {grid}/>')
+        parts.append(
+            f'<line x1="{gx:.1f}" y1="{top + inner}" x2="{gx:.1f}" y2="{top + inner + 5}" stroke="#444"/>'
+        )
+        parts.append(f'<line x1="{left - 5}" y1="{gy:.1f}" x2="{left}" y2="{gy:.1f}" stroke="#444"/>')
+        if k % 2 == 0:
+            parts.append(
+                f'<text x="{gx:.1f}" y="{top + inner + 17}" font-size="11" text-anchor="middle">'
+                f"{v:.1f}</text>"
+            )
+            parts.append(
+                f'<text x="{left - 8}" y="{gy + 4:.1f}" font-size="11" text-anchor="end">{v:.1f}</text>'
+            )
+    parts.append(
+        f'<text x="{left + inner / 2}" y="{size - 6}" font-size="12" text-anchor="middle">'
+        "grounding recall</text>"
+        f'<text x="14" y="{top + inner / 2}" font-size="12" text-anchor="middle" '
+        f'transform="rotate(-90 14 {top + inner / 2})">grounding precision</text>'
+    )
+    placed = _dodge([xy(r, p) for _, r, p in points])
+    legend = []
+    for k, ((model, r, p), (x, y)) in enumerate(zip(points, placed, strict=True)):
+        colour, marker = PLOT_COLOURS[k % len(PLOT_COLOURS)], PLOT_MARKERS[k % len(PLOT_MARKERS)]
+        parts.append(_marker_svg(marker, x, y, colour))
+        ly = top + 10 + 20 * k
+        legend.append(
+            _marker_svg(marker, size + 16, ly, colour)
+            + f'<text x="{size + 28}" y="{ly + 4}" font-size="12">{html.escape(model)}: '
+            f"precision {_pct(p)}%, recall {_pct(r)}%</text>"
+        )
+    height = max(size, top + 20 * len(points) + 10)
+    return (
+        f'<svg width="{size + 300}" height="{height}" xmlns="http://www.w3.org/2000/svg" '
+        f'font-family="sans-serif">{"".join(parts)}{"".join(legend)}</svg>'
+    )
+
+
 def experiment_html(summary: dict) -> str:
     """Tables per model and class, and a precision / recall plot (inline SVG)."""
     rows, points = [], []
@@ -447,31 +648,7 @@ def experiment_html(summary: dict) -> str:
         + "</tr>"
         for model, s in summary["models"].items()
     )
-    size, pad = 320, 40
-    inner = size - 2 * pad
-
-    def xy(recall: float, precision: float) -> tuple[float, float]:
-        return pad + recall * inner, size - pad - precision * inner
-
-    dots, last_label_y = [], -np.inf
-    for m, r, p in sorted(points, key=lambda t: -t[2]):  # top to bottom
-        x, y = xy(r, p)
-        label_y = max(y + 4, last_label_y + 13)  # models close in the plot keep legible labels
-        last_label_y = label_y
-        dots.append(
-            f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#2a6"/>'
-            f'<text x="{x + 7:.1f}" y="{label_y:.1f}" font-size="12">{html.escape(m)}</text>'
-        )
-    dots = "".join(dots)
-    svg = (
-        f'<svg width="{size + 100}" height="{size}" xmlns="http://www.w3.org/2000/svg">'
-        f'<rect x="{pad}" y="{pad}" width="{inner}" height="{inner}" fill="none" stroke="#888"/>'
-        f'<text x="{size / 2 - 20}" y="{size - 8}" font-size="12">recall</text>'
-        f'<text x="4" y="{size / 2}" font-size="12">precision</text>'
-        f'<text x="{pad - 8}" y="{size - pad + 14}" font-size="10">0</text>'
-        f'<text x="{size - pad - 4}" y="{size - pad + 14}" font-size="10">1</text>'
-        f'<text x="{pad - 14}" y="{pad + 4}" font-size="10">1</text>{dots}</svg>'
-    )
+    svg = precision_recall_svg(points)
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>{html.escape(summary["name"])}</title>
 <style>body {{ font-family: sans-serif; margin: 24px; }}
 td, th {{ border: 1px solid #bbb; padding: 3px 8px; }}

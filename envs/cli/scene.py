@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from envs.cli.common import out_dir
+from envs.cli.common import at_least, out_dir
 
 
 def _scene_config(args: argparse.Namespace):
@@ -32,7 +31,7 @@ def _scene_config(args: argparse.Namespace):
 
 
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, required=True, help="scene seed")
+    p.add_argument("--seed", type=at_least(0), required=True, help="scene seed")
     p.add_argument(
         "--preset", help="scene preset (assets/presets/NAME.yaml), e.g. lab (default: SceneConfig()'s fields)"
     )
@@ -66,17 +65,16 @@ def cmd_scene_gen(args: argparse.Namespace) -> dict:
 
 def cmd_scene_tour(args: argparse.Namespace) -> dict:
     """`privnav scene tour`: drive a route through every room; write frames and a contact sheet."""
-    from sim.classes import colorize
     from sim.scenes import generate_from_seed
-    from sim.scenes.export import atomic_write_bytes, topdown_labels
+    from sim.scenes.export import atomic_write_bytes
     from sim.sensors import Sensor, SensorConfig
-    from sim.tour import drive_route, tour_route
-    from sim.viz import contact_sheet, depth_to_rgb, enlarge, write_png
+    from sim.tour import drive_route, route_picture, tour_route
+    from sim.viz import contact_sheet, depth_to_rgb, enlarge, with_depth_colorbar, write_png
     from sim.world import World
 
+    out = out_dir(args.out)
     scene = generate_from_seed(_scene_config(args), args.seed)
     world = World(scene)
-    out = Path(args.out)
     with Sensor(world, SensorConfig(backend=args.backend)) as sensor:
         route = tour_route(scene, np.random.default_rng(args.seed))
         print(f"driving {len(route)} waypoints through {len(scene.rooms)} rooms", file=sys.stderr)
@@ -93,16 +91,11 @@ def cmd_scene_tour(args: argparse.Namespace) -> dict:
         tiles.append(np.concatenate([half, rgb_img], axis=1))
         x, y = obs.pose[0, 3], obs.pose[1, 3]
         labels.append(f"frame {n}  x={x:.2f} y={y:.2f}  depth | 16x12 RGB")
-    write_png(out / "contact_sheet.png", contact_sheet(tiles, cols=2, labels=labels))
-    # the route on the ground-truth map
-    res = 0.02
-    td, origin = topdown_labels(scene, res)
-    img = colorize(td)
-    for x, y, _ in tour.trajectory:
-        r = td.shape[0] - 1 - int((y - origin[1]) / res)
-        c = int((x - origin[0]) / res)
-        img[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2] = (0, 0, 0)
-    write_png(out / "route.png", img)
+    write_png(out / "contact_sheet.png", with_depth_colorbar(contact_sheet(tiles, cols=2, labels=labels)))
+    where = {
+        n: (float(tour.frames[k].pose[0, 3]), float(tour.frames[k].pose[1, 3])) for n, k in enumerate(keep)
+    }
+    write_png(out / "route.png", route_picture(scene, tour.trajectory, where))
     summary = {
         "seed": args.seed,
         "frames": int(len(keep)),
@@ -140,7 +133,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     tour = scene.add_parser("tour", help="drive a route through every room; write frames and a contact sheet")
     _add_scene_args(tour)
     tour.add_argument("--out", required=True, help="output directory")
-    tour.add_argument("--frames", type=int, default=12, help="frames to write")
+    tour.add_argument("--frames", type=at_least(1), default=12, help="frames to write")
     tour.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
     tour.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     tour.set_defaults(func=cmd_scene_tour)
@@ -149,10 +142,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def add_bench(bench: argparse._SubParsersAction) -> None:
     """Register this area's `bench` measurements."""
     bs = bench.add_parser("sensors", help="depth render vs full Observation frame rate, measured in one run")
-    bs.add_argument("--seed", type=int, default=0, help="scene seed")
+    bs.add_argument("--seed", type=at_least(0), default=0, help="scene seed")
     bs.add_argument("--preset", default="lab", help="scene preset")
     bs.add_argument("--backend", default="mujoco", choices=("mujoco", "pyrender"), help="depth renderer")
-    bs.add_argument("--frames", type=int, default=40, help="frames per round and measurement")
-    bs.add_argument("--rounds", type=int, default=5, help="alternating rounds, the median reported")
+    bs.add_argument("--frames", type=at_least(1), default=40, help="frames per round and measurement")
+    bs.add_argument("--rounds", type=at_least(1), default=5, help="alternating rounds, the median reported")
     bs.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bs.set_defaults(func=cmd_bench_sensors)
