@@ -4,8 +4,9 @@ ONNX Runtime runs the same network in about 0.6x of eager torch's time on one CP
 (``privnav bench perception --backend``). The model is exported with torch's dynamo exporter
 at first use and cached under ``$PRIVNAV_CACHE`` (default ``~/.cache/privnav``), keyed by a
 digest of its weights, its class and the torch version: a retrained checkpoint is exported
-again, never served stale. The exported graph takes a dynamic batch, so ``eval2d``'s batches
-and single frames use one file.
+again, never served stale. The graph is exported for one frame: with a dynamic batch ONNX
+Runtime ran it 1.6x slower (shape-specialised kernels and folding are lost), so a batch
+(``eval2d``) runs frame by frame.
 """
 
 from __future__ import annotations
@@ -57,12 +58,10 @@ def export_onnx(model: SegmentationModel, path: Path, feed_hr: bool = False) -> 
     """Export a model's inference outputs to ``path`` (written atomically: parallel workers
     may export the same model at once)."""
     model = model.float().eval()
-    # a batch of 2: the exporter specialises a dimension of size 1 to a constant
-    args = (torch.zeros(2, 1, 480, 640), torch.zeros(2, 3, 12, 16))
+    args = (torch.zeros(1, 1, 480, 640), torch.zeros(1, 3, 12, 16))
     names = ["depth", "rgb_ulr"]
     if feed_hr:
-        args, names = (*args, torch.zeros(2, 3, 120, 160)), [*names, "rgb_hr"]
-    batch = torch.export.Dim("batch", min=1, max=64)
+        args, names = (*args, torch.zeros(1, 3, 120, 160)), [*names, "rgb_hr"]
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=".onnx", dir=path.parent)
     os.close(fd)
@@ -78,7 +77,6 @@ def export_onnx(model: SegmentationModel, path: Path, feed_hr: bool = False) -> 
                 tmp,
                 input_names=names,
                 output_names=["logits", "features"],
-                dynamic_shapes=tuple({0: batch} for _ in args),
                 dynamo=True,
                 external_data=False,
                 verbose=False,
@@ -101,7 +99,7 @@ class OnnxModel:
 
         self.name, self.num_classes, self.feature_dim = model.name, model.num_classes, model.feature_dim
         self.private, self.feed_hr = model.private, feed_hr
-        path = cache_dir() / f"{model.name}-{weights_digest(model)}{'-hr' if feed_hr else ''}.onnx"
+        path = cache_dir() / f"{model.name}-{weights_digest(model)}{'-hr' if feed_hr else ''}-b1.onnx"
         if not path.is_file():
             export_onnx(model, path, feed_hr)
         options = ort.SessionOptions()
@@ -117,8 +115,14 @@ class OnnxModel:
         if "rgb_hr" in self._inputs and rgb_hr is None:
             raise ValueError(f"{self.name} reads HR RGB: rgb_hr is required")
         arrays = {k: np.ascontiguousarray(feeds[k].numpy(), dtype=np.float32) for k in self._inputs}
-        logits, features = self._session.run(["logits", "features"], arrays)
-        return {"logits": torch.from_numpy(logits), "features": torch.from_numpy(features)}
+        outs = [
+            self._session.run(["logits", "features"], {k: a[i : i + 1] for k, a in arrays.items()})
+            for i in range(len(arrays["depth"]))
+        ]
+        return {
+            "logits": torch.from_numpy(np.concatenate([o[0] for o in outs])),
+            "features": torch.from_numpy(np.concatenate([o[1] for o in outs])),
+        }
 
     def predict(
         self, depth: np.ndarray, rgb_ulr: np.ndarray, rgb_hr: np.ndarray | None = None, stride: int = 1
