@@ -15,10 +15,13 @@ from sim.world import BasePose, World
 def bench_sensors(
     seed: int = 0, preset_name: str | None = "lab", backend: str = "mujoco", frames: int = 40, rounds: int = 5
 ) -> dict:
-    """Frames per second of ``render_depth`` (raw) and ``Sensor.observe`` in the same scene.
+    """Frames per second of the bare shaded render pass (``render``: depth and colour, what an
+    observation needs; ``raw_fps``), of ``Sensor.observe`` (``observe_fps``, with ``ratio`` =
+    observe / raw: the sensor's own overhead) and of the depth-only pass (``render_depth``,
+    flat-coloured on MuJoCo: ``depth_pass_fps``) in the same scene.
 
-    The two are measured in alternating rounds from poses along a turn in
-    place, so that machine load affects both alike; the median round is reported.
+    The three are measured in alternating rounds from poses along a turn in
+    place, so that machine load affects them alike; the median round is reported.
     """
     if frames < 1 or rounds < 1:
         raise ValueError("frames and rounds must be >= 1")
@@ -33,19 +36,18 @@ def bench_sensors(
         for k in range(frames):
             world.reset(BasePose(x, y, 2 * np.pi * k / frames))
             poses.append(world.camera_pose())
+        renderer.render(poses[0])
         renderer.render_depth(poses[0])
         sensor.observe(poses[0])  # warm-up: first frames upload textures
-        raw, obs = [], []
+        rates: dict[str, list[float]] = {"raw": [], "observe": [], "depth": []}
+        calls = {"raw": renderer.render, "observe": sensor.observe, "depth": renderer.render_depth}
         for _ in range(rounds):
-            t = time.perf_counter()
-            for p in poses:
-                renderer.render_depth(p)
-            raw.append(frames / (time.perf_counter() - t))
-            t = time.perf_counter()
-            for p in poses:
-                sensor.observe(p)
-            obs.append(frames / (time.perf_counter() - t))
-    raw_fps, observe_fps = float(np.median(raw)), float(np.median(obs))
+            for name, call in calls.items():
+                t = time.perf_counter()
+                for p in poses:
+                    call(p)
+                rates[name].append(frames / (time.perf_counter() - t))
+    raw_fps, observe_fps = float(np.median(rates["raw"])), float(np.median(rates["observe"]))
     return {
         "benchmark": "sensors",
         "backend": backend,
@@ -53,8 +55,9 @@ def bench_sensors(
         "resolution": [480, 640],
         "frames": frames,
         "rounds": rounds,
-        "raw_depth_fps": round(raw_fps, 2),
+        "raw_fps": round(raw_fps, 2),
         "observe_fps": round(observe_fps, 2),
+        "depth_pass_fps": round(float(np.median(rates["depth"])), 2),
         "ratio": round(observe_fps / raw_fps, 3),
         "machine": platform.machine(),
     }

@@ -64,8 +64,8 @@ def test_bench_sensors_prints_one_json_object():
         check=True,
     )
     result = json.loads(out.stdout)
-    assert {"raw_depth_fps", "observe_fps", "ratio"} <= result.keys()
-    assert result["ratio"] == pytest.approx(result["observe_fps"] / result["raw_depth_fps"], rel=0.01)
+    assert {"raw_fps", "observe_fps", "depth_pass_fps", "ratio"} <= result.keys()
+    assert result["ratio"] == pytest.approx(result["observe_fps"] / result["raw_fps"], rel=0.01)
 
 
 def test_bad_input_is_a_named_error(tmp_path, capsys):
