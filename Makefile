@@ -92,7 +92,7 @@ table2d: setup
 table3d: setup
 	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
 
-# README's multi-room navigation table: 12 test apartments (6000-6011) x 5 perception models;
+# README's multi-room navigation table: 12 test apartments (8000-8011) x 5 perception models x depth noise off/on;
 # its summary is committed as docs/results/multiroom.json.
 tablenav: setup
 	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2 --resume

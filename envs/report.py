@@ -272,6 +272,24 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f}%"
 
 
+def _privileged(m: dict) -> str:
+    """A warning beside an exploration that read the answer key."""
+    return (
+        " (PRIVILEGED: stand points from the ground-truth rooms)" if m.get("exploration") == "survey" else ""
+    )
+
+
+def _dropped_line(dropped: list[dict]) -> str:
+    """How many clusters of the queried classes gave no candidate, by reason."""
+    if not dropped:
+        return "No cluster was dropped."
+    by = {}
+    for d in dropped:
+        by[d["reason"]] = by.get(d["reason"], 0) + 1
+    reasons = ", ".join(f"{n} {html.escape(r)}" for r, n in sorted(by.items()))
+    return f"{len(dropped)} clusters gave no candidate ({reasons}; listed in metrics.json as dropped)."
+
+
 def _num(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
@@ -355,6 +373,11 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 <p>{m["frames"]} frames (640x480 depth + 16x12 RGB), {m["voxels"]} voxels, median plan
 {"-" if m["plan_ms_median"] is None else f"{m['plan_ms_median']:.1f} ms"}, path {m["path_length"]:.1f} m,
 {m["seconds"]} s.</p>
+<p>Exploration <code>{html.escape(str(m.get("exploration")))}</code>{_privileged(m)}: {m.get("viewpoints")}
+viewpoints, {m.get("explore_path_m")} m driven, ended by
+<code>{html.escape(str(m.get("explore_ended")))}</code>;
+coverage of the reachable floor {_pct(m.get("coverage"))} (scored, never used).
+{_dropped_line(m.get("dropped", []))}</p>
 <h2>Per class (valid / generated, as in the paper's Table IV)</h2>
 <p>valid: the candidate's cluster is made of an instance of the class, its stop is one of that
 instance's view points, and no earlier candidate claimed the instance. stop valid: the paper's

@@ -145,10 +145,11 @@ def test_report_thumbnails_carry_nothing_finer_than_16x12(tmp_path):
 
 # Who may reach high-resolution RGB: the sensor itself, ground truth for training targets and
 # the oracle, the audit's reference, the sensor benchmark's bare-render reference, and the input
-# of the non-private rgbd_hr reference model.
+# of the non-private rgbd_hr reference model (in torch, nets.py, and in ONNX Runtime, backend.py).
 ALLOWED = {
     "sim/sensors.py",
     "perception/models/nets.py",
+    "perception/models/backend.py",
     "sim/bench.py",
     "envs/datagen.py",
     "envs/privacy.py",
@@ -163,7 +164,8 @@ def test_the_privileged_call_is_the_only_way_to_hr_rgb():
     with pytest.raises(ValueError):
         Observation(np.zeros((480, 640), np.float32), np.zeros((48, 64, 3), np.uint8), np.eye(4), np.eye(3))
     public = {n for n in dir(Sensor) if not n.startswith("_")}
-    assert public == {"observe", "privileged_ground_truth", "renderer", "close"}
+    # observe_depth: depth alone (no colour at all)
+    assert public == {"observe", "observe_depth", "privileged_ground_truth", "renderer", "close"}
     pattern = re.compile(r"privileged_ground_truth\(|\.renderer\b|rgb_hr")
     offenders = []
     for path in [
