@@ -13,7 +13,7 @@ import numpy as np
 
 
 def _make(depth_size: tuple[int, int] = (640, 480)):
-    import envs  # noqa: F401  (registers the ids in a spawned worker)
+    import envs  # noqa: F401  (registers the ids)
 
     return gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=depth_size)
 
@@ -61,7 +61,9 @@ def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
             "depth_render_fps": round(render["depth_render_fps"], 2),
             "ratio": round(rate / render["render_fps"], 3),
         }
-    vec = gym.vector.AsyncVectorEnv([_make] * 2, context="spawn")
+    import envs
+
+    vec = envs.make_vec(2, scene_seed=3, depth_size=tuple(sizes[0]))
     vec.reset(seed=[0, 1])
     rng = np.random.default_rng(0)
     t = time.perf_counter()
@@ -69,6 +71,9 @@ def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
         vec.step(rng.integers(0, 4, size=2))  # autoreset keeps both running
     out["vector_workers"] = 2
     out["vector_steps_per_s"] = round(2 * (steps // 2) / (time.perf_counter() - t), 2)
+    out["vector_speedup"] = round(
+        out["vector_steps_per_s"] / out["sizes"][f"{sizes[0][0]}x{sizes[0][1]}"]["steps_per_s"], 3
+    )
     vec.close()
     first = out["sizes"][f"{sizes[0][0]}x{sizes[0][1]}"]
     out["steps_per_s"], out["render_fps"] = first["steps_per_s"], first["render_fps"]

@@ -6,8 +6,10 @@ TURN_RIGHT=3 (30 degrees), each executed by driving the base with velocity comma
 actions in [-1, 1]^3 (linear and angular velocity as fractions of the base's limits, stop)
 for one 0.1 s control step; the episode stops when the third component is positive.
 
-Observations: ``depth`` (480, 640, 1) (or ``depth_size``) float32 metres (or divided by the sensor's maximum
-range with ``normalize_depth``), ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md),
+Observations: ``depth`` (480, 640, 1) (or ``depth_size``) float32 metres (or divided by the
+sensor's maximum range with ``normalize_depth``), or with ``depth_format="uint8"`` uint8 0..255
+over [min_depth, max_depth] (0 also where the reading is invalid), which RL libraries treat as
+an image; ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md),
 ``objectgoal`` the ScanNet class index, ``compass`` the heading and ``gps`` the position
 relative to the episode start, in the start's frame (x forward, y left), as Habitat.
 
@@ -36,6 +38,7 @@ FORWARD_STEP = 0.25
 TURN_ANGLE = math.radians(30)
 SUCCESS_REWARD, SLACK_REWARD = 2.5, -0.01
 DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet", "bookshelf")
+DEPTH_FORMATS = ("float", "uint8")
 
 
 #: env-chosen starts the physics rejects are drawn again, at most this many times
@@ -60,6 +63,8 @@ class ObjectNavEnv(gym.Env):
     targets: classes an episode may ask for (those present in the scene).
     depth_size: (width, height) of the depth observation, rendered at that size (e.g. (160,
     120) for agents: about 5x faster than 640x480); the 16x12 RGB is the same in every mode.
+    depth_format: ``float`` (metres, or [0, 1] with ``normalize_depth``) or ``uint8`` (0..255
+    over [min_depth, max_depth], 0 where invalid: an image for an RL library's CNN).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -77,7 +82,12 @@ class ObjectNavEnv(gym.Env):
         max_steps: int = 500,
         render_mode: str | None = None,
         depth_size: tuple[int, int] = (640, 480),
+        depth_format: str = "float",
     ):
+        if depth_format not in DEPTH_FORMATS:
+            raise ValueError(f"depth_format must be one of {', '.join(DEPTH_FORMATS)}, got {depth_format!r}")
+        if depth_format == "uint8" and normalize_depth:
+            raise ValueError("normalize_depth applies to float depth; uint8 depth is normalised already")
         if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
             raise ValueError("give at most one of scene_seed, preset, episodes")
         if scene_seed is not None and not _is_seed(scene_seed):
@@ -134,12 +144,18 @@ class ObjectNavEnv(gym.Env):
             )
         self.depth_size = (width, height)
         self._camera = SensorConfig().camera.scaled(width, height)
-        self._max_depth = SensorConfig().max_depth
+        self.depth_format = depth_format
+        self._min_depth, self._max_depth = SensorConfig().min_depth, SensorConfig().max_depth
         high = 1.0 if normalize_depth else self._max_depth
         self._depth_high = np.float32(high)
+        depth_space = (
+            spaces.Box(0, 255, (height, width, 1), np.uint8)
+            if depth_format == "uint8"
+            else spaces.Box(0.0, high, (height, width, 1), np.float32)
+        )
         self.observation_space = spaces.Dict(
             {
-                "depth": spaces.Box(0.0, high, (height, width, 1), np.float32),
+                "depth": depth_space,
                 "rgb": spaces.Box(0, 255, (12, 16, 3), np.uint8),
                 "objectgoal": spaces.Box(0, NUM_CLASSES - 1, (1,), np.int64),
                 "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
@@ -369,9 +385,14 @@ class ObjectNavEnv(gym.Env):
         x0, y0, yaw0 = self._start
         dx, dy = p.x - x0, p.y - y0
         c, s = math.cos(yaw0), math.sin(yaw0)
-        depth = obs.depth / np.float32(self._max_depth) if self.normalize_depth else obs.depth
-        # obs.depth is the sensor's own float32 array: clipped in place, no copies
-        np.clip(depth, 0.0, self._depth_high, out=depth)
+        if self.depth_format == "uint8":
+            d = obs.depth
+            scaled = np.rint((d - self._min_depth) * (255.0 / (self._max_depth - self._min_depth)))
+            depth = np.where(d > 0, np.clip(scaled, 0, 255), 0).astype(np.uint8)
+        else:
+            depth = obs.depth / np.float32(self._max_depth) if self.normalize_depth else obs.depth
+            # obs.depth is the sensor's own float32 array: clipped in place, no copies
+            np.clip(depth, 0.0, self._depth_high, out=depth)
         return {
             "depth": depth[..., None],
             "rgb": obs.rgb.copy(),

@@ -247,3 +247,62 @@ def test_resets_the_env_chooses_never_raise():
             _, info = env.reset()
             assert np.isfinite(info["distance_to_goal"])
         env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_a_thousand_resets_the_env_chooses_never_raise(env_id):
+    """500 resets per id (1,000 in all) across ten scene seeds: none raises, every start is
+    collision-free and has a finite distance to its goal."""
+    for scene_seed in range(10):
+        env = gym.make(env_id, scene_seed=scene_seed, depth_size=(160, 120))
+        env.reset(seed=scene_seed)
+        for _ in range(50):
+            _, info = env.reset()
+            assert np.isfinite(info["distance_to_goal"]) and not env.unwrapped._world.in_collision()
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_uint8_depth_is_an_image_and_the_checker_passes(env_id):
+    """The agents' mode: 160x120 depth as uint8 over [min_depth, max_depth] (an image to an RL
+    library), 0 where invalid; the same render as float depth; gymnasium's checker is silent."""
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id, scene_seed=3, depth_size=(160, 120), depth_format="uint8")
+    space = env.observation_space["depth"]
+    assert space.dtype == np.uint8 and space.shape == (120, 160, 1) and space.low.min() == 0
+    assert space.high.max() == 255
+    obs, _ = env.reset(seed=0)
+    metres = gym.make(env_id, scene_seed=3, depth_size=(160, 120))
+    ref, _ = metres.reset(seed=0)
+    d = ref["depth"][..., 0]
+    expected = np.where(d > 0, np.clip(np.rint((d - 0.1) * 255 / 9.9), 0, 255), 0).astype(np.uint8)
+    np.testing.assert_array_equal(obs["depth"][..., 0], expected)
+    assert obs["depth"].dtype == np.uint8 and obs["rgb"].shape == (12, 16, 3)  # the 16x12 RGB as is
+    assert env.observation_space.contains(obs)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+    with pytest.raises(ValueError, match="depth_format must be one of float, uint8"):
+        gym.make(env_id, depth_format="png")
+    with pytest.raises(ValueError, match="normalize_depth applies to float depth"):
+        gym.make(env_id, depth_format="uint8", normalize_depth=True)
+    env.close()
+    metres.close()
+
+
+def test_make_vec_runs_spawned_workers():
+    vec = envs.make_vec(2, scene_seed=3, depth_size=(160, 120), depth_format="uint8")
+    try:
+        obs, _ = vec.reset(seed=[0, 1])
+        assert obs["depth"].shape == (2, 120, 160, 1) and obs["depth"].dtype == np.uint8
+        obs, reward, _, _, _ = vec.step(np.array([MOVE_FORWARD, TURN_LEFT]))
+        assert reward.shape == (2,) and obs["rgb"].shape == (2, 12, 16, 3)
+    finally:
+        vec.close()
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="n must be a positive integer"):
+            envs.make_vec(bad)
+    with pytest.raises(ValueError, match="unknown env id"):
+        envs.make_vec(1, env_id="privnav/ObjectNav-v9")
