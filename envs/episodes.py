@@ -30,6 +30,11 @@ FORMAT = "privnav-objectnav-1"
 COORDINATE_FRAME = "privnav world: z up, metres; positions (x, y) on the floor, rotations yaw (rad) about +z"
 
 
+#: draws of a start before giving up: the physics' collision shapes reject a few free-grid
+#: cells beside furniture, so a start is drawn again (by the generator, the env and missions)
+START_TRIES = 50
+
+
 def sample_episode(goals, targets, rng: np.random.Generator, tries: int = 200) -> dict:
     """One episode dict in the scene of ``goals`` (an ``envs.scoring.SceneGoals``; the caller
     names its ``episode_id`` and ``scene_id``)."""
@@ -95,6 +100,7 @@ def generate_episodes(
 
     from envs.scoring import SceneGoals
     from sim.scenes import scene_for_seed
+    from sim.world import World
 
     if per_scene < 1:
         raise ValueError(f"--per-scene must be >= 1, got {per_scene}")
@@ -102,10 +108,11 @@ def generate_episodes(
     for s in tqdm(scene_seeds, desc="episodes", unit="scene", disable=not progress):
         scene = scene_for_seed(s)
         goals = SceneGoals(scene)
+        world = World(scene)
         rng = np.random.default_rng([seed, s])
         scene_id = f"privnav_{s}"
         for k in range(per_scene):
-            ep = sample_episode(goals, targets, rng)
+            ep = _physical_episode(world, goals, targets, rng)
             ep["episode_id"] = f"{s}_{k}"
             ep["scene_id"] = scene_id
             ep["scene_seed"] = s
@@ -119,6 +126,22 @@ def generate_episodes(
         "episodes": episodes,
         "goals_by_category": goals_by_category,
     }
+
+
+def _physical_episode(world, goals, targets, rng: np.random.Generator) -> dict:
+    """``sample_episode``, drawn again while the physics rejects its start (as the env does for
+    the starts it draws), so that every start of a dataset resets without raising."""
+    from sim.world import BasePose
+
+    for _ in range(START_TRIES):
+        ep = sample_episode(goals, targets, rng)
+        x, y = ep["start_position"]
+        try:
+            world.reset(BasePose(x, y, ep["start_rotation"]))
+        except ValueError:
+            continue
+        return ep
+    raise RuntimeError(f"no collision-free start in {START_TRIES} draws")
 
 
 def write_episodes(data: dict, path: Path) -> None:

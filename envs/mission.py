@@ -42,8 +42,6 @@ from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
 EXPLORATIONS = ("frontier", "survey")
-#: draws of a start cell before giving up (the physics rejects a few grid cells)
-START_TRIES = 50
 #: the only fields of a mission's metrics that may differ between two runs of the same mission
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
@@ -183,6 +181,7 @@ def start_pose(scene, config: MissionConfig, goals=None) -> BasePose:
     ``survey`` (PRIVILEGED): the first scripted stand, facing -x."""
     from scipy import ndimage
 
+    from envs.episodes import START_TRIES
     from envs.scoring import SceneGoals
 
     if config.exploration == "survey":

@@ -41,10 +41,6 @@ DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet",
 DEPTH_FORMATS = ("float", "uint8")
 
 
-#: env-chosen starts the physics rejects are drawn again, at most this many times
-RESAMPLE_TRIES = 50
-
-
 def _wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
@@ -230,7 +226,7 @@ class ObjectNavEnv(gym.Env):
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"reset options must be a mapping, got {type(options).__name__}")
         super().reset(seed=seed)
-        from envs.episodes import sample_episode
+        from envs.episodes import START_TRIES, sample_episode
 
         key, scene, ep = self._episode_scene()
         self._load_scene(key, scene)
@@ -262,7 +258,7 @@ class ObjectNavEnv(gym.Env):
         self.episode = {**ep, **overrides}
         from sim.world import BasePose
 
-        for _ in range(RESAMPLE_TRIES):
+        for _ in range(START_TRIES):
             ep = self.episode
             x, y = ep["start_position"]
             try:
@@ -274,7 +270,7 @@ class ObjectNavEnv(gym.Env):
                 again = sample_episode(self._goals, self.targets, self.np_random)
                 self.episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
         else:
-            raise RuntimeError(f"no collision-free start in {RESAMPLE_TRIES} samples")
+            raise RuntimeError(f"no collision-free start in {START_TRIES} draws")
         self._steps, self._path_length, self._collisions = 0, 0.0, 0
         self._start = (float(x), float(y), float(ep["start_rotation"]))
         self._start_distance = self._distance_to_goal(x, y)

@@ -306,3 +306,20 @@ def test_make_vec_runs_spawned_workers():
             envs.make_vec(bad)
     with pytest.raises(ValueError, match="unknown env id"):
         envs.make_vec(1, env_id="privnav/ObjectNav-v9")
+
+
+def test_generated_episode_starts_all_reset_in_the_physics():
+    """The generator redraws a start the physics rejects, as the env does: every start of a
+    dataset puts the base down without a collision."""
+    from envs.episodes import generate_episodes
+    from sim.scenes import scene_for_seed
+    from sim.world import BasePose, World
+
+    data = generate_episodes(
+        [0, 1, 2], per_scene=40, targets=("chair", "sofa", "table", "door"), progress=False
+    )
+    worlds = {s: World(scene_for_seed(s)) for s in (0, 1, 2)}
+    for ep in data["episodes"]:
+        x, y = ep["start_position"]
+        worlds[ep["scene_seed"]].reset(BasePose(x, y, ep["start_rotation"]))  # raises if rejected
+    assert len(data["episodes"]) == 120
