@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml
 	$(PIP) install -q --upgrade pip
 	# torch first, alone, so pip takes the pinned CPU build and never a CUDA one.
 	$(PIP) install -q torch==2.13.0
-	$(PIP) install -q -e ".[test]"
+	$(PIP) install -q -e ".[test,rl]"
 	$(PIP) install -q --no-deps pyrender==0.1.45
 	touch $(STAMP)
 

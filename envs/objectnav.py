@@ -9,7 +9,9 @@ for one 0.1 s control step; the episode stops when the third component is positi
 Observations: ``depth`` (480, 640, 1) (or ``depth_size``) float32 metres (or divided by the
 sensor's maximum range with ``normalize_depth``), or with ``depth_format="uint8"`` uint8 0..255
 over [min_depth, max_depth] (0 also where the reading is invalid), which RL libraries treat as
-an image; ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md),
+an image; ``rgb`` (12, 16, 3) uint8 (never more: DESIGN.md), or with ``rgb_format="vector"``
+the same 192 pixels as a (576,) float32 vector in [0, 1], row by row (an RL library's CNN
+cannot take a 16x12 image),
 ``objectgoal`` the ScanNet class index, ``compass`` the heading and ``gps`` the position
 relative to the episode start, in the start's frame (x forward, y left), as Habitat.
 
@@ -39,6 +41,7 @@ TURN_ANGLE = math.radians(30)
 SUCCESS_REWARD, SLACK_REWARD = 2.5, -0.01
 DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet", "bookshelf")
 DEPTH_FORMATS = ("float", "uint8")
+RGB_FORMATS = ("image", "vector")
 
 
 def _wrap(a: float) -> float:
@@ -61,6 +64,9 @@ class ObjectNavEnv(gym.Env):
     120) for agents: about 5x faster than 640x480); the 16x12 RGB is the same in every mode.
     depth_format: ``float`` (metres, or [0, 1] with ``normalize_depth``) or ``uint8`` (0..255
     over [min_depth, max_depth], 0 where invalid: an image for an RL library's CNN).
+    rgb_format: ``image`` (the sensor's 16x12 uint8 image) or ``vector`` (the same pixels / 255
+    as a (576,) float32 vector: Stable-Baselines3's CNN needs at least 36x36). The agents' mode
+    is ``depth_size=(160, 120), depth_format="uint8", rgb_format="vector"``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -79,9 +85,12 @@ class ObjectNavEnv(gym.Env):
         render_mode: str | None = None,
         depth_size: tuple[int, int] = (640, 480),
         depth_format: str = "float",
+        rgb_format: str = "image",
     ):
         if depth_format not in DEPTH_FORMATS:
             raise ValueError(f"depth_format must be one of {', '.join(DEPTH_FORMATS)}, got {depth_format!r}")
+        if rgb_format not in RGB_FORMATS:
+            raise ValueError(f"rgb_format must be one of {', '.join(RGB_FORMATS)}, got {rgb_format!r}")
         if depth_format == "uint8" and normalize_depth:
             raise ValueError("normalize_depth applies to float depth; uint8 depth is normalised already")
         if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
@@ -140,7 +149,7 @@ class ObjectNavEnv(gym.Env):
             )
         self.depth_size = (width, height)
         self._camera = SensorConfig().camera.scaled(width, height)
-        self.depth_format = depth_format
+        self.depth_format, self.rgb_format = depth_format, rgb_format
         self._min_depth, self._max_depth = SensorConfig().min_depth, SensorConfig().max_depth
         high = 1.0 if normalize_depth else self._max_depth
         self._depth_high = np.float32(high)
@@ -152,7 +161,9 @@ class ObjectNavEnv(gym.Env):
         self.observation_space = spaces.Dict(
             {
                 "depth": depth_space,
-                "rgb": spaces.Box(0, 255, (12, 16, 3), np.uint8),
+                "rgb": spaces.Box(0, 255, (12, 16, 3), np.uint8)
+                if rgb_format == "image"
+                else spaces.Box(0.0, 1.0, (12 * 16 * 3,), np.float32),
                 "objectgoal": spaces.Box(0, NUM_CLASSES - 1, (1,), np.int64),
                 "compass": spaces.Box(-np.pi, np.pi, (1,), np.float32),
                 "gps": spaces.Box(-100.0, 100.0, (2,), np.float32),  # metres; scenes are smaller
@@ -391,7 +402,9 @@ class ObjectNavEnv(gym.Env):
             np.clip(depth, 0.0, self._depth_high, out=depth)
         return {
             "depth": depth[..., None],
-            "rgb": obs.rgb.copy(),
+            "rgb": obs.rgb.copy()
+            if self.rgb_format == "image"
+            else obs.rgb.reshape(-1).astype(np.float32) / 255,
             "objectgoal": np.array([CLASS_NAMES.index(self.episode["object_category"])], np.int64),
             "compass": np.array([_wrap(p.yaw - yaw0)], np.float32),
             "gps": np.array([c * dx + s * dy, -s * dx + c * dy], np.float32),

@@ -323,3 +323,28 @@ def test_generated_episode_starts_all_reset_in_the_physics():
         x, y = ep["start_position"]
         worlds[ep["scene_seed"]].reset(BasePose(x, y, ep["start_rotation"]))  # raises if rejected
     assert len(data["episodes"]) == 120
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_agents_mode_passes_both_checkers_silently(env_id):
+    """160x120 uint8 depth and the 16x12 RGB as a (576,) vector: gymnasium's and
+    Stable-Baselines3's checkers pass without a warning, and the RGB is the sensor's pixels."""
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    kwargs = {"scene_seed": 3, "depth_size": (160, 120), "depth_format": "uint8"}
+    env = gym.make(env_id, rgb_format="vector", **kwargs)
+    image = gym.make(env_id, **kwargs)
+    obs, _ = env.reset(seed=0)
+    ref, _ = image.reset(seed=0)
+    assert obs["rgb"].shape == (576,) and obs["rgb"].dtype == np.float32
+    np.testing.assert_allclose(obs["rgb"], ref["rgb"].reshape(-1) / 255, atol=1e-7)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+    with pytest.raises(ValueError, match="rgb_format must be one of image, vector"):
+        gym.make(env_id, rgb_format="jpeg")
+    env.close()
+    image.close()
