@@ -179,8 +179,6 @@ def start_pose(scene, config: MissionConfig, goals=None) -> BasePose:
     free space, a uniform yaw; seeded by ``config.seed``), so the robot starts with no
     knowledge; the base is put down again elsewhere if the physics rejects the cell.
     ``survey`` (PRIVILEGED): the first scripted stand, facing -x."""
-    from scipy import ndimage
-
     from envs.episodes import START_TRIES
     from envs.scoring import SceneGoals
 
@@ -188,8 +186,8 @@ def start_pose(scene, config: MissionConfig, goals=None) -> BasePose:
         x, y = _stands(scene, config.headings)[0]
         return BasePose(x, y, -math.pi)
     goals = SceneGoals(scene) if goals is None else goals
-    labels, n = ndimage.label(goals.free)
-    if n == 0:
+    labels = goals.free_components
+    if not labels.any():
         raise ValueError("the scene has no free cell to start in")
     largest = 1 + int(np.argmax(np.bincount(labels.ravel())[1:]))
     cells = np.argwhere(labels == largest)
@@ -545,10 +543,8 @@ def dropped_clusters(scene, dropped: list, centres: np.ndarray, targets: list[st
 def coverage(navmap: NavMap, goals, start) -> float | None:
     """Scored, never used: the share of the ground truth's floor reachable from ``start``
     (the base's free cells connected to it) that the robot's nav map holds as free."""
-    from scipy import ndimage
-
     cell = goals.cell(start[:2])
-    labels, _ = ndimage.label(goals.free)
+    labels = goals.free_components
     if cell is None or labels[cell] == 0:
         return None
     reachable = labels == labels[cell]

@@ -155,6 +155,14 @@ class SceneGoals:
         return self.spec.cell_centres()
 
     @cached_property
+    def free_components(self) -> np.ndarray:
+        """Connected components of ``free`` (labels 1..n, 0 elsewhere): where a base set down
+        on a cell can drive to, for placing starts and measuring coverage."""
+        from scipy import ndimage
+
+        return ndimage.label(self.free)[0]
+
+    @cached_property
     def start_cells(self) -> np.ndarray:
         """(N, 2) (row, col) of the cells a start may be drawn from (``free``)."""
         return np.argwhere(self.free)

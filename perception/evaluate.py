@@ -138,7 +138,8 @@ def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
     rng = np.random.default_rng(0)
     depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
     rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
-    runs = {(b, s): with_backend(model, b) for b in BACKENDS for s in (1, 3)}
+    backends = {b: with_backend(model, b) for b in BACKENDS}  # one session per backend
+    runs = {(b, s): backends[b] for b in BACKENDS for s in (1, 3)}
     times: dict = {k: [] for k in runs}
     for k, m in runs.items():  # warm-up (and the ONNX export, once)
         m.predict(depth, rgb, stride=k[1])
