@@ -611,7 +611,9 @@ def precision_recall_svg(points: list[tuple[str, float, float]]) -> str:
     placed = _dodge([xy(r, p) for _, r, p in points])
     legend = []
     for k, ((model, r, p), (x, y)) in enumerate(zip(points, placed, strict=True)):
-        colour, marker = PLOT_COLOURS[k % len(PLOT_COLOURS)], PLOT_MARKERS[k % len(PLOT_MARKERS)]
+        # the marker shifts by one each time the colours wrap: distinct pairs for 64 rows
+        colour = PLOT_COLOURS[k % len(PLOT_COLOURS)]
+        marker = PLOT_MARKERS[(k + k // len(PLOT_COLOURS)) % len(PLOT_MARKERS)]
         parts.append(_marker_svg(marker, x, y, colour))
         ly = top + 10 + 20 * k
         legend.append(
@@ -620,8 +622,10 @@ def precision_recall_svg(points: list[tuple[str, float, float]]) -> str:
             f"precision {_pct(p)}%, recall {_pct(r)}%</text>"
         )
     height = max(size, top + 20 * len(points) + 10)
+    # the legend is as wide as its longest line (about 7 px a character at 12 px)
+    longest = max((len(f"{m}: precision 100.0%, recall 100.0%") for m, _, _ in points), default=0)
     return (
-        f'<svg width="{size + 300}" height="{height}" xmlns="http://www.w3.org/2000/svg" '
+        f'<svg width="{size + 40 + 7 * longest}" height="{height}" xmlns="http://www.w3.org/2000/svg" '
         f'font-family="sans-serif">{"".join(parts)}{"".join(legend)}</svg>'
     )
 
