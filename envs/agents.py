@@ -5,17 +5,20 @@ observation (depth, 16x12 RGB, gps, compass) it updates its own semantic map and
 in the episode's start frame, looks around first, then heads for the best goal candidate
 of the goal class (or, while there is none, the nearest frontier), planning with OMPL and
 turning the path into STOP / MOVE_FORWARD / TURN_LEFT / TURN_RIGHT; it stops at the goal.
-``RandomAgent`` is the floor.
+``RandomAgent`` is the floor. A trained Stable-Baselines3 policy (``envs.rl.SB3Agent``) is
+the third kind. Each agent makes the env it acts in (``make_env``): the modular agent's
+perception reads 640x480 float depth, the others take the agents' mode (``AGENT_MODE``).
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
 from envs.mission import MIN_CONFIDENCE
-from envs.objectnav import MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT
+from envs.objectnav import AGENT_MODE, MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT, ObjectNavEnv
 from sim.classes import CLASS_NAMES
 
 
@@ -24,6 +27,10 @@ class RandomAgent:
 
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng(seed)
+
+    def make_env(self, **kwargs) -> ObjectNavEnv:
+        """The env it acts in (the agents' mode: it reads nothing, so the cheapest render)."""
+        return ObjectNavEnv(**{**AGENT_MODE, **kwargs})
 
     def reset(self) -> None:
         pass
@@ -35,19 +42,50 @@ class RandomAgent:
 
 
 class ModularAgent:
-    """Map, ground, plan, follow: privnav's modular pipeline as a Gymnasium agent.
+    """Map, explore, ground, plan, follow: a mission's pipeline as a Gymnasium agent.
 
-    perception: a 2D model name (it sees depth and the 16x12 RGB only). replan_every: actions
-    between plans. stop_distance: STOP this close to the chosen goal (m)."""
+    As in a mission (``envs.mission``): it looks around (``headings`` frames, a TURN_LEFT each),
+    lifting each frame's 2D predictions into its semantic map; then grounds the goal class
+    under the mission's mapping (``refine3d`` for ``ours``, with its confidence bar,
+    ``MIN_CONFIDENCE``) and heads for the best reachable candidate, or, while there is none,
+    for the nearest reachable frontier of its own nav map, where it looks around again. Depth
+    updates the nav map at every step; a MOVE_FORWARD that does not move marks the cell ahead
+    occupied. Paths are planned with OMPL on the nav map (unknown space free) and followed
+    as TURN_LEFT / TURN_RIGHT / MOVE_FORWARD; it STOPs at the candidate's goal, or when no
+    frontier is left. Everything is in the episode's start frame, from gps and compass.
 
-    def __init__(self, perception: str = "ours", replan_every: int = 4, stop_distance: float = 0.3):
-        from perception.evaluate3d import predictor_for
+    perception: a 2D model name (it sees depth and the 16x12 RGB only); backend: its inference
+    backend. replan_every: actions between plans. stop_distance: STOP this close to the goal (m).
+    """
+
+    def __init__(
+        self,
+        perception: str = "ours",
+        backend: str = "torch",
+        headings: int = 12,
+        replan_every: int = 4,
+        stop_distance: float = 0.3,
+    ):
+        from perception.evaluate3d import default_mapping, load_refiners, predictor_for, reads_fusion
+        from perception.semantic_map import SemanticMap
 
         if perception == "oracle":
             raise ValueError("the env's observations carry no labels: the modular agent needs a 2D model")
-        self._predict = predictor_for(perception)
-        self.replan_every, self.stop_distance = replan_every, stop_distance
+        self.mapping = default_mapping(perception)
+        self.fusion = reads_fusion(self.mapping)
+        # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
+        self._predict = predictor_for(perception, backend, 1 if self.fusion else SemanticMap().stride)
+        self._refiner = load_refiners([self.mapping]).get(self.mapping)
+        self.min_confidence = MIN_CONFIDENCE[self.mapping]
+        self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
+        from nav.planner import PlannerConfig
+
+        self.planner = PlannerConfig(unknown_is_free=True)
         self.reset()
+
+    def make_env(self, **kwargs) -> ObjectNavEnv:
+        """The env it acts in: the sensor's 640x480 float depth, which its 2D model reads."""
+        return ObjectNavEnv(**kwargs)
 
     def reset(self) -> None:
         from nav.navmap import NavMap, NavMapConfig
@@ -55,7 +93,10 @@ class ModularAgent:
 
         self.smap = SemanticMap()
         self.navmap = NavMap((0.0, 0.0), NavMapConfig())
-        self.steps, self.path, self.goal, self.visited = 0, None, None, []
+        self.steps, self.path, self.goal, self.is_object = 0, None, None, False
+        self.looks_left, self.visited, self.last = self.headings, [(0.0, 0.0)], None
+        self.unreachable: list[tuple[float, float]] = []  # object goals no plan reached
+        self.plans: list[str] = []  # each plan's status
 
     def _pose(self, obs: dict):
         from sim.world import BasePose, RobotConfig, camera_pose
@@ -64,7 +105,9 @@ class ModularAgent:
         yaw = float(obs["compass"][0])
         return (x, y, yaw), camera_pose(BasePose(x, y, yaw), RobotConfig())
 
-    def _integrate(self, obs: dict, pose: np.ndarray) -> None:
+    def _capture(self, obs: dict, pose: np.ndarray) -> None:
+        """One frame's 2D predictions into the semantic map (lifted; fused too where the
+        mapping reads fusion)."""
         from perception.mapping import SurveyFrame
         from sim.camera import CameraConfig
 
@@ -72,69 +115,119 @@ class ModularAgent:
         K = CameraConfig().K
         probs, feats = self._predict(SurveyFrame(depth, obs["rgb"], pose, K, None, None))
         self.smap.integrate(depth, K, pose, probs, feats, obs["rgb"])
-        self.smap.fuse_view(depth, K, pose, probs)
-        self.navmap.integrate(depth, K, pose)
+        if self.fusion:
+            self.smap.fuse_view(depth, K, pose, probs)
 
-    def _choose_goal(self, xy, cls: str):
-        from nav.explore import next_frontier
+    def _choose_goal(self, xy, cls: str) -> None:
+        """The best reachable candidate of ``cls`` under the mapping, else the nearest
+        reachable frontier, else nothing (``goal`` None: STOP)."""
         from nav.goals import goal_candidates
+        from perception.evaluate3d import voxel_predictions
 
+        self.path = None
         if len(self.smap):
-            cands = [
-                c
-                for c in goal_candidates(
-                    self.smap,
-                    self.navmap,
-                    cls,
-                    xy,
-                    labels=self.smap.labels("fused"),
-                    probabilities=self.smap.probabilities("fused"),
-                    min_confidence=MIN_CONFIDENCE["fused"],
+            labels, probs = voxel_predictions(self.smap, self.mapping, self._refiner)
+            found = [
+                g
+                for g in goal_candidates(
+                    self.smap, self.navmap, cls, xy, labels, probs, min_confidence=self.min_confidence
                 )
-                if c.reachable
+                if all(math.dist(g.goal[:2], u) > 0.3 for u in self.unreachable)
             ]
-            if cands:
-                return cands[0].goal, True
-        f = next_frontier(self.navmap, xy, self.visited)
-        if f is not None:
-            self.visited.append(f)
-            return (f[0], f[1], 0.0), False
-        return None, False
+            if found:
+                self.goal, self.is_object = found[0].goal, True
+                return
+        self.is_object = False
+        self._next_frontier(xy)
+
+    def _look(self, obs: dict, pose: np.ndarray, xy, cls: str) -> int | None:
+        """A look-around step: a frame into the map, then TURN_LEFT until ``headings`` frames
+        are in; after the last, the goal is chosen again (None: go on following)."""
+        self._capture(obs, pose)
+        self.looks_left -= 1
+        if self.looks_left > 0:
+            return TURN_LEFT
+        self._choose_goal(xy, cls)
+        return None
 
     def act(self, obs: dict) -> int:
-        from nav.planner import Planner, PlannerConfig
+        from sim.camera import CameraConfig
 
         (x, y, yaw), pose = self._pose(obs)
+        last = self.last
+        if last is not None and last[2] == MOVE_FORWARD and math.hypot(x - last[0], y - last[1]) < 0.05:
+            # blocked: something the depth missed is ahead
+            self.navmap.mark_occupied(np.array([[x + 0.35 * math.cos(yaw), y + 0.35 * math.sin(yaw)]]))
+            self.path = None
         self.navmap.mark_footprint(x, y)
-        self._integrate(obs, pose)
+        self.navmap.integrate(obs["depth"][..., 0], CameraConfig().K, pose)
         self.steps += 1
-        if self.steps <= round(2 * math.pi / TURN_ANGLE):  # look around first
-            return TURN_LEFT
         cls = CLASS_NAMES[int(obs["objectgoal"][0])]
-        if self.path is None or self.steps % self.replan_every == 0:
-            self.goal, is_object = self._choose_goal((x, y), cls)
-            self.is_object = is_object
+        action = self._act((x, y, yaw), pose, obs, cls)
+        self.last = (x, y, action)
+        return action
+
+    def _act(self, xyyaw, pose, obs, cls) -> int:
+        from nav.navigate import plan_near
+
+        x, y, yaw = xyyaw
+        if self.looks_left > 0:
+            a = self._look(obs, pose, (x, y), cls)
+            if a is not None:
+                return a
+        for _ in range(3):  # a goal that cannot be planned to is given up for the next
             if self.goal is None:
                 return STOP
-            plan = Planner(self.navmap, PlannerConfig(unknown_is_free=True)).plan((x, y, yaw), self.goal)
-            self.path = plan.path[:, :2] if plan.ok else None
-            if self.path is None:
-                return TURN_LEFT
-        if self.is_object and math.hypot(self.goal[0] - x, self.goal[1] - y) <= self.stop_distance:
-            return STOP
+            d = math.hypot(self.goal[0] - x, self.goal[1] - y)
+            if self.is_object and d <= self.stop_distance:
+                return STOP
+            if not self.is_object and d <= 0.3:  # at the frontier: look around there
+                self.looks_left = self.headings
+                return self._look(obs, pose, (x, y), cls) or TURN_LEFT
+            if self.path is None or self.steps % self.replan_every == 0:
+                plan = plan_near(self.navmap, self.planner, (x, y, yaw), self.goal)
+                self.plans.append(plan.status)
+                self.path = plan.path[:, :2] if plan.ok else None
+            if self.path is not None:
+                break
+            if self.is_object:
+                self.unreachable.append(self.goal[:2])
+                self._choose_goal((x, y), cls)
+            else:
+                self._next_frontier((x, y))
+        else:
+            return TURN_LEFT
         # the first waypoint at least one forward step ahead
         d = np.hypot(self.path[:, 0] - x, self.path[:, 1] - y)
         ahead = np.flatnonzero(d >= 0.25)
         tx, ty = self.path[ahead[0]] if len(ahead) else self.path[-1]
-        err = math.atan2(
-            math.sin(math.atan2(ty - y, tx - x) - yaw), math.cos(math.atan2(ty - y, tx - x) - yaw)
-        )
+        bearing = math.atan2(ty - y, tx - x) - yaw
+        err = math.atan2(math.sin(bearing), math.cos(bearing))
         if abs(err) > TURN_ANGLE / 2:
             return TURN_LEFT if err > 0 else TURN_RIGHT
-        if not self.is_object and math.hypot(self.goal[0] - x, self.goal[1] - y) <= 0.3:
-            self.path = None  # frontier reached: choose again
-            return TURN_LEFT
         return MOVE_FORWARD
+
+    def _next_frontier(self, xy) -> None:
+        """An unplannable frontier: the next one (it stays visited)."""
+        from nav.explore import next_frontier
+
+        f = next_frontier(self.navmap, xy, self.visited)
+        self.goal = None if f is None else (f[0], f[1], 0.0)
+        if f is not None:
+            self.visited.append(f)
+
+
+def make_agent(agent: str, perception: str = "ours", seed: int = 0):
+    """``modular``, ``random`` or ``sb3:DIR`` (a run folder of ``privnav train-agent``)."""
+    if agent == "modular":
+        return ModularAgent(perception)
+    if agent == "random":
+        return RandomAgent(seed)
+    if agent.startswith("sb3:"):
+        from envs.rl import SB3Agent
+
+        return SB3Agent(agent[4:], seed=seed)
+    raise ValueError(f"--agent must be modular, random or sb3:DIR, got {agent!r}")
 
 
 def evaluate_agent(
@@ -144,23 +237,19 @@ def evaluate_agent(
     limit: int = 0,
     max_steps: int = 500,
     progress: bool = True,
+    seed: int = 0,
 ) -> dict:
-    """Mean success, SPL, soft SPL and final distance to goal of an agent over an episode file."""
+    """Mean success, SPL, soft SPL and final distance to goal of an agent over an episode file,
+    and its env steps per second (acting included)."""
     from tqdm import tqdm
 
     from envs.episodes import load_episodes
-    from envs.objectnav import ObjectNavEnv
 
     eps = load_episodes(episodes)
     n = len(eps) if limit <= 0 else min(limit, len(eps))
-    if agent == "modular":
-        policy = ModularAgent(perception)
-    elif agent == "random":
-        policy = RandomAgent()
-    else:
-        raise ValueError(f"--agent must be modular or random, got {agent!r}")
-    env = ObjectNavEnv(episodes=episodes, max_steps=max_steps)
-    rows = []
+    policy = make_agent(agent, perception, seed)
+    env = policy.make_env(episodes=episodes, max_steps=max_steps)
+    rows, steps, t0 = [], 0, time.perf_counter()
     for _ in tqdm(range(n), desc=f"eval-agent ({agent})", unit="episode", disable=not progress):
         obs, info = env.reset()
         policy.reset()
@@ -168,7 +257,9 @@ def evaluate_agent(
         while not done:
             obs, _, term, trunc, info = env.step(policy.act(obs))
             done = term or trunc
+            steps += 1
         rows.append(info)
+    elapsed = time.perf_counter() - t0
     env.close()
 
     def mean(k):
@@ -181,6 +272,9 @@ def evaluate_agent(
         "spl": mean("spl"),
         "soft_spl": mean("soft_spl"),
         "distance_to_goal": mean("distance_to_goal"),
+        "steps": steps,
+        "steps_per_s": steps / elapsed,
+        "max_steps": max_steps,
         "per_episode": [
             {
                 k: r[k]

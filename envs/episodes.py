@@ -35,20 +35,37 @@ COORDINATE_FRAME = "privnav world: z up, metres; positions (x, y) on the floor, 
 START_TRIES = 50
 
 
-def sample_episode(goals, targets, rng: np.random.Generator, tries: int = 200) -> dict:
+def check_max_geodesic(value) -> float:
+    """``value`` as a start's largest geodesic distance to its goal (m), in (MIN, MAX]."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise ValueError(f"max_geodesic must be a distance in metres, got {value!r}")
+    if not MIN_GEODESIC < value <= MAX_GEODESIC:
+        raise ValueError(f"max_geodesic must be in ({MIN_GEODESIC}, {MAX_GEODESIC}] m, got {value!r}")
+    return float(value)
+
+
+def sample_episode(
+    goals, targets, rng: np.random.Generator, tries: int = 200, max_geodesic: float = MAX_GEODESIC
+) -> dict:
     """One episode dict in the scene of ``goals`` (an ``envs.scoring.SceneGoals``; the caller
-    names its ``episode_id`` and ``scene_id``)."""
+    names its ``episode_id`` and ``scene_id``), its start within [``MIN_GEODESIC``,
+    ``max_geodesic``] m of the goal class (a curriculum gives a few metres)."""
     scene = goals.scene
     present = [t for t in targets if scene.objects_of(t)]
     if not present:
         raise ValueError(f"scene has none of the target classes {', '.join(targets)}")
     cells, centres = goals.start_cells, goals.centres
+    rows, cols = cells[:, 0], cells[:, 1]
+    in_range = {t: goals.field(t)[1][rows, cols] for t in present}
+    present = [t for t in present if np.any((in_range[t] >= MIN_GEODESIC) & (in_range[t] <= max_geodesic))]
+    if not present:
+        raise ValueError(f"scene has no start within [{MIN_GEODESIC}, {max_geodesic}] m of a target class")
     for attempt in range(tries):
         cls = present[int(rng.integers(len(present)))]
         region, dist = goals.field(cls)
         r, c = cells[int(rng.integers(len(cells)))]
         d = float(dist[r, c])
-        if not (MIN_GEODESIC <= d <= MAX_GEODESIC):
+        if not (MIN_GEODESIC <= d <= max_geodesic):
             continue
         x, y = centres[r, c]
         euclid = float(np.min(np.hypot(centres[region][:, 0] - x, centres[region][:, 1] - y)))
@@ -62,7 +79,7 @@ def sample_episode(goals, targets, rng: np.random.Generator, tries: int = 200) -
             "object_category": cls,
             "info": {"geodesic_distance": d, "euclidean_distance": euclid},
         }
-    raise ValueError(f"no start within [{MIN_GEODESIC}, {MAX_GEODESIC}] m of a goal in {tries} tries")
+    raise ValueError(f"no start within [{MIN_GEODESIC}, {max_geodesic}] m of a goal in {tries} tries")
 
 
 def _goals(scene, cls: str, goals) -> list[dict]:
@@ -93,9 +110,16 @@ def _goals(scene, cls: str, goals) -> list[dict]:
 
 
 def generate_episodes(
-    scene_seeds: list[int], per_scene: int, targets, seed: int = 0, progress: bool = True
+    scene_seeds: list[int],
+    per_scene: int,
+    targets,
+    seed: int = 0,
+    progress: bool = True,
+    max_geodesic: float = MAX_GEODESIC,
 ) -> dict:
-    """The dataset dict for scenes ``scene_seeds``, ``per_scene`` episodes each."""
+    """The dataset dict for scenes ``scene_seeds``, ``per_scene`` episodes each, starts within
+    ``max_geodesic`` m of their goal class. A scene with no such start is skipped and listed
+    under ``skipped_scenes``; none at all is an error."""
     from tqdm import tqdm
 
     from envs.scoring import SceneGoals
@@ -104,7 +128,8 @@ def generate_episodes(
 
     if per_scene < 1:
         raise ValueError(f"--per-scene must be >= 1, got {per_scene}")
-    episodes, goals_by_category = [], {}
+    check_max_geodesic(max_geodesic)
+    episodes, goals_by_category, skipped = [], {}, []
     for s in tqdm(scene_seeds, desc="episodes", unit="scene", disable=not progress):
         scene = scene_for_seed(s)
         goals = SceneGoals(scene)
@@ -112,7 +137,11 @@ def generate_episodes(
         rng = np.random.default_rng([seed, s])
         scene_id = f"privnav_{s}"
         for k in range(per_scene):
-            ep = _physical_episode(world, goals, targets, rng)
+            try:
+                ep = _physical_episode(world, goals, targets, rng, max_geodesic)
+            except ValueError:  # no start near enough a target (a curriculum's few metres)
+                skipped.append(s)
+                break
             ep["episode_id"] = f"{s}_{k}"
             ep["scene_id"] = scene_id
             ep["scene_seed"] = s
@@ -120,21 +149,24 @@ def generate_episodes(
             key = f"{scene_id}_{ep['object_category']}"
             if key not in goals_by_category:
                 goals_by_category[key] = _goals(scene, ep["object_category"], goals)
+    if not episodes:
+        raise ValueError(f"no scene has a start within [{MIN_GEODESIC}, {max_geodesic}] m of a target")
     return {
         "format": FORMAT,
         "coordinate_frame": COORDINATE_FRAME,
         "episodes": episodes,
         "goals_by_category": goals_by_category,
+        "skipped_scenes": skipped,
     }
 
 
-def _physical_episode(world, goals, targets, rng: np.random.Generator) -> dict:
+def _physical_episode(world, goals, targets, rng: np.random.Generator, max_geodesic: float) -> dict:
     """``sample_episode``, drawn again while the physics rejects its start (as the env does for
     the starts it draws), so that every start of a dataset resets without raising."""
     from sim.world import BasePose
 
     for _ in range(START_TRIES):
-        ep = sample_episode(goals, targets, rng)
+        ep = sample_episode(goals, targets, rng, max_geodesic=max_geodesic)
         x, y = ep["start_position"]
         try:
             world.reset(BasePose(x, y, ep["start_rotation"]))

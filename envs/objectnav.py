@@ -41,6 +41,8 @@ TURN_ANGLE = math.radians(30)
 SUCCESS_REWARD, SLACK_REWARD = 2.5, -0.01
 DEFAULT_TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door", "cabinet", "bookshelf")
 DEPTH_FORMATS = ("float", "uint8")
+#: the observation mode for learned agents: passes gymnasium's and SB3's checkers
+AGENT_MODE = {"depth_size": (160, 120), "depth_format": "uint8", "rgb_format": "vector"}
 RGB_FORMATS = ("image", "vector")
 
 
@@ -56,10 +58,13 @@ def _is_seed(value) -> bool:
 class ObjectNavEnv(gym.Env):
     """Find an instance of a class and STOP at one of its view points (within 1.0 m, in sight).
 
-    Scene: ``scene_seed`` (a generated scene, ``sim.scenes.scene_for_seed``), ``preset``
-    (with ``preset_seed``), or ``episodes`` (a file of ``privnav episodes gen``, played in
-    order); with none of them, every reset draws a scene seed from the env's generator.
-    targets: classes an episode may ask for (those present in the scene).
+    Scene: ``scene_seed`` (a generated scene, ``sim.scenes.scene_for_seed``), ``scene_seeds``
+    (a list to draw from), ``preset`` (with ``preset_seed``), or ``episodes`` (a file of
+    ``privnav episodes gen``, played in order); with none of them, resets draw scene seeds
+    0..9999. A drawn scene serves ``scene_repeat`` episodes before the next is drawn (Habitat's
+    ``max_scene_repeat_episodes``: a new scene costs a world build).
+    targets: classes an episode may ask for (those present in the scene). max_geodesic: a
+    sampled start is at most this far from its goal class (m; a curriculum gives a few).
     depth_size: (width, height) of the depth observation, rendered at that size (e.g. (160,
     120) for agents: about 5x faster than 640x480); the 16x12 RGB is the same in every mode.
     depth_format: ``float`` (metres, or [0, 1] with ``normalize_depth``) or ``uint8`` (0..255
@@ -74,6 +79,9 @@ class ObjectNavEnv(gym.Env):
     def __init__(
         self,
         scene_seed: int | None = None,
+        scene_seeds=None,
+        scene_repeat: int = 1,
+        max_geodesic: float | None = None,
         preset: str | None = None,
         preset_seed: int = 0,
         episodes: str | None = None,
@@ -93,10 +101,21 @@ class ObjectNavEnv(gym.Env):
             raise ValueError(f"rgb_format must be one of {', '.join(RGB_FORMATS)}, got {rgb_format!r}")
         if depth_format == "uint8" and normalize_depth:
             raise ValueError("normalize_depth applies to float depth; uint8 depth is normalised already")
-        if sum(x is not None for x in (scene_seed, preset, episodes)) > 1:
-            raise ValueError("give at most one of scene_seed, preset, episodes")
+        if sum(x is not None for x in (scene_seed, scene_seeds, preset, episodes)) > 1:
+            raise ValueError("give at most one of scene_seed, scene_seeds, preset, episodes")
         if scene_seed is not None and not _is_seed(scene_seed):
             raise ValueError(f"scene_seed must be a non-negative integer, got {scene_seed!r}")
+        if scene_seeds is not None:
+            if isinstance(scene_seeds, str | bytes) or not all(_is_seed(s) for s in scene_seeds):
+                raise ValueError(f"scene_seeds must be a list of non-negative integers, got {scene_seeds!r}")
+            scene_seeds = [int(s) for s in scene_seeds]
+            if not scene_seeds:
+                raise ValueError("scene_seeds: give at least one seed")
+        if not _is_seed(scene_repeat) or scene_repeat < 1:
+            raise ValueError(f"scene_repeat must be a positive integer, got {scene_repeat!r}")
+        from envs.episodes import MAX_GEODESIC, check_max_geodesic
+
+        max_geodesic = check_max_geodesic(MAX_GEODESIC if max_geodesic is None else max_geodesic)
         if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
         if not _is_seed(preset_seed):
@@ -122,6 +141,8 @@ class ObjectNavEnv(gym.Env):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.scene_seed, self.preset, self.preset_seed = scene_seed, preset, preset_seed
+        self.scene_seeds, self.scene_repeat, self.max_geodesic = scene_seeds, scene_repeat, max_geodesic
+        self._scene_uses = 0
         self.targets, self.continuous = tuple(targets), continuous
         self.depth_noise, self.normalize_depth = depth_noise, normalize_depth
         self.max_steps, self.render_mode = max_steps, render_mode
@@ -201,10 +222,14 @@ class ObjectNavEnv(gym.Env):
         return self._goals.field(cls)
 
     def _distance_to_goal(self, x: float, y: float) -> float:
-        r, c = self._spec.to_cell(np.array([x, y]))
-        if not (0 <= r < self._spec.shape[0] and 0 <= c < self._spec.shape[1]):
-            return float("inf")
-        return float(self._region(self.episode["object_category"])[1][r, c])
+        """Geodesic distance to the goal class, from the nearest cell a stop may use when the
+        base stands on none (beside furniture), as Habitat snaps to its navmesh; inf only
+        where no goal can be reached."""
+        return self._goals.distance_to(self.episode["object_category"], (x, y))
+
+    def _in_goal_region(self, x: float, y: float) -> bool:
+        cell = self._goals.cell((x, y))
+        return cell is not None and bool(self._region(self.episode["object_category"])[0][cell])
 
     def _episode_scene(self):
         from sim.scenes import generate_from_seed, preset, scene_for_seed
@@ -221,8 +246,19 @@ class ObjectNavEnv(gym.Env):
                 self._scene_for(key, lambda: generate_from_seed(preset(self.preset), self.preset_seed)),
                 None,
             )
-        seed = self.scene_seed if self.scene_seed is not None else int(self.np_random.integers(0, 10_000))
+        seed = self.scene_seed if self.scene_seed is not None else self._drawn_seed()
         return ("seed", seed), self._scene_for(("seed", seed), lambda: scene_for_seed(seed)), None
+
+    def _drawn_seed(self) -> int:
+        """The loaded scene's seed while it has served fewer than ``scene_repeat`` episodes,
+        else a new draw from ``scene_seeds`` (or 0..9999)."""
+        self._scene_uses += 1
+        if self._loaded_seed is not None and self._scene_uses <= self.scene_repeat:
+            return self._loaded_seed[1]
+        self._scene_uses = 1
+        if self.scene_seeds is None:
+            return int(self.np_random.integers(0, 10_000))
+        return self.scene_seeds[int(self.np_random.integers(len(self.scene_seeds)))]
 
     def _scene_for(self, key, make):
         """The loaded scene when ``key`` names it (a reset in the same scene generates nothing),
@@ -237,16 +273,29 @@ class ObjectNavEnv(gym.Env):
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"reset options must be a mapping, got {type(options).__name__}")
         super().reset(seed=seed)
-        from envs.episodes import START_TRIES, sample_episode
+        from envs.episodes import START_TRIES
 
-        key, scene, ep = self._episode_scene()
-        self._load_scene(key, scene)
+        if seed is not None:  # a seeded reset is reproducible: it draws its scene afresh
+            self._scene_uses = self.scene_repeat
+        drawn = self.scene_seed is None and self.preset is None and self._episodes is None
+        for _ in range(START_TRIES):
+            key, scene, ep = self._episode_scene()
+            self._load_scene(key, scene)
+            sampled = ep is None
+            if not sampled:
+                break
+            try:
+                ep = self._sample(self.np_random)
+                ep["scene_seed"] = key[1] if key[0] != "preset" else None
+                break
+            except ValueError:  # a drawn scene with no start near enough a target: draw another
+                if not drawn:
+                    raise
+                self._scene_uses = self.scene_repeat
+        else:
+            raise RuntimeError(f"no scene with an episode in {START_TRIES} draws")
         if seed is not None:
             self._noise_rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
-        sampled = ep is None
-        if sampled:
-            ep = sample_episode(self._goals, self.targets, self.np_random)
-            ep["scene_seed"] = key[1] if key[0] != "preset" else None
         overrides = dict(options or {})
         known = {"start_position", "start_rotation", "object_category"}
         extra = sorted(set(overrides) - known)
@@ -278,7 +327,7 @@ class ObjectNavEnv(gym.Env):
             except ValueError:  # the physics rejects a few free-grid cells next to furniture
                 if not sampled or "start_position" in overrides:
                     raise  # a start the user or the episode file chose: say so
-                again = sample_episode(self._goals, self.targets, self.np_random)
+                again = self._sample(self.np_random)
                 self.episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
         else:
             raise RuntimeError(f"no collision-free start in {START_TRIES} draws")
@@ -289,6 +338,11 @@ class ObjectNavEnv(gym.Env):
         self._trajectory = [(float(x), float(y))]
         self._stopped = False
         return self._observation(), self._info()
+
+    def _sample(self, rng: np.random.Generator) -> dict:
+        from envs.episodes import sample_episode
+
+        return sample_episode(self._goals, self.targets, rng, max_geodesic=self.max_geodesic)
 
     @staticmethod
     def _check_start(scene, start) -> None:
@@ -415,7 +469,7 @@ class ObjectNavEnv(gym.Env):
 
         p = self._world.pose
         d = self._distance_to_goal(p.x, p.y)
-        success = bool(self._stopped and d == 0.0)
+        success = bool(self._stopped and self._in_goal_region(p.x, p.y))
         shortest = self._start_distance
         soft = max(0.0, 1.0 - d / shortest) if shortest > 0 and np.isfinite(d) else float(d == 0.0)
         ratio = shortest / max(shortest, self._path_length) if shortest > 0 else 1.0

@@ -225,13 +225,17 @@ class SceneGoals:
         c = self.cell(xy)
         return c is not None and bool(self.region(instance_id)[c])
 
+    @cached_property
+    def _stop_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.nonzero(self.stop_free)
+
     def distance_to(self, cls: str, xy) -> float:
         """Geodesic distance (m) from ``xy`` to the nearest goal region of ``cls``; from the
         nearest stop-free cell when ``xy`` is off them (a robot's own map is not ground truth)."""
         dist = self.field(cls)[1]
         c = self.cell(xy)
         if c is None or not self.stop_free[c]:
-            rr, cc = np.nonzero(self.stop_free)
+            rr, cc = self._stop_cells
             rc = self.spec.to_cell(np.asarray(xy, float)[:2])
             k = int(np.argmin((rr - rc[0]) ** 2 + (cc - rc[1]) ** 2))
             c = (int(rr[k]), int(cc[k]))

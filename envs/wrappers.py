@@ -11,7 +11,8 @@ from sim.classes import IGNORE
 
 class SemanticMapObservation(gym.ObservationWrapper):
     """Adds the perception stack's maps, egocentric around the agent, to the observation:
-    ``semantic_map`` (S, S) uint8 (class of the highest labelled voxel below 2 m per 5 cm cell,
+    ``semantic_map`` (S, S) uint8 (class of the highest labelled voxel below 2 m per 5 cm cell, by
+    the lifted labels (fused for the baselines),
     255 none) and ``nav_map`` (S, S) uint8 (0 free, 1 occupied, 2 unknown), rows along the
     agent's +y (left), columns along +x (forward) of the episode start frame, the agent at the
     centre. The maps are built from the same depth and 16x12 RGB the agent sees, by a 2D model."""
@@ -35,14 +36,19 @@ class SemanticMapObservation(gym.ObservationWrapper):
         return super().reset(**kwargs)
 
     def observation(self, obs: dict) -> dict:
+        from sim.camera import CameraConfig
+
         a = self._agent
         (x, y, _), pose = a._pose(obs)
         a.navmap.mark_footprint(x, y)
-        a._integrate(obs, pose)
+        a.navmap.integrate(obs["depth"][..., 0], CameraConfig().K, pose)
+        a._capture(obs, pose)
         spec = a.navmap.spec
         r, c = spec.to_cell(np.array([x, y]))
         h = self.size // 2
-        sem = a.smap.topdown_on(spec, a.smap.labels("fused"))
+        # the lifted (or, for the baselines' mapping, fused) labels: refining every step would
+        # cost more than the step
+        sem = a.smap.topdown_on(spec, a.smap.labels("fused" if a.fusion else "lifted"))
 
         def window(grid: np.ndarray, fill: int) -> np.ndarray:
             out = np.full((self.size, self.size), fill, np.uint8)
@@ -54,3 +60,33 @@ class SemanticMapObservation(gym.ObservationWrapper):
             return out
 
         return {**obs, "semantic_map": window(sem, IGNORE), "nav_map": window(a.navmap.grid, 2)}
+
+
+class DiscreteGoal(gym.Wrapper):
+    """For RL libraries: ``objectgoal`` as a ``Discrete(NUM_CLASSES)`` index (Stable-Baselines3
+    one-hot encodes a Discrete entry; a Box index would reach the policy as one float), and
+    ``info["is_success"]`` on the last step of an episode (SB3 logs its mean as
+    ``rollout/success_rate``)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        from sim.classes import NUM_CLASSES
+
+        self.observation_space = spaces.Dict(
+            {**env.observation_space.spaces, "objectgoal": spaces.Discrete(NUM_CLASSES)}
+        )
+
+    @staticmethod
+    def goal_index(obs: dict) -> dict:
+        """An env observation with ``objectgoal`` as this wrapper gives it."""
+        return {**obs, "objectgoal": int(obs["objectgoal"][0])}
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self.goal_index(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info = {**info, "is_success": bool(info["success"])}
+        return self.goal_index(obs), reward, terminated, truncated, info

@@ -53,9 +53,9 @@ def navigate_to(
         if math.hypot(goal[0] - p.x, goal[1] - p.y) <= (follower or FollowerConfig()).goal_tolerance:
             result.status = "reached"
             break
-        plan = _plan(navmap, planner, start, goal)
+        plan = plan_near(navmap, planner, start, goal)
         if not plan.ok and not planner.unknown_is_free:
-            plan = _plan(navmap, replace(planner, unknown_is_free=True), start, goal)
+            plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
         result.plan_ms.append(plan.plan_ms)
         if not plan.ok:
             result.status, result.reason = plan.status, plan.reason
@@ -78,8 +78,9 @@ def navigate_to(
     return result
 
 
-def _plan(navmap: NavMap, config: PlannerConfig, start, goal):
-    """Plan from ``start``, or, when the base stands inside an obstacle's inflation (it
+def plan_near(navmap: NavMap, config: PlannerConfig, start, goal):
+    """A ``PlanResult`` from ``start`` to ``goal`` (x, y, yaw) on the map as it is: from
+    ``start``, or, when the base stands inside an obstacle's inflation (it
     brushed past it), from the nearest traversable cell, with the base's own position
     prepended to the path; likewise to the nearest traversable cell of ``goal``."""
     near = navmap.nearest_traversable(start[0], start[1], unknown_is_free=config.unknown_is_free)

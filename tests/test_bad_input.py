@@ -65,6 +65,13 @@ def files(tmp_path, checkpoint_bytes):
         "records": '{"a": 1}\n',
         "ckpt_text": "hello world\n",
         "plain_json": "{}",
+        "agent_key": "scenes: {seeds: 4}\nenvs: {}\n",
+        "agent_fixed": "scenes: {seeds: 4}\nenv: {scene_seed: 3}\n",
+        "agent_env": "scenes: {seeds: 4}\nenv: {depth_format: png}\n",
+        "agent_rooms": "scenes: {seeds: 1-3, rooms: 1}\n",
+        "agent_ppo": "scenes: {seeds: 4}\nppo: {n_step: 64}\n",
+        "agent_noscenes": "env: {max_steps: 10}\n",
+        "agent_ok": "scenes: {seeds: 4}\n",
     }
     for name, text in texts.items():
         f[name] = tmp_path / FILE_NAMES.get(name, name)
@@ -123,6 +130,10 @@ def _eval2d(model, *extra):
 
 def _run_exp(exp, *extra):
     return ["run", exp, "--out", "{tmp}/r", *extra]
+
+
+def _train(config, *extra):
+    return ["train-agent", "--env-config", config, "--steps", "64", "--out", "{tmp}/agent", *extra]
 
 
 CASES = [
@@ -247,7 +258,24 @@ CASES = [
     (["eval-agent", "--episodes", "{episodes}", "--max-steps", "0"], "--max-steps: must be >= 1"),
     (["eval-agent", "--episodes", "{episodes}", "--limit", "-1"], "--limit: must be >= 0"),
     (["eval-agent", "--episodes", "{episodes}", "--perception", "{ckpt_text}"], f"text file .*; {TWO_D}"),
-    (["eval-agent", "--episodes", "{episodes}", "--agent", "clever"], "--agent: invalid choice"),
+    (["eval-agent", "--episodes", "{episodes}", "--agent", "clever"], "--agent: expected modular"),
+    (["eval-agent", "--episodes", "{episodes}", "--agent", "sb3:{folder}"], "no model.zip and config.yaml"),
+    (
+        ["episodes", "gen", "--scene-seeds", "1", "--max-geodesic", "0.5", "--out", "{tmp}/e.json.gz"],
+        r"max_geodesic must be in \(1.0, 30.0\] m",
+    ),
+    (["episodes", "gen", "--scene-seeds", "1-3", "--rooms", "1", "--out", "{tmp}/e.gz"], "--rooms 1: none"),
+    (_train("{tmp}/none.yaml"), "no agent config at"),
+    (_train("{bad_yaml}"), "not YAML"),
+    (_train("{agent_key}"), r"unknown keys \['envs'\]"),
+    (_train("{agent_fixed}"), r"env: \['scene_seed'\] are set by the recipe"),
+    (_train("{agent_env}"), "env: depth_format must be one of float, uint8"),
+    (_train("{agent_rooms}"), r"scenes: no seed with \[1\] rooms"),
+    (_train("{agent_ppo}"), r"ppo: unknown arguments \['n_step'\]"),
+    (_train("{agent_noscenes}"), "scenes: give seeds"),
+    (_train("{agent_noscenes}", "--steps", "0"), "--steps: must be >= 1"),
+    (_train("{agent_ok}", "--resume"), "--resume: no checkpoint in"),
+    (["eval-agent", "--episodes", "{episodes}", "--agent", "sb3:"], "expected modular, random or sb3"),
     (["bench", "env", "--steps", "1"], "--steps: must be >= 2"),
     # privacy audit
     (["privacy-audit", "--frames", "0"], "--frames: must be >= 1"),
@@ -346,7 +374,13 @@ ENV_CASES = [
     ("v0", {"max_steps": "10"}, ValueError, "max_steps must be a positive integer, got '10'"),
     ("v0", {"preset": "nope"}, ValueError, "unknown scene preset 'nope'"),
     ("v0", {"preset": "lab", "preset_seed": -1}, ValueError, "preset_seed must be a non-negative integer"),
-    ("v0", {"scene_seed": 1, "preset": "lab"}, ValueError, "at most one of scene_seed, preset, episodes"),
+    ("v0", {"scene_seed": 1, "preset": "lab"}, ValueError, "at most one of scene_seed, scene_seeds, preset"),
+    ("v0", {"scene_seeds": "1-3"}, ValueError, "scene_seeds must be a list of non-negative integers"),
+    ("v0", {"scene_seeds": [1, -2]}, ValueError, "scene_seeds must be a list of non-negative integers"),
+    ("v0", {"scene_seeds": []}, ValueError, "scene_seeds: give at least one seed"),
+    ("v0", {"scene_repeat": 0}, ValueError, "scene_repeat must be a positive integer, got 0"),
+    ("v0", {"max_geodesic": 40.0}, ValueError, r"max_geodesic must be in \(1.0, 30.0\] m, got 40.0"),
+    ("v0", {"max_geodesic": "near"}, ValueError, "max_geodesic must be a distance in metres"),
     ("v0", {"targets": "chair"}, TypeError, "targets must be a sequence of class names"),
     ("v0", {"targets": ()}, ValueError, "targets: give at least one class"),
     ("continuous", {"targets": ("chiar",)}, ValueError, "unknown target class 'chiar'"),

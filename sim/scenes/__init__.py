@@ -1,7 +1,13 @@
 """Procedural indoor scenes: ``generate(config, rng) -> Scene``."""
 
 from sim.scenes.config import SceneConfig
-from sim.scenes.generate import SceneGenerationError, generate, generate_from_seed, scene_for_seed
+from sim.scenes.generate import (
+    SceneGenerationError,
+    generate,
+    generate_from_seed,
+    rooms_for_seed,
+    scene_for_seed,
+)
 from sim.scenes.objects import SceneObject
 from sim.scenes.presets import PRESETS, preset
 from sim.scenes.scene import Doorway, Lighting, Room, Scene, SceneValidationError
@@ -18,6 +24,7 @@ __all__ = [
     "SceneValidationError",
     "generate",
     "generate_from_seed",
+    "rooms_for_seed",
     "scene_for_seed",
     "preset",
 ]

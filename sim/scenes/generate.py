@@ -48,7 +48,12 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
 
 def scene_for_seed(seed: int) -> Scene:
     """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed."""
-    return generate_from_seed(SceneConfig(num_rooms=1 + seed % 4), seed)
+    return generate_from_seed(SceneConfig(num_rooms=rooms_for_seed(seed)), seed)
+
+
+def rooms_for_seed(seed: int) -> int:
+    """How many rooms ``scene_for_seed(seed)`` has (without generating it)."""
+    return 1 + seed % 4
 
 
 def _r(x: float) -> float:
