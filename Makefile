@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy baseline choose-confidence
+.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy baseline choose-confidence agents
 
 setup: system $(STAMP)
 
@@ -108,6 +108,21 @@ choose-confidence: setup
 # The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
 privacy: setup
 	.venv/bin/privnav privacy-audit --frames 20 --out docs/privacy
+
+# The agents (README, "Agents"): PPO on the curriculum (200,000 steps; about 1.5 h here beside
+# other jobs, `--resume` continues a stopped run), then PPO, the random agent and the modular
+# agent on their held-out episodes (assets/agents/*_test.json.gz), into docs/results/agents_*.json.
+AGENT_RUN := out/agents/ppo_curriculum
+agents: setup
+	.venv/bin/privnav train-agent --env-config assets/agents/curriculum.yaml --steps 200000 --out $(AGENT_RUN) \
+	  $$( [ -d $(AGENT_RUN)/checkpoints ] && echo --resume )
+	cp $(AGENT_RUN)/curve.png docs/img/agents_ppo_curve.png
+	.venv/bin/privnav eval-agent --agent sb3:$(AGENT_RUN) --episodes assets/agents/curriculum_test.json.gz \
+	  --max-steps 100 --json > docs/results/agents_ppo.json
+	.venv/bin/privnav eval-agent --agent random --episodes assets/agents/curriculum_test.json.gz \
+	  --max-steps 100 --json > docs/results/agents_random.json
+	.venv/bin/privnav eval-agent --agent modular --episodes assets/agents/modular_test.json.gz \
+	  --json > docs/results/agents_modular.json
 
 # Re-record the regression baseline (assets/baselines/small.json) after a deliberate change.
 baseline: setup

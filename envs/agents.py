@@ -54,6 +54,10 @@ class ModularAgent:
     as TURN_LEFT / TURN_RIGHT / MOVE_FORWARD; it STOPs at the candidate's goal, or when no
     frontier is left. Everything is in the episode's start frame, from gps and compass.
 
+    A goal it makes no headway to (``stall_steps`` actions without getting 0.1 m nearer) is
+    given up for the next, or, within ``near`` m of an object goal, stopped at: the base is as
+    near as the furniture lets it. Each episode plans with the same OMPL seeds (``seed``).
+
     perception: a 2D model name (it sees depth and the 16x12 RGB only); backend: its inference
     backend. replan_every: actions between plans. stop_distance: STOP this close to the goal (m).
     """
@@ -65,6 +69,9 @@ class ModularAgent:
         headings: int = 12,
         replan_every: int = 4,
         stop_distance: float = 0.3,
+        stall_steps: int = 24,
+        near: float = 0.6,
+        seed: int = 0,
     ):
         from perception.evaluate3d import default_mapping, load_refiners, predictor_for, reads_fusion
         from perception.semantic_map import SemanticMap
@@ -78,6 +85,7 @@ class ModularAgent:
         self._refiner = load_refiners([self.mapping]).get(self.mapping)
         self.min_confidence = MIN_CONFIDENCE[self.mapping]
         self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
+        self.stall_steps, self.near, self.seed = stall_steps, near, seed
         from nav.planner import PlannerConfig
 
         self.planner = PlannerConfig(unknown_is_free=True)
@@ -89,14 +97,17 @@ class ModularAgent:
 
     def reset(self) -> None:
         from nav.navmap import NavMap, NavMapConfig
+        from nav.planner import seed_ompl
         from perception.semantic_map import SemanticMap
 
+        seed_ompl(self.seed)
         self.smap = SemanticMap()
         self.navmap = NavMap((0.0, 0.0), NavMapConfig())
         self.steps, self.path, self.goal, self.is_object = 0, None, None, False
         self.looks_left, self.visited, self.last = self.headings, [(0.0, 0.0)], None
         self.unreachable: list[tuple[float, float]] = []  # object goals no plan reached
         self.plans: list[str] = []  # each plan's status
+        self.best = (math.inf, 0)  # nearest the current goal has been, and at which step
 
     def _pose(self, obs: dict):
         from sim.world import BasePose, RobotConfig, camera_pose
@@ -120,25 +131,28 @@ class ModularAgent:
 
     def _choose_goal(self, xy, cls: str) -> None:
         """The best reachable candidate of ``cls`` under the mapping, else the nearest
-        reachable frontier, else nothing (``goal`` None: STOP)."""
+        reachable frontier; with no frontier left, the most confident cluster of ``cls``
+        whatever its confidence (a guess scores no worse than stopping elsewhere), else
+        nothing (``goal`` None: STOP)."""
+        found = self._candidates(xy, cls, self.min_confidence)
+        if found:
+            self._set_goal(found[0].goal, True)
+            return
+        self._next_frontier(xy)
+        if self.goal is None:
+            found = self._candidates(xy, cls, 0.0)
+            if found:
+                self._set_goal(found[0].goal, True)
+
+    def _candidates(self, xy, cls: str, min_confidence: float) -> list:
         from nav.goals import goal_candidates
         from perception.evaluate3d import voxel_predictions
 
-        self.path = None
-        if len(self.smap):
-            labels, probs = voxel_predictions(self.smap, self.mapping, self._refiner)
-            found = [
-                g
-                for g in goal_candidates(
-                    self.smap, self.navmap, cls, xy, labels, probs, min_confidence=self.min_confidence
-                )
-                if all(math.dist(g.goal[:2], u) > 0.3 for u in self.unreachable)
-            ]
-            if found:
-                self.goal, self.is_object = found[0].goal, True
-                return
-        self.is_object = False
-        self._next_frontier(xy)
+        if not len(self.smap):
+            return []
+        labels, probs = voxel_predictions(self.smap, self.mapping, self._refiner)
+        found = goal_candidates(self.smap, self.navmap, cls, xy, labels, probs, min_confidence=min_confidence)
+        return [g for g in found if all(math.dist(g.goal[:2], u) > 0.3 for u in self.unreachable)]
 
     def _look(self, obs: dict, pose: np.ndarray, xy, cls: str) -> int | None:
         """A look-around step: a frame into the map, then TURN_LEFT until ``headings`` frames
@@ -181,6 +195,13 @@ class ModularAgent:
             d = math.hypot(self.goal[0] - x, self.goal[1] - y)
             if self.is_object and d <= self.stop_distance:
                 return STOP
+            if d < self.best[0] - 0.1:
+                self.best = (d, self.steps)
+            elif self.steps - self.best[1] > self.stall_steps:  # no headway
+                if self.is_object and d <= self.near:
+                    return STOP
+                self._give_up((x, y), cls)
+                continue
             if not self.is_object and d <= 0.3:  # at the frontier: look around there
                 self.looks_left = self.headings
                 return self._look(obs, pose, (x, y), cls) or TURN_LEFT
@@ -190,11 +211,7 @@ class ModularAgent:
                 self.path = plan.path[:, :2] if plan.ok else None
             if self.path is not None:
                 break
-            if self.is_object:
-                self.unreachable.append(self.goal[:2])
-                self._choose_goal((x, y), cls)
-            else:
-                self._next_frontier((x, y))
+            self._give_up((x, y), cls)
         else:
             return TURN_LEFT
         # the first waypoint at least one forward step ahead
@@ -207,14 +224,24 @@ class ModularAgent:
             return TURN_LEFT if err > 0 else TURN_RIGHT
         return MOVE_FORWARD
 
+    def _give_up(self, xy, cls: str) -> None:
+        """The current goal cannot be reached: choose again without it (a frontier stays
+        visited)."""
+        if self.is_object:
+            self.unreachable.append(self.goal[:2])
+        self._choose_goal(xy, cls)
+
     def _next_frontier(self, xy) -> None:
-        """An unplannable frontier: the next one (it stays visited)."""
         from nav.explore import next_frontier
 
         f = next_frontier(self.navmap, xy, self.visited)
-        self.goal = None if f is None else (f[0], f[1], 0.0)
+        self._set_goal(None if f is None else (f[0], f[1], 0.0), False)
         if f is not None:
             self.visited.append(f)
+
+    def _set_goal(self, goal, is_object: bool) -> None:
+        self.goal, self.is_object, self.path = goal, is_object, None
+        self.best = (math.inf, self.steps)
 
 
 def make_agent(agent: str, perception: str = "ours", seed: int = 0):

@@ -348,3 +348,31 @@ def test_the_agents_mode_passes_both_checkers_silently(env_id):
         gym.make(env_id, rgb_format="jpeg")
     env.close()
     image.close()
+
+
+def test_modular_agent_maps_as_missions_do_looks_around_and_gives_up_a_stalled_goal():
+    from envs.agents import ModularAgent
+    from envs.mission import MIN_CONFIDENCE
+    from envs.objectnav import ObjectNavEnv
+
+    agent = ModularAgent("ours")
+    assert agent.mapping == "refine3d" and agent.min_confidence == MIN_CONFIDENCE["refine3d"]
+    env = agent.make_env(scene_seed=3, max_steps=50)
+    assert isinstance(env, ObjectNavEnv) and env.depth_size == (640, 480)
+    obs, _ = env.reset(seed=0)
+    agent.reset()
+    actions = []
+    for _ in range(12):
+        actions.append(agent.act(obs))
+        obs, *_ = env.step(actions[-1])
+    assert actions[:11] == [TURN_LEFT] * 11  # 12 frames at 30 degrees apart, then a goal
+    assert len(agent.smap) > 0 and agent.goal is not None
+    before = list(agent.unreachable), agent.goal, agent.is_object
+    agent.best = (0.0, agent.steps - agent.stall_steps - 1)  # as if no headway for too long
+    action = agent.act(obs)
+    if before[2] and math.dist(before[1][:2], obs["gps"]) <= agent.near:
+        assert action == STOP  # as near as it gets
+    else:
+        assert agent.goal != before[1]  # given up for another goal
+        assert not before[2] or len(agent.unreachable) == len(before[0]) + 1
+    env.close()
