@@ -66,7 +66,8 @@ class ObjectNavEnv(gym.Env):
     targets: classes an episode may ask for (those present in the scene). max_geodesic: a
     sampled start is at most this far from its goal class (m; a curriculum gives a few).
     depth_size: (width, height) of the depth observation, rendered at that size (e.g. (160,
-    120) for agents: about 5x faster than 640x480); the 16x12 RGB is the same in every mode.
+    120) for agents: about 5x faster than 640x480); the RGB is 16x12 in every mode (integrated
+    from a colour render at the depth size, so it differs by a few grey levels between sizes).
     depth_format: ``float`` (metres, or [0, 1] with ``normalize_depth``) or ``uint8`` (0..255
     over [min_depth, max_depth], 0 where invalid: an image for an RL library's CNN).
     rgb_format: ``image`` (the sensor's 16x12 uint8 image) or ``vector`` (the same pixels / 255

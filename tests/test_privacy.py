@@ -70,18 +70,40 @@ def test_close_views_read_each_sheet_from_its_front():
 
 
 def test_every_gymnasium_observation_carries_at_most_16x12_rgb():
+    """In every observation mode (depth size and format, RGB as image or vector, the RL
+    wrapper) and for both ids, the only colour is the sensor's 192 pixels: the vector form is
+    the 16x12 image itself, and no other entry has more than one channel. (The 16x12 image is
+    integrated from a render at the depth's size, so it differs by a few grey levels between
+    sizes.)"""
     import gymnasium as gym
 
     import envs  # noqa: F401
+    from envs.wrappers import DiscreteGoal
 
-    for env_id in ("privnav/ObjectNav-v0", "privnav/ObjectNavContinuous-v0"):
-        env = gym.make(env_id, scene_seed=3)
+    modes = [
+        {},
+        {"depth_size": (160, 120), "depth_format": "uint8"},
+        {"depth_size": (160, 120), "depth_format": "uint8", "rgb_format": "vector"},
+        {"depth_size": (64, 48), "normalize_depth": True, "rgb_format": "vector"},
+    ]
+    runs = [("privnav/ObjectNavContinuous-v0", {}, False)]
+    runs += [
+        ("privnav/ObjectNav-v0", mode, wrap) for mode in modes for wrap in (False, True)[: 1 + bool(mode)]
+    ]
+    for env_id, mode, wrap in runs:
+        env = gym.make(env_id, scene_seed=3, **mode)
+        env = DiscreteGoal(env) if wrap else env
         obs, _ = env.reset(seed=0)
         for sample in (obs, env.observation_space.sample()):
             for key, value in sample.items():
                 a = np.asarray(value)
-                if a.ndim == 3 and a.shape[-1] == 3:
-                    assert key == "rgb" and a.shape == (12, 16, 3)
+                if key == "rgb":
+                    assert a.size == 12 * 16 * 3 and a.shape in ((12, 16, 3), (576,))
+                else:
+                    assert a.ndim < 3 or a.shape[-1] == 1, key
+        if mode.get("rgb_format") == "vector":  # the same pixels as the image form
+            image = gym.make(env_id, scene_seed=3, depth_size=mode["depth_size"]).reset(seed=0)[0]
+            assert np.array_equal(obs["rgb"], image["rgb"].reshape(-1).astype(np.float32) / 255)
         env.close()
 
 
