@@ -81,7 +81,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     eg.add_argument("--scene-seeds", required=True, help="scene seeds, e.g. 2000-2009")
     eg.add_argument("--per-scene", type=at_least(1), default=5, help="episodes per scene")
     eg.add_argument(
-        "--rooms", help="keep the scenes with this many rooms, e.g. 1 or 1-2 (seed S has 1 + S %% 4 rooms)"
+        "--rooms",
+        help="keep the scenes with this many rooms, e.g. 1 or 1-2 (seed S has 1 + S %% 4; default: all)",
     )
     eg.add_argument(
         "--targets",
