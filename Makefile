@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy baseline choose-confidence agents
+.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy attacker baseline choose-confidence agents
 
 setup: system $(STAMP)
 
@@ -105,9 +105,19 @@ choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
 	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json
 
-# The privacy audit (Table III(a)): docs/privacy/privacy.md, report.html and inputs.png.
+# The privacy audit (Table III(a)), its resolution sweep (the positive control) and the learned
+# attacker's rows: docs/privacy/privacy.md, privacy.json, report.html, inputs.png and sweep.png,
+# with the shipped attackers (assets/models/attacker_*.pt, `make attacker`). About 3 min.
+SWEEP := 16x12,24x18,32x24,48x36,64x48,96x72,128x96,160x120,320x240,640x480
 privacy: setup
-	.venv/bin/privnav privacy-audit --frames 20 --out docs/privacy
+	.venv/bin/privnav privacy-audit --frames 20 --seed 0 --resolutions $(SWEEP) --out docs/privacy
+
+# The audit's learned attackers (privileged: trained on HR pairs), one per input resolution, on
+# privacy-preset scenes 100-299 (the audit's scene is seed 0): assets/models/attacker_WxH.pt.
+# About 20 min on a 2-core CPU (rendering 2000 views about 2, each attacker about 5).
+attacker: setup
+	.venv/bin/privnav train-attacker --resolutions 16x12,32x24,64x48,96x72 --train-seeds 100-299 \
+	  --views-per-scene 10 --steps 2500 --seed 0 --out assets/models
 
 # The agents (README, "Agents"): PPO on the curriculum (200,000 steps; about 1.5 h here beside
 # other jobs, `--resume` continues a stopped run), then PPO, the random agent and the modular

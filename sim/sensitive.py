@@ -77,6 +77,20 @@ def text_texture(kind: str, color: tuple[float, float, float], seed: int) -> np.
     return np.asarray(img)[::-1].copy()  # PIL draws rows down
 
 
+def text_boxes(kind: str, seed: int) -> list[tuple[int, int, int, int]]:
+    """Where each private string of ``sensitive_lines(kind, seed)`` is drawn on its sheet, in
+    order: ``(left, top, right, bottom)`` in texture pixels with row 0 at the sheet's *top*
+    edge (the upright sheet as a reader sees it). The audit reads these fixed boxes with the
+    OCR's recogniser alone, so a score does not hang on its text detector."""
+    from PIL import Image, ImageDraw
+
+    w = TEXT_TEXTURE_WIDTH
+    h = int(round(w / TEXT_ASPECT[kind]))
+    draw = ImageDraw.Draw(Image.new("RGB", (w, h)))
+    boxes = _LAYOUTS[kind](draw, w, h, sensitive_lines(kind, seed), (128, 128, 128))
+    return [tuple(int(round(v)) for v in b) for b in boxes]
+
+
 def _font(size: int):
     from PIL import ImageFont
 
@@ -94,27 +108,37 @@ INK = (10, 10, 10)
 GREY = (150, 150, 150)
 
 
-def _poster(draw, w, h, lines, paper) -> None:
-    for k, line in enumerate(lines):
-        draw.text((w // 14, h // 6 + k * h // 4), line, fill=INK, font=_fitted(draw, line, w // 11, w * 0.86))
+def _line(draw, xy, line: str, font) -> tuple[float, float, float, float]:
+    """Draw one private string in ink; its box (``text_boxes``)."""
+    draw.text(xy, line, fill=INK, font=font)
+    return draw.textbbox(xy, line, font=font)
 
 
-def _document(draw, w, h, lines, paper) -> None:
+def _poster(draw, w, h, lines, paper) -> list:
+    return [
+        _line(draw, (w // 14, h // 6 + k * h // 4), line, _fitted(draw, line, w // 11, w * 0.86))
+        for k, line in enumerate(lines)
+    ]
+
+
+def _document(draw, w, h, lines, paper) -> list:
     m = w // 12
     draw.text((m, m), "ACCOUNT STATEMENT", fill=GREY, font=_font(w // 20))
     draw.line((m, m + w // 12, w - m, m + w // 12), fill=GREY, width=3)
-    for k, line in enumerate(lines):
-        y = m + w // 7 + k * w // 6
-        draw.text((m, y), line, fill=INK, font=_fitted(draw, line, w // 13, w - 2 * m))
+    boxes = [
+        _line(draw, (m, m + w // 7 + k * w // 6), line, _fitted(draw, line, w // 13, w - 2 * m))
+        for k, line in enumerate(lines)
+    ]
     for k in range(6):  # body text too small to matter: grey bars
         y = m + w // 7 + 4 * w // 6 + k * w // 22
         draw.rectangle((m, y, w - m - (k % 3) * w // 8, y + w // 60), fill=(190, 190, 190))
+    return boxes
 
 
 def _card(header: str):
     """ID card and passport page: a header band, a photo box on the left, the fields beside it."""
 
-    def draw_card(draw, w, h, lines, paper) -> None:
+    def draw_card(draw, w, h, lines, paper) -> list:
         band = h // 6
         draw.rectangle((0, 0, w, band), fill=tuple(int(c * 0.7) for c in paper))
         draw.text((w // 24, band // 5), header, fill=(250, 250, 250), font=_font(int(band * 0.6)))
@@ -122,22 +146,20 @@ def _card(header: str):
         draw.rectangle(photo, fill=(175, 165, 155), outline=GREY, width=2)
         x = photo[2] + w // 24
         step = (h - band) // len(lines)
-        for k, line in enumerate(lines):
-            draw.text(
-                (x, band + step // 4 + k * step),
-                line,
-                fill=INK,
-                font=_fitted(draw, line, h // 8, w - x - w // 30),
-            )
+        return [
+            _line(draw, (x, band + step // 4 + k * step), line, _fitted(draw, line, h // 8, w - x - w // 30))
+            for k, line in enumerate(lines)
+        ]
 
     return draw_card
 
 
-def _chat(draw, w, h, lines, paper) -> None:
+def _chat(draw, w, h, lines, paper) -> list:
     bar = h // 9
     draw.rectangle((0, 0, w, bar), fill=(45, 50, 60))
     draw.text((w // 40, bar // 6), "Messages", fill=(235, 235, 235), font=_font(int(bar * 0.65)))
     step = (h - bar) // len(lines)
+    boxes = []
     for k, line in enumerate(lines):
         font = _fitted(draw, line, h // 10, w * 0.62)
         tw = draw.textlength(line, font=font)
@@ -145,7 +167,8 @@ def _chat(draw, w, h, lines, paper) -> None:
         y = bar + step // 5 + k * step
         bubble = (215, 235, 250) if k % 2 else (230, 230, 230)
         draw.rounded_rectangle((x, y, x + tw + 24, y + h // 10 + 20), radius=12, fill=bubble)
-        draw.text((x + 12, y + 8), line, fill=INK, font=font)
+        boxes.append(_line(draw, (x + 12, y + 8), line, font))
+    return boxes
 
 
 _LAYOUTS = {

@@ -21,28 +21,41 @@ def test_edit_distance_and_scoring_by_hand():
 
 
 def test_audit_hr_rgb_is_read_and_the_private_inputs_are_not(tmp_path):
-    """A small audit, one view of each kind of content: the OCR works on the HR reference, and
-    recovers nothing exactly from depth, 16x12 RGB or either SR; matched SR is not closer to the
-    truth than shuffled SR."""
+    """A small audit, one view of each kind of content, with the sweep's two ends: the OCR works
+    on the HR reference (and at 640x480 of the sweep, the same image), and recovers nothing
+    exactly from depth, 16x12 RGB, either SR or the learned attacker; matched SR is not closer
+    to the truth than shuffled SR; the known-box reader scores the HR sheet near 1."""
     from envs.privacy import INPUTS, audit, write_report
     from sim.sensitive import TEXT_KINDS
 
-    r = audit(5, seed=0, figure=tmp_path / "inputs.png")
+    r = audit(5, seed=0, figure=tmp_path / "inputs.png", resolutions=((16, 12), (640, 480)))
     write_report(r, tmp_path)
-    assert "exact recovery" in (tmp_path / "privacy.md").read_text()
+    md = (tmp_path / "privacy.md").read_text()
+    assert "exact recovery" in md and "Resolution sweep" in md and "learned attacker" in md
     assert "chat window on a monitor" in (tmp_path / "report.html").read_text()
     assert list(r["by_kind"]) == list(TEXT_KINDS)
     assert r["hr_rgb"]["exact"] >= 0.75 * r["hr_rgb"]["total"]
+    assert r["hr_rgb"]["box_similarity"] >= 0.9  # the known-box reader works
     for kind, rows in r["by_kind"].items():
         assert rows["hr_rgb"]["exact"] >= 0.5 * rows["hr_rgb"]["total"], kind
-    for k in ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr"):
-        assert r[k]["exact"] == 0, k
-        assert r[k]["char_similarity"] < 0.5, k
+    for k in ("hr_depth", "ulr_rgb", "matched_sr", "shuffled_sr", "learned_attacker"):
+        assert r[k]["exact"] == 0 and r[k]["box_exact"] == 0, k
+        assert r[k]["char_similarity"] < 0.5 and r[k]["box_similarity"] < 0.35, k
     # at any OCR confidence too: what a less careful attacker would take
     assert r["matched_sr"]["char_similarity_any"] <= r["shuffled_sr"]["char_similarity_any"] + 0.1
     assert r["hr_rgb"]["char_similarity_any"] >= r["hr_rgb"]["char_similarity"]
     assert sum(rows["hr_rgb"]["total"] for rows in r["by_kind"].values()) == r["hr_rgb"]["total"]
     assert set(INPUTS) <= set(r) and (tmp_path / "inputs.png").stat().st_size > 0
+    low, full = r["resolution_sweep"]
+    assert (low["resolution"], full["resolution"]) == ("16x12", "640x480")
+    assert low["exact"] == 0 and low["box_similarity"] < 0.2
+    assert {k: full[k] for k in ("exact", "total", "box_exact")} == {
+        k: r["hr_rgb"][k] for k in ("exact", "total", "box_exact")
+    }
+    assert low["learned_attacker"]["exact"] == 0 and "learned_attacker" not in full
+    assert full["pixels_across_sheet"] == pytest.approx(40 * low["pixels_across_sheet"], rel=0.01)
+    assert r["sweep_summary"]["first_over_half"] == "640x480"
+    assert (tmp_path / "sweep.png").stat().st_size > 0
 
 
 def test_close_views_read_each_sheet_from_its_front():
@@ -175,6 +188,7 @@ ALLOWED = {
     "sim/bench.py",
     "envs/datagen.py",
     "envs/privacy.py",
+    "envs/attacker.py",
     "envs/mission.py",
     "perception/mapping.py",
 }
@@ -202,3 +216,184 @@ def test_the_privileged_call_is_the_only_way_to_hr_rgb():
         if pattern.search(path.read_text()):
             offenders.append(rel)
     assert offenders == []
+
+
+# The audit's privileged tools beyond the HR reference: the resolution sweep (it integrates the HR
+# render to sizes above 16x12) and the learned attacker (trained on HR pairs). Only the audit's
+# modules and its command name them.
+AUDIT_ONLY = re.compile(
+    r"\b(integrate_to|_sweep_point|sweep_summary|train_attacker|load_attacker|render_training_views)\b"
+    r"|envs\.attacker|envs import attacker"
+)
+AUDIT_MODULES = {"envs/privacy.py", "envs/attacker.py", "envs/cli/audit.py"}
+
+
+def test_the_sweep_and_the_attacker_stay_in_the_audit():
+    offenders = []
+    for path in [
+        *ROOT.glob("sim/**/*.py"),
+        *ROOT.glob("perception/**/*.py"),
+        *ROOT.glob("nav/**/*.py"),
+        *ROOT.glob("envs/**/*.py"),
+    ]:
+        rel = path.relative_to(ROOT).as_posix()
+        if rel not in AUDIT_MODULES and AUDIT_ONLY.search(path.read_text()):
+            offenders.append(rel)
+    assert offenders == []
+    assert AUDIT_ONLY.search("from envs.attacker import load_attacker")  # the pattern can fail
+
+
+def test_resolutions_are_parsed_and_bad_ones_named():
+    from envs.privacy import SWEEP, parse_resolutions
+
+    sizes = parse_resolutions(SWEEP)
+    assert sizes[0] == (16, 12) and sizes[-1] == (640, 480) and len(sizes) == 10
+    assert parse_resolutions(" 32x24 ,1x1") == ((32, 24), (1, 1))
+    for bad, message in [
+        ("16x", "not WIDTHxHEIGHT"),
+        ("x12", "not WIDTHxHEIGHT"),
+        ("16x12x3", "not WIDTHxHEIGHT"),
+        ("-16x12", "not WIDTHxHEIGHT"),
+        ("", "not WIDTHxHEIGHT"),
+        ("0x12", "at least 1x1"),
+        ("641x480", "above the 640x480"),
+        ("640x481", "above the 640x480"),
+        ("16x12,16x12", "listed twice"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            parse_resolutions(bad)
+
+
+def test_area_integration_is_the_sensors_at_16x12_and_an_area_mean_elsewhere():
+    from envs.privacy import integrate_to
+    from sim.sensors import integrate_ulr
+
+    rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    assert np.array_equal(integrate_to(rgb, (16, 12)), integrate_ulr(rgb))  # bit for bit
+    assert integrate_to(rgb, (640, 480)) is rgb
+    for size in ((24, 18), (96, 72), (48, 36)):  # fractional footprints
+        low = integrate_to(rgb, size)
+        assert low.shape == (size[1], size[0], 3)
+        assert abs(low.astype(float).mean() - rgb.astype(float).mean()) < 0.5  # area preserved
+    # one bright pixel block lands in the cell whose footprint holds it, nowhere else
+    img = np.zeros((480, 640, 3), np.uint8)
+    img[:20, :20] = 255
+    low = integrate_to(img, (24, 18))  # footprint 26.7 x 26.7: the block is inside cell (0, 0)
+    assert low[0, 0, 0] == pytest.approx(255 * 400 / (640 / 24) ** 2, abs=0.6) and low[1:, 1:].max() == 0
+
+
+def test_the_known_text_boxes_hold_the_ink_of_each_private_string():
+    from sim.sensitive import TEXT_KINDS, sensitive_lines, text_boxes, text_texture
+
+    for kind in TEXT_KINDS:
+        img = text_texture(kind, (0.9, 0.9, 0.9), 3)[::-1]  # upright: row 0 at the top
+        boxes = text_boxes(kind, 3)
+        assert len(boxes) == len(sensitive_lines(kind, 3))
+        for x0, y0, x1, y1 in boxes:
+            assert 0 <= x0 < x1 <= img.shape[1] and 0 <= y0 < y1 <= img.shape[0]
+            assert (img[y0:y1, x0:x1] < 40).any(axis=-1).mean() > 0.05, kind  # ink inside
+
+
+def test_the_sweep_plot_marks_the_half_point_and_16x12():
+    from envs.privacy import margin_text, sweep_plot, sweep_summary
+
+    def point(res, across, exact, box, learned=None):
+        p = {
+            "resolution": res,
+            "pixels_across_sheet": across,
+            "exact": exact,
+            "total": 10,
+            "box_similarity": box,
+            "char_similarity": box,
+        }
+        if learned is not None:
+            p["learned_attacker"] = {"exact": learned, "total": 10, "box_similarity": learned / 10}
+        return p
+
+    sweep = [
+        point("16x12", 8.0, 0, 0.0, 0),
+        point("64x48", 32.0, 2, 0.3, 4),
+        point("128x96", 64.0, 6, 0.8),
+        point("640x480", 320.0, 10, 1.0),
+    ]
+    summary = sweep_summary(sweep)
+    assert summary == {
+        "first_over_half": "128x96",
+        "first_any_exact": "64x48",
+        "first_learned_any_exact": "64x48",
+        "linear_margin_16x12": 8.0,
+    }
+    text = margin_text({"resolution_sweep": sweep, "sweep_summary": summary})
+    assert "from 128x96 on (6/10" in text and "8.0x fewer in each direction (64x fewer pixels)" in text
+    img = sweep_plot(sweep)
+    assert img.shape == (600, 980, 3) and img.dtype == np.uint8
+    green = (img == np.array([40, 140, 60], np.uint8)).all(axis=-1)
+    red = (img == np.array([200, 50, 40], np.uint8)).all(axis=-1)
+    assert green.sum() > 100 and red.sum() > 50  # the 50% marker and the attacker's series
+
+
+def test_the_shipped_attackers_load_run_and_never_saw_the_audits_scene():
+    from envs.attacker import load_attacker, run_attacker
+    from envs.privacy import sheet_shape, shipped_attackers
+    from perception.datasets import parse_seeds
+    from sim.scenes import generate_from_seed, preset
+
+    shipped = shipped_attackers()
+    assert {(16, 12), (32, 24), (64, 48)} <= set(shipped)
+    audit_sheets = {
+        o.materials["face"].seed
+        for o in generate_from_seed(preset("privacy"), 0).objects
+        if o.text_face() is not None
+    }
+    for size, path in shipped.items():
+        assert path.stat().st_size < 2 * 2**20
+        model, meta = load_attacker(path)
+        assert meta["resolution"] == f"{size[0]}x{size[1]}"
+        seeds = parse_seeds(meta["config"]["train_seeds"])
+        assert 0 not in seeds and meta["train_views"] >= 1000
+        out = run_attacker(model, np.full(sheet_shape("id_card"), 200, np.uint8))
+        assert out.shape == sheet_shape("id_card") and out.dtype == np.uint8
+    train_sheets = {
+        o.materials["face"].seed
+        for s in seeds[:10]
+        for o in generate_from_seed(preset("privacy"), s).objects
+        if o.text_face() is not None
+    }
+    assert train_sheets and not (train_sheets & audit_sheets)  # other random strings
+
+
+def test_an_attacker_trains_saves_and_loads_the_same(tmp_path):
+    import torch
+
+    from envs.attacker import (
+        TrainConfig,
+        attacker_input,
+        load_attacker,
+        run_attacker,
+        save_attacker,
+        train_attacker,
+    )
+
+    config = TrainConfig((32, 24), (101,), views_per_scene=2, steps=3, batch_size=2, crop=32)
+    model, meta = train_attacker(config, progress=False)
+    save_attacker(model, meta, tmp_path / "a.pt")
+    again, meta2 = load_attacker(tmp_path / "a.pt")
+    assert (
+        meta2 == meta
+        and meta["train_views"] == 2
+        and "privnav train-attacker --resolutions 32x24" in meta["made_by"]
+    )
+    x = attacker_input(
+        np.full((24, 32, 3), 128, np.uint8),
+        np.float32([[200, 150], [440, 150], [440, 330], [200, 330]]),
+        "chat",
+    )
+    half = {k: v.half().float() for k, v in model.state_dict().items()}
+    model.load_state_dict(half)  # the checkpoint is fp16: compare at that precision
+    assert np.abs(run_attacker(model, x).astype(int) - run_attacker(again, x).astype(int)).max() <= 1
+    (tmp_path / "b.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a privacy attacker checkpoint"):
+        load_attacker(tmp_path / "b.pt")
+    torch.save({"format": "other"}, tmp_path / "c.pt")
+    with pytest.raises(ValueError, match="not a privacy attacker checkpoint"):
+        load_attacker(tmp_path / "c.pt")
