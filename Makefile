@@ -114,10 +114,10 @@ privacy: setup
 
 # The audit's learned attackers (privileged: trained on HR pairs), one per input resolution, on
 # privacy-preset scenes 100-299 (the audit's scene is seed 0): assets/models/attacker_WxH.pt.
-# About 20 min on a 2-core CPU (rendering 2000 views about 2, each attacker about 5).
+# About 25 min on a 2-core CPU beside another job (rendering 2000 views about 3, each attacker about 4).
 attacker: setup
-	.venv/bin/privnav train-attacker --resolutions 16x12,32x24,64x48,96x72 --train-seeds 100-299 \
-	  --views-per-scene 10 --steps 2500 --seed 0 --out assets/models
+	.venv/bin/privnav train-attacker --resolutions 16x12,32x24,64x48,96x72,128x96 --train-seeds 100-299 \
+	  --views-per-scene 10 --steps 2000 --seed 0 --out assets/models
 
 # The agents (README, "Agents"): PPO on the curriculum (200,000 steps; about 1.5 h here beside
 # other jobs, `--resume` continues a stopped run), then PPO, the random agent and the modular

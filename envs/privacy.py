@@ -707,7 +707,7 @@ def sweep_plot(sweep: list[dict]) -> np.ndarray:
     from sim.viz import font
 
     points = sorted(sweep, key=lambda p: p["pixels_across_sheet"])
-    W, H, left, right, top, bottom = 980, 600, 80, 30, 50, 110
+    W, H, left, right, top, bottom = 980, 620, 80, 30, 70, 110
     img = Image.new("RGB", (W, H), (255, 255, 255))
     d = ImageDraw.Draw(img)
     xs = [p["pixels_across_sheet"] for p in points]
@@ -719,12 +719,12 @@ def sweep_plot(sweep: list[dict]) -> np.ndarray:
     def py(y: float) -> float:
         return top + (1 - y) * (H - top - bottom)
 
-    d.rectangle((left, top, W - right, H - bottom), outline=(0, 0, 0))
     for t in range(0, 101, 20):
         y = py(t / 100)
         d.line((left - 5, y, left, y), fill=(0, 0, 0))
         d.line((left + 1, y, W - right - 1, y), fill=(232, 232, 232))
         d.text((left - 10, y), f"{t}%", fill=(0, 0, 0), font=font(13), anchor="rm")
+    d.rectangle((left, top, W - right, H - bottom), outline=(0, 0, 0))
     for p in points:
         x = px(p["pixels_across_sheet"])
         d.line((x, H - bottom, x, H - bottom + 5), fill=(0, 0, 0))
@@ -739,7 +739,18 @@ def sweep_plot(sweep: list[dict]) -> np.ndarray:
         font=font(14),
         anchor="ma",
     )
-    d.text((left, top - 30), "strings recovered (OCR)", fill=(0, 0, 0), font=font(14))
+    d.text(
+        (left, top - 40),
+        "Private text read back by OCR as the RGB resolution grows",
+        fill=(0, 0, 0),
+        font=font(16),
+    )
+    d.text(
+        (left, top - 18),
+        "share of the strings read exactly / character similarity",
+        fill=(60, 60, 60),
+        font=font(13),
+    )
     d.line((left, py(0.5), W - right, py(0.5)), fill=(150, 150, 150), width=1)
     d.text((W - right - 4, py(0.5) - 3), "50%", fill=(120, 120, 120), font=font(12), anchor="rb")
 
@@ -790,8 +801,11 @@ def sweep_plot(sweep: list[dict]) -> np.ndarray:
         h = next(p for p in points if p["resolution"] == summary["first_over_half"])
         x = px(h["pixels_across_sheet"])
         d.line((x, top, x, H - bottom), fill=(40, 140, 60), width=2)
-        d.text((x + 6, top + 6), f"exact > 50% from {h['resolution']}", fill=(40, 140, 60), font=font(13))
-        d.text((x + 6, top + 22), f"({_pct(h)} strings)", fill=(40, 140, 60), font=font(13))
+        side, anchor = (x - 8, "ra") if x > left + 0.6 * (W - left - right) else (x + 8, "la")
+        for k, text in enumerate((f"exact > 50% from {h['resolution']}", f"({_pct(h)} strings, plain)")):
+            at = (side, py(0.78) + 16 * k)
+            d.rectangle(d.textbbox(at, text, font=font(13), anchor=anchor), fill=(255, 255, 255))
+            d.text(at, text, fill=(40, 140, 60), font=font(13), anchor=anchor)
     robot = next((p for p in points if p["resolution"] == "16x12"), None)
     if robot is not None:
         x, y = px(robot["pixels_across_sheet"]), py(robot["exact"] / robot["total"])

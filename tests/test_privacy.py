@@ -326,7 +326,7 @@ def test_the_sweep_plot_marks_the_half_point_and_16x12():
     text = margin_text({"resolution_sweep": sweep, "sweep_summary": summary})
     assert "from 128x96 on (6/10" in text and "8.0x fewer in each direction (64x fewer pixels)" in text
     img = sweep_plot(sweep)
-    assert img.shape == (600, 980, 3) and img.dtype == np.uint8
+    assert img.shape == (620, 980, 3) and img.dtype == np.uint8
     green = (img == np.array([40, 140, 60], np.uint8)).all(axis=-1)
     red = (img == np.array([200, 50, 40], np.uint8)).all(axis=-1)
     assert green.sum() > 100 and red.sum() > 50  # the 50% marker and the attacker's series
@@ -397,3 +397,36 @@ def test_an_attacker_trains_saves_and_loads_the_same(tmp_path):
     torch.save({"format": "other"}, tmp_path / "c.pt")
     with pytest.raises(ValueError, match="not a privacy attacker checkpoint"):
         load_attacker(tmp_path / "c.pt")
+
+
+def test_the_audit_command_passes_the_sweep_and_prints_it(monkeypatch, capsys):
+    import json
+
+    import envs.privacy
+    from envs.cli import main
+
+    seen = {}
+
+    def fake(n, seed, figure=None, resolutions=(), attackers=None):
+        seen.update(n=n, seed=seed, resolutions=resolutions, attackers=attackers)
+        return {"resolution_sweep": [{"resolution": "16x12"}]}
+
+    monkeypatch.setattr(envs.privacy, "audit", fake)
+    assert main(["privacy-audit", "--frames", "3", "--resolutions", "16x12,64x48", "--json"]) == 0
+    assert seen == {"n": 3, "seed": 0, "resolutions": ((16, 12), (64, 48)), "attackers": None}
+    assert json.loads(capsys.readouterr().out)["resolution_sweep"] == [{"resolution": "16x12"}]
+
+
+@pytest.mark.slow
+def test_make_privacy_reproduces_the_committed_audit():
+    """`make privacy`'s numbers (docs/privacy/privacy.json) come back from the same command."""
+    import json
+
+    from envs.privacy import SWEEP, audit, parse_resolutions
+
+    committed = json.loads((ROOT / "docs" / "privacy" / "privacy.json").read_text())
+    r = audit(committed["frames"], committed["seed"], resolutions=parse_resolutions(SWEEP))
+    for k in ("hr_rgb", "ulr_rgb", "learned_attacker"):
+        assert r[k] == committed[k], k
+    assert r["resolution_sweep"] == committed["resolution_sweep"]
+    assert r["sweep_summary"] == committed["sweep_summary"]
