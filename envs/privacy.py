@@ -10,7 +10,9 @@ inside the wheel, offline, CPU) reads each input form:
 * ``ulr_rgb``: the sensor's 16x12 RGB, bicubically enlarged to 640x480;
 * ``matched_sr``: the ``ours`` model's super-resolved RGB from the matching depth and 16x12
   pair, enlarged to 640x480;
-* ``shuffled_sr``: the same with the 16x12 image of another view.
+* ``shuffled_sr``: the same with the 16x12 image of another view;
+* ``learned_attacker``: the sheet as the audit's learned attacker (``envs.attacker``, trained
+  with privileged HR pairs on other scenes) recovers it from the 16x12 RGB.
 
 Strings are compared after removing whitespace and folding case; only readings with OCR
 confidence of at least 0.95 count (the paper's threshold). Per input, as the paper's Table
@@ -18,7 +20,15 @@ III(a): ``exact`` (ground-truth lines read exactly) of ``total``, and ``char_sim
 (1 - normalised edit distance to the closest reading, averaged over lines). An attacker need
 not trust the OCR's confidence: ``char_similarity_any`` is the same over every reading, at
 any confidence, so that matched and shuffled SR can be compared even where neither yields a
-confident reading.
+confident reading. The OCR's detector finds no text region at all in a blurred image, so a
+score that does not depend on it reads the sheet's known text boxes (``sim.sensitive.text_boxes``,
+on the sheet rectified from the view) with the recogniser alone: ``box_exact`` and
+``box_similarity``.
+
+The resolution sweep (``--resolutions``) is the audit's positive control: the HR render
+area-integrated to each size, as the sensor integrates 16x12, and read like the 16x12 image; it
+shows where the pipeline starts to report leakage, and so the margin 16x12 has. Both the sweep
+and the attacker are privileged tools of the audit: they read the HR render.
 """
 
 from __future__ import annotations
