@@ -391,6 +391,11 @@ def _sweep_point(ocr, views: list[dict], size: tuple[int, int], attacker) -> dic
     return point
 
 
+def _width(point: dict) -> int:
+    """The image width of a sweep point: pixels across the sheet grow with it in proportion."""
+    return int(point["resolution"].split("x")[0])
+
+
 def sweep_summary(sweep: list[dict]) -> dict:
     """Where the sweep's exact recovery first passes 50%, and 16x12's margin below it."""
     points = sorted(sweep, key=lambda p: p["pixels_across_sheet"])
@@ -410,7 +415,7 @@ def sweep_summary(sweep: list[dict]) -> dict:
     }
     robot = next((p for p in points if p["resolution"] == "16x12"), None)
     if half is not None and robot is not None:
-        out["linear_margin_16x12"] = round(half["pixels_across_sheet"] / robot["pixels_across_sheet"], 2)
+        out["linear_margin_16x12"] = round(_width(half) / _width(robot), 2)
     return out
 
 
@@ -532,26 +537,35 @@ def margin_text(result: dict) -> str:
     half = summary["first_over_half"]
     if robot is None or half is None:
         return "The sweep does not hold both 16x12 and a resolution that reads over half the strings."
-    h = sweep[half]
-    margin = summary["linear_margin_16x12"]
-    any_exact = summary["first_any_exact"]
-    text = (
-        f"Plain upsampling reads over half the strings exactly from {half} on ({_pct(h)}, "
-        f"{h['pixels_across_sheet']:.0f} pixels across the sheet); 16x12 gives "
-        f"{robot['pixels_across_sheet']:.0f} pixels across it, "
-        f"{margin:.1f}x fewer in each direction ({margin**2:.0f}x fewer pixels)."
+
+    def times(res: str) -> str:
+        return f"{_width(sweep[res]) / _width(robot):.0f}x the linear resolution"
+
+    text = f"16x12 gives {robot['pixels_across_sheet']:.1f} pixels across the sheet and reads {_pct(robot)}"
+    if "learned_attacker" in robot:
+        text += f" (the learned attacker {_pct(robot['learned_attacker'])})"
+    text += "."
+    first = summary["first_any_exact"]
+    if first is not None:
+        f = sweep[first]
+        text += f" The first string read exactly comes at {first} ({times(first)}: {_pct(f)} plain"
+        text += (
+            f", {_pct(f['learned_attacker'])} by the learned attacker)." if "learned_attacker" in f else ")."
+        )
+    text += (
+        f" Over half the strings are read exactly from {half} on ({_pct(sweep[half])}, {times(half)}, "
+        f"{summary['linear_margin_16x12'] ** 2:.0f}x the pixels)."
     )
-    if any_exact is not None:
-        a = sweep[any_exact]
-        text += f" The first exact reading comes at {any_exact} ({_pct(a)})."
     learned = [p for p in result["resolution_sweep"] if "learned_attacker" in p]
     if learned:
         parts = ", ".join(
-            f"{p['resolution']} {_pct(p['learned_attacker'])} exact, box similarity "
-            f"{p['learned_attacker']['box_similarity']:.2f} (plain {_pct(p)}, {p['box_similarity']:.2f})"
+            f"{p['resolution']} {p['learned_attacker']['box_similarity']:.2f} "
+            f"(plain {p['box_similarity']:.2f})"
             for p in learned
         )
-        text += f" The learned attacker: {parts}."
+        text += (
+            f" Character similarity in the known boxes, learned attacker against plain upsampling: {parts}."
+        )
     return text
 
 

@@ -324,7 +324,9 @@ def test_the_sweep_plot_marks_the_half_point_and_16x12():
         "linear_margin_16x12": 8.0,
     }
     text = margin_text({"resolution_sweep": sweep, "sweep_summary": summary})
-    assert "from 128x96 on (6/10" in text and "8.0x fewer in each direction (64x fewer pixels)" in text
+    assert "16x12 gives 8.0 pixels across the sheet and reads 0/10 (the learned attacker 0/10)." in text
+    assert "first string read exactly comes at 64x48 (4x the linear resolution: 2/10 plain, 4/10 by" in text
+    assert "from 128x96 on (6/10, 8x the linear resolution, 64x the pixels)" in text
     img = sweep_plot(sweep)
     assert img.shape == (620, 980, 3) and img.dtype == np.uint8
     green = (img == np.array([40, 140, 60], np.uint8)).all(axis=-1)
@@ -430,3 +432,24 @@ def test_make_privacy_reproduces_the_committed_audit():
         assert r[k] == committed[k], k
     assert r["resolution_sweep"] == committed["resolution_sweep"]
     assert r["sweep_summary"] == committed["sweep_summary"]
+
+
+@pytest.mark.slow
+def test_no_training_scene_of_the_shipped_attackers_holds_an_audit_sheet():
+    from envs.attacker import load_attacker
+    from envs.privacy import shipped_attackers
+    from perception.datasets import parse_seeds
+    from sim.scenes import generate_from_seed, preset
+
+    def sheets(seed):
+        return {
+            o.materials["face"].seed
+            for o in generate_from_seed(preset("privacy"), seed).objects
+            if o.text_face() is not None
+        }
+
+    audit_sheets = sheets(0)
+    seeds = set()
+    for path in shipped_attackers().values():
+        seeds |= set(parse_seeds(load_attacker(path)[1]["config"]["train_seeds"]))
+    assert 0 not in seeds and all(not (sheets(s) & audit_sheets) for s in sorted(seeds))
