@@ -107,7 +107,7 @@ choose-confidence: setup
 
 # The privacy audit (Table III(a)), its resolution sweep (the positive control) and the learned
 # attacker's rows: docs/privacy/privacy.md, privacy.json, report.html, inputs.png and sweep.png,
-# with the shipped attackers (assets/models/attacker_*.pt, `make attacker`). About 3 min.
+# with the shipped attackers (assets/models/attacker_*.pt, `make attacker`). About 6 min on 2 shared cores.
 SWEEP := 16x12,24x18,32x24,48x36,64x48,96x72,128x96,160x120,320x240,640x480
 privacy: setup
 	.venv/bin/privnav privacy-audit --frames 20 --seed 0 --resolutions $(SWEEP) --out docs/privacy
