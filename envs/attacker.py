@@ -45,7 +45,7 @@ class TrainConfig:
     """``privacy`` preset scene seeds whose sheets it trains on (never the audit's)."""
     views_per_scene: int = 10
     """close views per training scene (cycling through the five kinds of text)."""
-    steps: int = 1500
+    steps: int = 2000
     """optimiser steps."""
     batch_size: int = 16
     """crops per step."""

@@ -120,7 +120,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     ta.add_argument(
         "--resolutions",
         type=resolutions,
-        default="16x12,32x24,64x48",
+        default="16x12,32x24,64x48,96x72,128x96",
         help="one attacker per input resolution",
     )
     ta.add_argument(
@@ -129,7 +129,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="privacy-preset scene seeds of its training sheets (never the audit's seed 0)",
     )
     ta.add_argument("--views-per-scene", type=at_least(1), default=10, help="close views per training scene")
-    ta.add_argument("--steps", type=at_least(1), default=1500, help="optimiser steps")
+    ta.add_argument("--steps", type=at_least(1), default=2000, help="optimiser steps")
     ta.add_argument("--batch-size", type=at_least(1), default=16, help="crops per step")
     ta.add_argument("--lr", type=positive_float, default=2e-3, help="Adam's learning rate (cosine decay)")
     ta.add_argument("--seed", type=at_least(0), default=0, help="seeds the initialisation and the crops")
