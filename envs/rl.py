@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import functools
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -126,12 +125,31 @@ def _checkpoints(out: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
-def _keep_segment(out: Path, name: str) -> None:
-    """Move ``out/name.csv`` of an earlier segment aside as ``name.<k>.csv``."""
+def _keep_segment(out: Path, name: str, done: int) -> None:
+    """Move ``out/name.csv`` of an earlier segment aside as ``name.<k>.csv``, without what it
+    logged after the checkpoint at ``done`` steps (a stopped run trained on past it, and that
+    training is not in the resumed policy)."""
+    import csv
+
     path = out / f"{name}.csv"
-    if path.is_file():
-        k = len(list(out.glob(f"{name}.*.csv")))
-        shutil.move(path, out / f"{name}.{k}.csv")
+    if not path.is_file():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    comments = [line for line in lines if line.startswith("#")]  # monitor.csv's first line
+    rows = list(csv.DictReader([line for line in lines if not line.startswith("#")]))
+    if name == "progress":
+        rows = [r for r in rows if int(float(r["time/total_timesteps"])) <= done]
+    else:  # episodes in order, their lengths summed over the workers
+        steps = np.cumsum([int(float(r["l"])) for r in rows])
+        rows = rows[: int(np.searchsorted(steps, done, side="right"))]
+    k = len(list(out.glob(f"{name}.*.csv")))
+    with (out / f"{name}.{k}.csv").open("w", newline="") as f:
+        f.writelines(comments)
+        if rows:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+    path.unlink()
 
 
 def train_agent(
@@ -169,7 +187,7 @@ def train_agent(
     )
     if resume:
         for name in ("progress", "monitor"):
-            _keep_segment(out, name)
+            _keep_segment(out, name, done)
     # VecMonitor gives SB3 its episode statistics and writes them to monitor.csv
     envs = VecMonitor(envs, str(out / "monitor.csv"), info_keywords=("success",))
     if resume:

@@ -128,7 +128,10 @@ def test_train_agent_refuses_a_trained_folder_and_resumes_from_its_last_checkpoi
     (copy / "checkpoints" / "ppo_128_steps.zip").unlink()  # as if it stopped at 64 steps
     summary = train_agent(config, 192, copy, resume=True, progress=False)
     assert summary["steps"] == 192
-    assert (copy / "progress.0.csv").is_file() and (copy / "monitor.0.csv").is_file()
+    with (copy / "progress.0.csv").open() as f:  # what it logged past its checkpoint is dropped
+        assert [int(r["time/total_timesteps"]) for r in csv.DictReader(f)] == [64]
+    monitor = [line for line in (copy / "monitor.0.csv").read_text().splitlines() if not line.startswith("#")]
+    assert sum(int(r["l"]) for r in csv.DictReader(monitor)) <= 64
     with (copy / "progress.csv").open() as f:
         assert [int(r["time/total_timesteps"]) for r in csv.DictReader(f)] == [128, 192]
 
