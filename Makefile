@@ -119,7 +119,7 @@ attacker: setup
 	.venv/bin/privnav train-attacker --resolutions 16x12,32x24,64x48,96x72,128x96 --train-seeds 100-299 \
 	  --views-per-scene 10 --steps 2000 --seed 0 --out assets/models
 
-# The agents (README, "Agents"): PPO on the curriculum (200,000 steps; about 1.5 h here beside
+# The agents (README, "Agents"): PPO on the curriculum (200,000 steps; 70 min here beside
 # other jobs, `--resume` continues a stopped run), then PPO, the random agent and the modular
 # agent on their held-out episodes (assets/agents/*_test.json.gz), into docs/results/agents_*.json.
 AGENT_RUN := out/agents/ppo_curriculum
