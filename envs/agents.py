@@ -71,8 +71,6 @@ class ModularAgent:
         stop_distance: float = 0.3,
         stall_steps: int = 24,
         near: float = 0.6,
-        capture_every: int = 0,
-        ground_every: int = 4,
         seed: int = 0,
     ):
         from perception.evaluate3d import default_mapping, load_refiners, predictor_for, reads_fusion
@@ -88,7 +86,6 @@ class ModularAgent:
         self.min_confidence = MIN_CONFIDENCE[self.mapping]
         self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
         self.stall_steps, self.near, self.seed = stall_steps, near, seed
-        self.capture_every, self.ground_every = capture_every, ground_every
         from nav.planner import PlannerConfig
 
         self.planner = PlannerConfig(unknown_is_free=True)
@@ -111,7 +108,6 @@ class ModularAgent:
         self.unreachable: list[tuple[float, float]] = []  # object goals no plan reached
         self.plans: list[str] = []  # each plan's status
         self.best = (math.inf, 0)  # nearest the current goal has been, and at which step
-        self.fresh = 0  # frames captured on the way since the last grounding
 
     def _pose(self, obs: dict):
         from sim.world import BasePose, RobotConfig, camera_pose
@@ -181,14 +177,6 @@ class ModularAgent:
         self.navmap.integrate(obs["depth"][..., 0], CameraConfig().K, pose)
         self.steps += 1
         cls = CLASS_NAMES[int(obs["objectgoal"][0])]
-        if self.capture_every and self.looks_left == 0 and self.steps % self.capture_every == 0:
-            self._capture(obs, pose)  # frames on the way to a frontier, too
-            self.fresh += 1
-            if not self.is_object and self.fresh >= self.ground_every:
-                self.fresh = 0
-                found = self._candidates((x, y), cls, self.min_confidence)
-                if found:
-                    self._set_goal(found[0].goal, True)
         action = self._act((x, y, yaw), pose, obs, cls)
         self.last = (x, y, action)
         return action
