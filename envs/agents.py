@@ -134,23 +134,26 @@ class ModularAgent:
         reachable frontier; with no frontier left, the most confident cluster of ``cls``
         whatever its confidence (a guess scores no worse than stopping elsewhere), else
         nothing (``goal`` None: STOP)."""
-        found = self._candidates(xy, cls, self.min_confidence)
+        from perception.evaluate3d import voxel_predictions
+
+        # the refinement runs once per choice, for the bar and for the fallback below
+        predictions = voxel_predictions(self.smap, self.mapping, self._refiner) if len(self.smap) else None
+        found = self._candidates(xy, cls, predictions, self.min_confidence)
         if found:
             self._set_goal(found[0].goal, True)
             return
         self._next_frontier(xy)
         if self.goal is None:
-            found = self._candidates(xy, cls, 0.0)
+            found = self._candidates(xy, cls, predictions, 0.0)
             if found:
                 self._set_goal(found[0].goal, True)
 
-    def _candidates(self, xy, cls: str, min_confidence: float) -> list:
+    def _candidates(self, xy, cls: str, predictions, min_confidence: float) -> list:
         from nav.goals import goal_candidates
-        from perception.evaluate3d import voxel_predictions
 
-        if not len(self.smap):
+        if predictions is None:
             return []
-        labels, probs = voxel_predictions(self.smap, self.mapping, self._refiner)
+        labels, probs = predictions
         found = goal_candidates(self.smap, self.navmap, cls, xy, labels, probs, min_confidence=min_confidence)
         return [g for g in found if all(math.dist(g.goal[:2], u) > 0.3 for u in self.unreachable)]
 

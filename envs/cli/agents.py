@@ -59,9 +59,9 @@ def agent_name(text: str) -> str:
 
 def cmd_train_agent(args: argparse.Namespace) -> dict:
     """`privnav train-agent`: PPO on ObjectNav-v0 with Stable-Baselines3."""
-    from envs.rl import load_agent_config, train_agent
+    from envs.rl import train_agent
 
-    load_agent_config(args.env_config)  # checked before any worker starts
+    # train_agent checks the config and the run folder before any worker starts
     return train_agent(args.env_config, args.steps, args.out, seed=args.seed, resume=args.resume)
 
 
