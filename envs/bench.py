@@ -26,37 +26,67 @@ def _render_fps(env, frames: int) -> dict[str, float]:
     return render_fps(e._world, e._camera, frames)
 
 
-def _steps_per_s(env, steps: int) -> float:
-    env.action_space.seed(0)
+#: Habitat's random agent: a uniform choice of MOVE_FORWARD, TURN_LEFT and TURN_RIGHT (it stops
+#: only at the goal, which a benchmark never checks), so episodes run to ``max_steps``
+MOVE_ACTIONS = (1, 2, 3)
+
+
+def _steps_per_s(env, steps: int, actions) -> float:
+    rng = np.random.default_rng(0)
     t = time.perf_counter()
     for _ in range(steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(int(rng.choice(actions)))
         if term or trunc:
             env.reset()
     return steps / (time.perf_counter() - t)
 
 
+def _reset_ms(env, resets: int) -> float:
+    """A reset in the loaded scene: an episode drawn, the base placed, the first observation."""
+    t = time.perf_counter()
+    for _ in range(resets):
+        env.reset()
+    return 1000 * (time.perf_counter() - t) / resets
+
+
 def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
-    """Per depth size: ``steps_per_s`` of ObjectNav-v0 with random actions (resets included:
-    STOP ends an episode every fourth step or so) in steady state, after as many untimed
-    warm-up steps (the first episodes of each class compute its goal regions, once per
-    scene), and in the same run at the same size ``render_fps``, the bare shaded render pass
-    that gives an observation's depth and colour (the ceiling: every step needs one), with
-    ``ratio`` = steps_per_s / render_fps, and ``depth_render_fps``, depth alone (the flat pass
-    missions use while driving); then an AsyncVectorEnv with 2 (spawned) workers at the first
-    size."""
+    """Per depth size, in steady state (after as many untimed warm-up steps: the first episodes
+    of each class compute its goal regions, once per scene):
+
+    - ``steps_per_s``: ObjectNav-v0 driven as Habitat's random agent (``MOVE_ACTIONS``), the
+      episode's own steps;
+    - ``steps_per_s_with_stop``: uniform over all four actions, STOP included, so that an
+      episode ends, and the env resets, every fourth step or so;
+    - ``reset_ms``: one reset in the loaded scene;
+    - in the same run at the same size, ``render_fps``, the bare shaded render pass that gives
+      an observation's depth and colour (the ceiling: every step and every reset needs one),
+      with ``ratio`` = steps_per_s / render_fps, and ``depth_render_fps``, depth alone (the
+      flat pass missions use while driving);
+
+    then an AsyncVectorEnv with 2 (spawned) workers at the first size, all four actions."""
     if steps < 2:
         raise ValueError(f"--steps must be >= 2, got {steps}")
-    out = {"benchmark": "env", "env": "privnav/ObjectNav-v0", "scene_seed": 3, "steps": steps, "sizes": {}}
+    out = {
+        "benchmark": "env",
+        "env": "privnav/ObjectNav-v0",
+        "scene_seed": 3,
+        "steps": steps,
+        "actions": "MOVE_FORWARD, TURN_LEFT, TURN_RIGHT uniformly (Habitat's random agent)",
+        "sizes": {},
+    }
     for size in sizes:
         env = _make(tuple(size))
         env.reset(seed=0)
-        _steps_per_s(env, steps)  # warm-up
+        _steps_per_s(env, steps, (0, 1, 2, 3))  # warm-up, resets included
         render = _render_fps(env, steps)
-        rate = _steps_per_s(env, steps)
+        rate = _steps_per_s(env, steps, MOVE_ACTIONS)
+        with_stop = _steps_per_s(env, steps, (0, 1, 2, 3))
+        reset_ms = _reset_ms(env, max(1, steps // 10))
         env.close()
         out["sizes"][f"{size[0]}x{size[1]}"] = {
             "steps_per_s": round(rate, 2),
+            "steps_per_s_with_stop": round(with_stop, 2),
+            "reset_ms": round(reset_ms, 2),
             "render_fps": round(render["render_fps"], 2),
             "depth_render_fps": round(render["depth_render_fps"], 2),
             "ratio": round(rate / render["render_fps"], 3),
@@ -71,12 +101,11 @@ def bench_env(steps: int = 300, sizes=((640, 480), (160, 120))) -> dict:
         vec.step(rng.integers(0, 4, size=2))  # autoreset keeps both running
     out["vector_workers"] = 2
     out["vector_steps_per_s"] = round(2 * (steps // 2) / (time.perf_counter() - t), 2)
-    out["vector_speedup"] = round(
-        out["vector_steps_per_s"] / out["sizes"][f"{sizes[0][0]}x{sizes[0][1]}"]["steps_per_s"], 3
-    )
-    vec.close()
     first = out["sizes"][f"{sizes[0][0]}x{sizes[0][1]}"]
+    out["vector_speedup"] = round(out["vector_steps_per_s"] / first["steps_per_s_with_stop"], 3)
+    vec.close()
     out["steps_per_s"], out["render_fps"] = first["steps_per_s"], first["render_fps"]
+    out["targets"] = {"ratio_640x480": 0.75, "steps_per_s_160x120": 300}
     return out
 
 

@@ -55,20 +55,20 @@ def sample_episode(
     if not present:
         raise ValueError(f"scene has none of the target classes {', '.join(targets)}")
     cells, centres = goals.start_cells, goals.centres
-    rows, cols = cells[:, 0], cells[:, 1]
-    in_range = {t: goals.field(t)[1][rows, cols] for t in present}
+    in_range = {t: goals.start_distances(t) for t in present}
     present = [t for t in present if np.any((in_range[t] >= MIN_GEODESIC) & (in_range[t] <= max_geodesic))]
     if not present:
         raise ValueError(f"scene has no start within [{MIN_GEODESIC}, {max_geodesic}] m of a target class")
     for attempt in range(tries):
         cls = present[int(rng.integers(len(present)))]
-        region, dist = goals.field(cls)
-        r, c = cells[int(rng.integers(len(cells)))]
-        d = float(dist[r, c])
+        k = int(rng.integers(len(cells)))
+        r, c = cells[k]
+        d = float(in_range[cls][k])
         if not (MIN_GEODESIC <= d <= max_geodesic):
             continue
         x, y = centres[r, c]
-        euclid = float(np.min(np.hypot(centres[region][:, 0] - x, centres[region][:, 1] - y)))
+        goal_xy = goals.region_centres(cls)
+        euclid = float(np.min(np.hypot(goal_xy[:, 0] - x, goal_xy[:, 1] - y)))
         if euclid > 0 and d / euclid < MIN_RATIO and attempt < tries // 2:
             continue
         return {

@@ -148,6 +148,8 @@ class SceneGoals:
         self.stop_free = scene.navigable(clearance=-FREE_SPACE_SLACK)[1]  # where a stop counts
         self._regions: dict[int, np.ndarray] = {}
         self._fields: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._start_distances: dict[str, np.ndarray] = {}  # episode sampling reads these per reset
+        self._region_centres: dict[str, np.ndarray] = {}
 
     @cached_property
     def centres(self) -> np.ndarray:
@@ -214,6 +216,19 @@ class SceneGoals:
                 region |= self.region(o.instance_id)
             self._fields[cls] = region, geodesic_to(self.stop_free, self.spec, region)
         return self._fields[cls]
+
+    def start_distances(self, cls: str) -> np.ndarray:
+        """Geodesic distance (m) to ``cls`` from each of ``start_cells``, in their order."""
+        if cls not in self._start_distances:
+            rows, cols = self.start_cells.T
+            self._start_distances[cls] = self.field(cls)[1][rows, cols]
+        return self._start_distances[cls]
+
+    def region_centres(self, cls: str) -> np.ndarray:
+        """(N, 2) world xy of the cells of the goal region of ``cls``."""
+        if cls not in self._region_centres:
+            self._region_centres[cls] = self.centres[self.field(cls)[0]]
+        return self._region_centres[cls]
 
     def cell(self, xy) -> tuple[int, int] | None:
         """The grid cell of a world point, None off the grid."""

@@ -238,28 +238,40 @@ def _grid_motion_validator_class():
     class GridMotionValidator(ob.MotionValidator):
         def __init__(self, si, space, free: np.ndarray, spec):
             super().__init__(si)
-            self._space, self._free, self._spec = space, free, spec
+            self._space, self._spec = space, spec
+            # a blocked border: every index a point of the map's bounds gives, less one or
+            # plus one, lands on the padded grid, so one gather needs no on-grid mask
+            self._padded = np.pad(free, 1, constant_values=False)
+            self._fractions: dict[int, np.ndarray] = {}  # validSegmentCount -> the inner t
 
         def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
             if last_valid:  # the (lastValid) overload: none of PLANNERS calls it on SE2
                 raise NotImplementedError("checkMotion with lastValid")
-            n = self._space.validSegmentCount(s1, s2)
-            t = np.arange(1, n, dtype=np.float64) / n
             x1, y1, x2, y2 = s1.getX(), s1.getY(), s2.getX(), s2.getY()
-            # the inner points as OMPL interpolates them, and the end state exactly
-            x = np.append(x1 + (x2 - x1) * t, x2)
-            y = np.append(y1 + (y2 - y1) * t, y2)
-            return _cells_free(self._free, self._spec, x, y)
+            ox, oy = self._spec.origin[:2]
+            res = self._spec.resolution
+            padded = self._padded
+            # the end state first, as a scalar: most motions a planner rejects end blocked
+            if not padded[_padded_index(y2, oy, res, padded.shape[0]), _padded_index(x2, ox, res, padded.shape[1])]:
+                return False
+            n = self._space.validSegmentCount(s1, s2)
+            t = self._fractions.get(n)
+            if t is None:
+                t = self._fractions[n] = np.arange(1, n, dtype=np.float64) / n
+            # the inner points as OMPL interpolates them (its division, so the same cells)
+            c = np.floor((x1 + (x2 - x1) * t - ox) / res).astype(np.intp)
+            r = np.floor((y1 + (y2 - y1) * t - oy) / res).astype(np.intp)
+            # the ufuncs, not np.clip, whose Python wrapper cost more than the check itself
+            c = np.minimum(np.maximum(c + 1, 0), padded.shape[1] - 1)
+            r = np.minimum(np.maximum(r + 1, 0), padded.shape[0] - 1)
+            return bool(padded[r, c].all())
 
     return GridMotionValidator
 
 
-def _cells_free(free: np.ndarray, spec, x: np.ndarray, y: np.ndarray) -> bool:
-    """Whether every point (x, y) lies on a free cell of ``free`` (False off the grid)."""
-    c = np.floor((x - spec.origin[0]) / spec.resolution).astype(np.int64)
-    r = np.floor((y - spec.origin[1]) / spec.resolution).astype(np.int64)
-    on = (r >= 0) & (r < free.shape[0]) & (c >= 0) & (c < free.shape[1])
-    return bool(on.all() and free[r, c].all())
+def _padded_index(v: float, origin: float, resolution: float, size: int) -> int:
+    """The index of coordinate ``v`` on a grid padded by one blocked cell each side."""
+    return min(max(math.floor((v - origin) / resolution) + 1, 0), size - 1)
 
 
 def _states(path) -> np.ndarray:

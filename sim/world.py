@@ -158,15 +158,18 @@ class World:
         """
         _check_finite("command", (linear, angular))
         r = self.robot
+        # builtin min/max, not np.clip: scalar clips were a tenth of a step's Python time
         self.data.ctrl[:] = (
-            np.clip(linear, -r.max_linear, r.max_linear),
+            min(max(float(linear), -r.max_linear), r.max_linear),
             0.0,
-            np.clip(angular, -r.max_angular, r.max_angular),
+            min(max(float(angular), -r.max_angular), r.max_angular),
         )
+        model, data, step = self.model, self.data, mujoco.mj_step
         touched = False
         for _ in range(self._substeps):
-            mujoco.mj_step(self.model, self.data)
-            touched = touched or self.in_collision()
+            step(model, data)
+            if data.ncon and not touched:  # no contact at all is the common case: one int test
+                touched = self.in_collision()
         self.collisions += int(touched)
         return touched
 
