@@ -252,7 +252,8 @@ def _grid_motion_validator_class():
             res = self._spec.resolution
             padded = self._padded
             # the end state first, as a scalar: most motions a planner rejects end blocked
-            if not padded[_padded_index(y2, oy, res, padded.shape[0]), _padded_index(x2, ox, res, padded.shape[1])]:
+            end = _padded_index(y2, oy, res, padded.shape[0]), _padded_index(x2, ox, res, padded.shape[1])
+            if not padded[end]:
                 return False
             n = self._space.validSegmentCount(s1, s2)
             t = self._fractions.get(n)
