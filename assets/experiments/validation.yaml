@@ -1,11 +1,11 @@
 # The validation sweep that chooses envs.mission.MIN_CONFIDENCE: every model on validation
-# scenes 1000-1007 (1 to 4 rooms, never a test scene) with no confidence bar, then
+# scenes 1000-1023 (1 to 4 rooms, never a test scene) with no confidence bar, then
 # `privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json`
 # (`make choose-confidence` runs both). The default exploration (frontiers from a sampled
 # start, no ground truth), as the navigation tables; the oracle shows what exploration and
 # grounding alone miss.
 name: validation
-scenes: {seeds: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007]}
+scenes: {seeds: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008, 1009, 1010, 1011, 1012, 1013, 1014, 1015, 1016, 1017, 1018, 1019, 1020, 1021, 1022, 1023]}
 targets: [chair, sofa, table, bed, toilet, door]
 perception: [oracle, ours, rgbd_fusion, depth_only, ulr_only]
 planners: [rrtconnect]
