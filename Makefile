@@ -99,8 +99,8 @@ tablenav: setup
 	cp out/multiroom/summary.json docs/results/multiroom.json
 	cp out/multiroom/summary.md docs/results/multiroom.md
 
-# The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1007 run with no bar, each
-# mapping's bar chosen by F1 (docs/results/min_confidence.json).
+# The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1023 run with no bar, each
+# mapping's bar (flat, or by cluster size) chosen by F1 (docs/results/min_confidence.json).
 choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
 	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json

@@ -148,7 +148,7 @@ class ModularAgent:
             if found:
                 self._set_goal(found[0].goal, True)
 
-    def _candidates(self, xy, cls: str, predictions, min_confidence: float) -> list:
+    def _candidates(self, xy, cls: str, predictions, min_confidence) -> list:
         from nav.goals import goal_candidates
 
         if predictions is None:

@@ -34,7 +34,7 @@ import numpy as np
 
 from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
-from nav.goals import class_id, goal_candidates
+from nav.goals import ConfidenceBar, class_id, confidence_bar, goal_candidates
 from nav.navigate import navigate_to
 from nav.navmap import NavMap, NavMapConfig
 from nav.planner import PlannerConfig, seed_ompl
@@ -45,13 +45,20 @@ EXPLORATIONS = ("frontier", "survey")
 #: the only fields of a mission's metrics that may differ between two runs of the same mission
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
-#: per mapping, the mean class probability below which a cluster gives no goal candidate.
-#: Chosen on validation scenes 1000-1007 with the default (frontier) exploration by
-#: ``privnav choose-confidence`` (best F1 of the identity-checked grounding precision and
-#: recall; docs/results/min_confidence.json, from assets/experiments/validation.yaml) for the
-#: baselines' fused maps, the paper's refined ones and the oracle's lifted ones;
-#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar.
-MIN_CONFIDENCE = {"lifted": 0.8, "fused": 0.5, "refine3d": 0.7, "refine3d_nolift": 0.7}
+#: per mapping, the mean class probability below which a cluster gives no goal candidate, by
+#: cluster size (``nav.goals.ConfidenceBar``: clusters of at least ``large_size`` voxels are
+#: held to the lower ``large`` bar). Chosen on validation scenes 1000-1023 with the default
+#: (frontier) exploration by ``privnav choose-confidence`` (best F1 of the identity-checked
+#: grounding precision and recall; docs/results/min_confidence.json, from
+#: assets/experiments/validation.yaml) for the baselines' fused maps, the paper's refined ones
+#: and the oracle's lifted ones; ``refine3d_nolift``, which no default runs, keeps
+#: ``refine3d``'s bar.
+MIN_CONFIDENCE = {
+    "lifted": ConfidenceBar(0.95, 0.8, 200),
+    "fused": ConfidenceBar(0.8, 0.4, 100),
+    "refine3d": ConfidenceBar(0.85, 0.55, 200),
+    "refine3d_nolift": ConfidenceBar(0.85, 0.55, 200),
+}
 
 
 @dataclass(frozen=True)
@@ -60,8 +67,8 @@ class MissionConfig:
     mapping: how frames become voxel labels (default: the paper's for ``ours``, lifting for the
     oracle, fusion otherwise).
     targets: queried classes. headings: frames per look-around. max_candidates: per class.
-    min_confidence: clusters less sure than this give no candidate (None: ``MIN_CONFIDENCE``
-    of the mapping).
+    min_confidence: clusters less sure than this give no candidate, one bar for every size
+    (None: ``MIN_CONFIDENCE`` of the mapping, a ``ConfidenceBar`` by cluster size).
     sense_every: control steps between nav-map updates while driving.
     exploration: ``frontier`` (the default: the robot's own maps only) or ``survey``
     (PRIVILEGED: the scripted stand points). max_frontiers, max_explore_m: the frontier
@@ -379,7 +386,7 @@ class Grounding:
     labels: np.ndarray
 
 
-def ground(robot: Robot, min_confidence: float) -> Grounding:
+def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
     """The map's voxel labels under the mission's mapping (the 3D refinement for ``ours``),
     then each queried class's clusters as goal candidates from where the robot is now."""
     from perception.evaluate3d import load_refiners, voxel_predictions
@@ -456,9 +463,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
     robot = Robot(scene, config, start)
     try:
         exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
-        min_confidence = (
-            MIN_CONFIDENCE[robot.mapping] if config.min_confidence is None else config.min_confidence
-        )
+        own = config.min_confidence
+        min_confidence = MIN_CONFIDENCE[robot.mapping] if own is None else confidence_bar(own)
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
     finally:
@@ -478,7 +484,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "path_length": float(sum(r.driven for r in records)),
         "perception": config.perception,
         "mapping": robot.mapping,
-        "min_confidence": min_confidence,
+        "min_confidence": min_confidence.as_json(),
         "targets": list(config.targets),
         "frames": len(robot.frames),
         "voxels": len(robot.smap),

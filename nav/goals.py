@@ -3,12 +3,12 @@
 Voxels labelled with the class are grouped into connected components (voxels
 within ``link`` voxels of each other are connected: a chair's legs and seat are
 one object even where a voxel between them was never seen), components smaller
-than ``min_voxels`` or less sure than ``min_confidence`` are dropped as noise, and so are
-those with no reachable goal (each with its reason, ``DROP_REASONS``). Each hypothesis's footprint (its
-voxels projected onto the navigation map) gets a goal pose: the reachable,
-known-free cell within ``approach`` of the footprint that is nearest to it
-(ties go to the cell nearer the robot), facing the hypothesis's centre; failing
-that, a cell up to ``FARTHER`` farther (chairs tucked under tables), then one reached
+than ``min_voxels`` or less sure than ``min_confidence`` (by size: ``ConfidenceBar``) are
+dropped as noise, and so are those with no reachable goal (each with its reason,
+``DROP_REASONS``). Each hypothesis's footprint (its voxels projected onto the navigation
+map) gets a goal pose: the reachable, known-free cell within ``approach`` of the footprint
+that is nearest to it (ties go to the cell nearer the robot), facing the hypothesis's
+centre; failing that, a cell up to ``FARTHER`` farther (chairs tucked under tables), then one reached
 across unknown space.
 """
 
@@ -32,6 +32,53 @@ from sim.classes import CLASS_NAMES
 FARTHER = 0.3
 #: why a cluster of the queried class gave no candidate
 DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
+
+
+@dataclass(frozen=True)
+class ConfidenceBar:
+    """The mean class probability a cluster needs to give a candidate: ``small`` below
+    ``large_size`` voxels, ``large`` from it on (``large_size`` None: ``small`` for every size).
+    A big cluster's mean is diluted by its boundary voxels, which it shares with neighbouring
+    objects, while a small cluster is most often a fragment of the wrong class; so a big one
+    may be held to a lower bar. Both are chosen on validation (``envs.tuning``)."""
+
+    small: float
+    large: float | None = None
+    large_size: int | None = None
+
+    def __post_init__(self) -> None:
+        for name, v in (("small", self.small), ("large", self.large)):
+            number = not isinstance(v, bool) and isinstance(v, int | float)
+            if v is not None and not (number and 0.0 <= v <= 1.0):
+                raise ValueError(f"min_confidence {name} must be in [0, 1], got {v!r}")
+        if (self.large is None) != (self.large_size is None):
+            raise ValueError("min_confidence: give large and large_size together, or neither")
+        if self.large_size is not None and (isinstance(self.large_size, bool) or self.large_size < 1):
+            raise ValueError(f"min_confidence large_size must be a voxel count >= 1, got {self.large_size!r}")
+
+    def __call__(self, size: int) -> float:
+        """The bar for a cluster of ``size`` voxels."""
+        return self.large if self.large_size is not None and size >= self.large_size else self.small
+
+    def as_json(self) -> float | dict:
+        """A number for a flat bar, else ``{small, large, large_size}``."""
+        if self.large_size is None:
+            return self.small
+        return {"small": self.small, "large": self.large, "large_size": self.large_size}
+
+
+def confidence_bar(value) -> ConfidenceBar:
+    """A ``ConfidenceBar`` from itself, a number (one bar for every size) or its JSON dict."""
+    if isinstance(value, ConfidenceBar):
+        return value
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - {"small", "large", "large_size"})
+        if unknown or "small" not in value:
+            raise ValueError(f"min_confidence: a number or {{small, large, large_size}}, got {value!r}")
+        return ConfidenceBar(value["small"], value.get("large"), value.get("large_size"))
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"min_confidence must be a number in [0, 1], got {value!r}")
+    return ConfidenceBar(float(value))
 
 
 @dataclass
@@ -86,7 +133,7 @@ def goal_candidates(
     labels: np.ndarray | None = None,
     probabilities: np.ndarray | None = None,
     min_voxels: int = 40,
-    min_confidence: float = 0.0,
+    min_confidence: float | ConfidenceBar = 0.0,
     approach: float = 0.7,
     link: int = 2,
     with_dropped: bool = False,
@@ -97,15 +144,15 @@ def goal_candidates(
     (default: the map's lifted ones; pass refined ones to use the 3D network).
     robot_xy: where the robot is: goals must be reachable from there on the nav map.
     min_voxels, min_confidence: clusters smaller, or whose mean probability of ``cls`` is
-    lower, are noise and give no candidate; so are clusters with no reachable goal.
+    lower (a number, or a ``ConfidenceBar`` by cluster size), are noise and give no
+    candidate; so are clusters with no reachable goal.
     with_dropped: also return those clusters, after the candidates, each with its ``dropped``
     reason (and no goal).
     """
     k = class_id(cls)
     if approach <= 0:
         raise ValueError(f"approach must be positive, got {approach}")
-    if not 0.0 <= min_confidence <= 1.0:
-        raise ValueError(f"min_confidence must be in [0, 1], got {min_confidence}")
+    bar = confidence_bar(min_confidence)
     if len(semantic_map) == 0:
         raise ValueError("the semantic map is empty: map the scene before asking for goals")
     labels = semantic_map.labels() if labels is None else np.asarray(labels)
@@ -135,7 +182,7 @@ def goal_candidates(
         confidence = float(probs[members, k].mean())
         centre = centres[members].mean(0)
         reason = "too_small" if len(members) < min_voxels else None
-        reason = reason or ("low_confidence" if confidence < min_confidence else None)
+        reason = reason or ("low_confidence" if confidence < bar(len(members)) else None)
         if reason:
             dropped.append(GoalCandidate(cls, members, centre, len(members), confidence, None, reason))
             continue

@@ -252,7 +252,7 @@ def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     from envs.tuning import choose_min_confidence, replay
 
     def cand(conf, verdict, inst):
-        return {"class": "chair", "confidence": conf, "verdict": verdict, "cluster_instance": inst}
+        return {"class": "chair", "confidence": conf, "verdict": verdict, "cluster_instance": inst, "size": 9}
 
     result = {
         "scene": "seed:1000",
@@ -273,6 +273,40 @@ def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     assert choice["chosen"] == 0.55  # precision 1, recall 1/2: the lowest bar that drops the fragment
     with pytest.raises(ValueError, match="without a bar"):
         choose_min_confidence([result | {"min_confidence": 0.45}])
+
+
+def test_a_bar_by_cluster_size_is_chosen_only_where_it_scores_better():
+    from envs.tuning import choose_min_confidence, replay
+    from nav.goals import ConfidenceBar
+
+    def cand(conf, verdict, inst, size):
+        return {
+            "class": "sofa",
+            "confidence": conf,
+            "verdict": verdict,
+            "cluster_instance": inst,
+            "size": size,
+        }
+
+    result = {
+        "scene": "seed:1000",
+        "perception": "ours",
+        "min_confidence": 0.0,
+        "per_class": {"sofa": {"gt": 2}},
+        "candidates": [
+            cand(0.9, "valid", 1, 80),
+            cand(0.6, "wrong_object", None, 60),  # a fragment: above the big sofa's mean
+            cand(0.45, "valid", 2, 1200),  # a big, right cluster diluted by its boundary
+        ],
+    }
+    assert replay(result, ConfidenceBar(0.7, 0.4, 1000)) == (2, 2, 2)
+    assert replay(result, 0.7) == (1, 1, 1)
+    choice = choose_min_confidence([result])["mappings"]["refine3d"]
+    assert choice["chosen"] == {"small": 0.65, "large": 0.45, "large_size": 1000}
+    assert choice["chosen_score"]["precision"] == 1.0 and choice["chosen_score"]["recall"] == 1.0
+    # without the big cluster a flat bar does as well, and the flat bar is kept
+    flat = choose_min_confidence([result | {"candidates": result["candidates"][:2]}])["mappings"]["refine3d"]
+    assert flat["chosen"] == 0.65
 
 
 def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch, capsys):

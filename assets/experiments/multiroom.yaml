@@ -1,5 +1,5 @@
 # README's multi-room navigation table: twelve test apartments 8000-8011 (1 to 4 rooms, three
-# of each), chosen before this round's tuning and used by no choice (validation: 1000-1007);
+# of each), chosen before this round's tuning and used by no choice (validation: 1000-1023);
 # every perception model, each with and without the sensor's depth noise; the default
 # exploration (frontiers from a sampled start, no ground truth). `make tablenav` runs it and
 # writes docs/results/multiroom.json.

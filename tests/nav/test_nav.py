@@ -101,6 +101,30 @@ def test_unsure_clusters_give_no_candidate():
         goal_candidates(smap, navmap, "chair", (0.7, -2.0), min_confidence=1.5)
 
 
+def test_a_bar_by_size_holds_big_clusters_to_its_lower_bar():
+    from nav.goals import ConfidenceBar, confidence_bar
+
+    smap, navmap = _chair_map(), _open_map()
+    probs = np.zeros((len(smap), 20))
+    probs[:, CHAIR] = np.where(smap.centres()[:, 0] < 1.0, 0.9, 0.3)
+    labels = np.full(len(smap), CHAIR)
+    sizes = sorted(c.size for c in goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs))
+    big = ConfidenceBar(0.5, 0.25, sizes[0])  # both chairs count as big: the doubtful one passes
+    assert len(goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs, min_confidence=big)) == 2
+    bigger = ConfidenceBar(0.5, 0.25, sizes[-1] + 1)  # neither is big enough for the lower bar
+    assert len(goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs, min_confidence=bigger)) == 1
+    assert confidence_bar({"small": 0.5, "large": 0.25, "large_size": 9}) == ConfidenceBar(0.5, 0.25, 9)
+    assert confidence_bar(0.4).as_json() == 0.4 and big.as_json()["large"] == 0.25
+    for bad, match in (
+        ({"small": 0.5, "large": 0.2}, "together"),
+        ({"small": 0.5, "big": 1}, "a number or"),
+        ("high", "a number"),
+        ({"small": 0.5, "large": 0.2, "large_size": 0}, "large_size"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            confidence_bar(bad)
+
+
 def test_every_cluster_without_a_candidate_is_dropped_with_its_reason():
     smap, navmap = _chair_map(), _open_map()
     n = len(smap)
