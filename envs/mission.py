@@ -72,7 +72,12 @@ class MissionConfig:
     sense_every: control steps between nav-map updates while driving.
     exploration: ``frontier`` (the default: the robot's own maps only) or ``survey``
     (PRIVILEGED: the scripted stand points). max_frontiers, max_explore_m: the frontier
-    explorer's budget, in viewpoints after the start and in metres driven.
+    explorer's budget, in viewpoints after the start and in metres driven. tight_margin: when
+    no frontier is reachable on the nav map's usual inflation, the frontier explorer looks
+    again on the map inflated by the base's radius plus this only, and drives there with it (a
+    doorway, or a gap between furniture, that the usual margin closes); None (the default):
+    never. 0.04 m, tried on validation 1000-1023, raised coverage from 96.5% to 99.5% but
+    lowered recall, since grounding and the go stage still plan on the usual margin.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
@@ -90,6 +95,7 @@ class MissionConfig:
     exploration: str = "frontier"
     max_frontiers: int = 40
     max_explore_m: float = 250.0
+    tight_margin: float | None = None
     depth_noise: bool = False
     seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -111,6 +117,8 @@ class MissionConfig:
             raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
         if self.exploration not in EXPLORATIONS:
             raise ValueError(f"exploration must be 'frontier' or 'survey', got {self.exploration!r}")
+        if self.tight_margin is not None and not 0.0 <= self.tight_margin <= 0.5:
+            raise ValueError(f"tight_margin must be in [0, 0.5] m or None, got {self.tight_margin}")
         if self.max_frontiers < 0 or not self.max_explore_m > 0:
             raise ValueError("max_frontiers must be >= 0 and max_explore_m > 0")
 
@@ -322,13 +330,16 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     """Frontier exploration on the robot's own nav map (``nav.explore``): look around where
     it stands, then drive to the nearest reachable frontier and look around there, until no
     reachable frontier is left or the config's budget (``max_frontiers`` viewpoints,
-    ``max_explore_m`` metres) is spent. Uses nothing the robot could not sense."""
+    ``max_explore_m`` metres) is spent. When no frontier is reachable, it looks once more on the
+    map inflated by ``tight_margin`` only, and drives there with that margin. Uses nothing the
+    robot could not sense."""
     from tqdm import tqdm
 
     from nav.explore import next_frontier
 
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
+    tight = PlannerConfig(**{**explore.__dict__, "safety_margin": c.tight_margin})
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
     robot.look_around()
@@ -341,11 +352,15 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
             ended = "max_explore_m"
             break
         p = robot.world.pose
+        planner = explore
         goal = next_frontier(robot.navmap, (p.x, p.y), viewpoints)
+        if goal is None and c.tight_margin is not None:
+            goal = next_frontier(robot.navmap, (p.x, p.y), viewpoints, safety_margin=c.tight_margin)
+            planner = tight
         if goal is None:
             break
         viewpoints.append(goal)
-        path += robot.go((*goal, p.yaw), explore).driven
+        path += robot.go((*goal, p.yaw), planner).driven
         robot.look_around()
         bar.update()
     bar.close()

@@ -40,15 +40,17 @@ def next_frontier(
     visited_radius: float = 0.75,
     margin: int = 10,
     look_radius: float = 2.5,
+    safety_margin: float | None = None,
 ) -> tuple[float, float] | None:
     """World xy of the next frontier goal, or None when every reachable frontier is explored.
     Frontier cells within ``visited_radius`` of an earlier goal are skipped: looking from there
-    did not uncover them (floor hidden under furniture, or too close to a level camera)."""
+    did not uncover them (floor hidden under furniture, or too close to a level camera).
+    ``safety_margin``: reachability on the map inflated by this margin instead of its own."""
     regions = frontier_regions(navmap, min_cells)
     if not regions:
         return None
-    free = navmap.traversable(unknown_is_free=True)
-    start = navmap.nearest_traversable(*robot_xy, unknown_is_free=True)
+    free = navmap.traversable(unknown_is_free=True, safety_margin=safety_margin)
+    start = navmap.nearest_traversable(*robot_xy, unknown_is_free=True, safety_margin=safety_margin)
     if start is None:
         return None
     # geodesics on the known part of the map only (plus a margin): the rest is unknown anyway

@@ -83,9 +83,10 @@ def plan_near(navmap: NavMap, config: PlannerConfig, start, goal):
     ``start``, or, when the base stands inside an obstacle's inflation (it
     brushed past it), from the nearest traversable cell, with the base's own position
     prepended to the path; likewise to the nearest traversable cell of ``goal``."""
-    near = navmap.nearest_traversable(start[0], start[1], unknown_is_free=config.unknown_is_free)
+    free = {"unknown_is_free": config.unknown_is_free, "safety_margin": config.safety_margin}
+    near = navmap.nearest_traversable(start[0], start[1], **free)
     # the map may have grown round the goal since it was chosen: go to the nearest free cell
-    goal_near = navmap.nearest_traversable(goal[0], goal[1], 0.3, unknown_is_free=config.unknown_is_free)
+    goal_near = navmap.nearest_traversable(goal[0], goal[1], 0.3, **free)
     if goal_near is not None:
         goal = (goal_near[0], goal_near[1], goal[2])
     planner = Planner(navmap, config)

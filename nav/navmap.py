@@ -66,7 +66,7 @@ class NavMap:
         self.spec = GridSpec(origin, c.resolution, (n, n))
         self._grid = np.full((n, n), UNKNOWN, np.uint8)
         self.floor_z = floor_z
-        self._traversable: dict[bool, np.ndarray] = {}
+        self._traversable: dict[tuple[bool, float], np.ndarray] = {}
 
     @property
     def grid(self) -> np.ndarray:
@@ -145,17 +145,20 @@ class NavMap:
         self._traversable.clear()
 
     # ------------------------------------------------------------------ queries
-    def traversable(self, unknown_is_free: bool = False) -> np.ndarray:
+    def traversable(self, unknown_is_free: bool = False, safety_margin: float | None = None) -> np.ndarray:
         """Cells where the base's centre may be: farther than its radius plus the safety margin
-        from every occupied cell, and from every unknown cell unless ``unknown_is_free``."""
-        if unknown_is_free not in self._traversable:
+        (the config's, or ``safety_margin``) from every occupied cell, and from every unknown
+        cell unless ``unknown_is_free``."""
+        c = self.config
+        margin = c.safety_margin if safety_margin is None else float(safety_margin)
+        key = (unknown_is_free, margin)
+        if key not in self._traversable:
             blocked = self._grid == OCCUPIED
             if not unknown_is_free:
                 blocked |= self._grid == UNKNOWN
-            clearance = ndimage.distance_transform_edt(~blocked) * self.config.resolution
-            c = self.config
-            self._traversable[unknown_is_free] = clearance > c.robot_radius + c.safety_margin
-        return self._traversable[unknown_is_free]
+            clearance = ndimage.distance_transform_edt(~blocked) * c.resolution
+            self._traversable[key] = clearance > c.robot_radius + margin
+        return self._traversable[key]
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a world point; ValueError outside the map."""
@@ -172,11 +175,16 @@ class NavMap:
         return bool(self.traversable(unknown_is_free)[r, c])
 
     def nearest_traversable(
-        self, x: float, y: float, max_distance: float = 0.5, unknown_is_free: bool = False
+        self,
+        x: float,
+        y: float,
+        max_distance: float = 0.5,
+        unknown_is_free: bool = False,
+        safety_margin: float | None = None,
     ) -> tuple[float, float] | None:
         """(x, y) itself if traversable, else the nearest traversable cell centre within
         ``max_distance`` (a base that brushed an obstacle stands inside its inflation), else None."""
-        free = self.traversable(unknown_is_free)
+        free = self.traversable(unknown_is_free, safety_margin)
         r, c = self.cell(x, y)
         if free[r, c]:
             return (x, y)

@@ -42,6 +42,9 @@ class PlannerConfig:
     asymptotically optimal planners (rrtstar, bitstar, informedrrtstar) refine until the
     budget is spent, so give them a smaller one.
     unknown_is_free: plan through unknown cells (exploration).
+    safety_margin: the inflation beyond the base's radius to plan with (m; None: the nav map's
+    own, ``NavMapConfig.safety_margin``): exploration plans with a smaller one through a gap
+    that the usual margin closes.
     check_step: motion validity check step (m; a tenth of a cell: a segment cuts no more of a
     blocked cell's corner than that).
     simplify: shortcut and smooth the solution. waypoint_spacing: densified path spacing (m)."""
@@ -51,6 +54,7 @@ class PlannerConfig:
     turning_radius: float = 0.3
     max_iterations: int = 100_000
     unknown_is_free: bool = False
+    safety_margin: float | None = None
     check_step: float = 0.005
     simplify: bool = True
     waypoint_spacing: float = 0.1
@@ -64,6 +68,8 @@ class PlannerConfig:
             raise TypeError(f"max_iterations must be an int, got {self.max_iterations!r}")
         if self.max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if self.safety_margin is not None and not 0.0 <= self.safety_margin <= 0.5:
+            raise ValueError(f"safety_margin must be in [0, 0.5] m, got {self.safety_margin}")
         if not 0 < self.check_step <= 0.1:
             raise ValueError(f"check_step must be in (0, 0.1] m, got {self.check_step}")
 
@@ -131,7 +137,7 @@ class Planner:
         _reseed_ompl()
         self.navmap, self.config = navmap, config or PlannerConfig()
         c = self.config
-        self.free = navmap.traversable(c.unknown_is_free)
+        self.free = navmap.traversable(c.unknown_is_free, c.safety_margin)
         from scipy import ndimage
 
         self._components = ndimage.label(self.free, structure=np.ones((3, 3)))[0]

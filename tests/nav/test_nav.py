@@ -255,6 +255,37 @@ def test_frontiers_are_free_cells_next_to_unknown_space():
     assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
 
 
+def _gap_map(gap: float) -> NavMap:
+    """A known room west of a wall at x = 0 with a doorway ``gap`` metres wide at y = 0, and
+    unknown space east of it."""
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=6.0))
+    c = m.spec.cell_centres()
+    m.set_cells((c[..., 0] < 0.0) & (np.abs(c[..., 1]) < 2.0), FREE)
+    m.set_cells((np.abs(c[..., 0]) < 0.05) & (np.abs(c[..., 1]) > gap / 2), OCCUPIED)
+    m.set_cells((np.abs(c[..., 0]) < 0.05) & (np.abs(c[..., 1]) <= gap / 2), FREE)
+    m.set_cells((c[..., 0] >= 0.05) & (c[..., 0] < 0.3) & (np.abs(c[..., 1]) < 2.0), FREE)
+    return m
+
+
+def test_a_tighter_margin_opens_a_gap_the_usual_inflation_closes():
+    from nav.explore import next_frontier
+
+    m = _gap_map(0.5)  # under twice radius + margin (0.52 m), over twice radius + 0.04 (0.44 m)
+    start, beyond = (-1.0, 0.0, 0.0), (0.2, 0.0, 0.0)
+    usual = Planner(m, PlannerConfig(unknown_is_free=True)).plan(start, beyond)
+    assert usual.status == "unreachable"
+    tight = Planner(m, PlannerConfig(unknown_is_free=True, safety_margin=0.04)).plan(start, beyond)
+    assert tight.ok and tight.path[-1][0] > 0.1
+    assert not m.traversable(True)[m.cell(0.0, 0.0)] and m.traversable(True, 0.04)[m.cell(0.0, 0.0)]
+    # exploration: the room beyond is a frontier only on the tighter map
+    far = next_frontier(m, start[:2], safety_margin=0.04)
+    assert far is not None and far[0] > 0.0
+    near = next_frontier(m, start[:2])
+    assert near is None or near[0] < 0.0
+    with pytest.raises(ValueError, match="safety_margin"):
+        PlannerConfig(safety_margin=-0.1)
+
+
 def test_the_search_stops_on_an_iteration_budget_not_the_clock():
     """A doorway the sampler finds slowly: a tiny iteration budget answers ``timeout``, the
     default finds the way; the same seed plans the same path again."""
