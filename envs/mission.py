@@ -72,12 +72,13 @@ class MissionConfig:
     sense_every: control steps between nav-map updates while driving.
     exploration: ``frontier`` (the default: the robot's own maps only) or ``survey``
     (PRIVILEGED: the scripted stand points). max_frontiers, max_explore_m: the frontier
-    explorer's budget, in viewpoints after the start and in metres driven. tight_margin: when
-    no frontier is reachable on the nav map's usual inflation, the frontier explorer looks
-    again on the map inflated by the base's radius plus this only, and drives there with it (a
-    doorway, or a gap between furniture, that the usual margin closes); None (the default):
-    never. 0.04 m, tried on validation 1000-1023, raised coverage from 96.5% to 99.5% but
-    lowered recall, since grounding and the go stage still plan on the usual margin.
+    explorer's budget, in viewpoints after the start and in metres driven. tight_margin: the
+    fallback past a gap that the nav map's usual inflation closes (a doorway, or a gap
+    between furniture): when no frontier, goal cell or plan exists on the usual map, the
+    explorer, grounding and the go stage try the map inflated by the base's radius plus this
+    only; None (the default): never. 0.04 m, tried on validation 1000-1023, raised coverage
+    from 96.5% to 100% and ``ours``' F1 from 0.867 to 0.877, but lowered the oracle's from
+    0.922 to 0.909 and doubled collisions, so it is not the default.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
@@ -296,7 +297,13 @@ class Robot:
         """Plan and drive to ``goal`` (x, y, yaw), sensing on the way (``nav.navigate``)."""
         with self.clock("follow"):
             nav = navigate_to(
-                self.world, self.navmap, goal, planner, self.config.follower, self.sense_while_driving
+                self.world,
+                self.navmap,
+                goal,
+                planner,
+                self.config.follower,
+                self.sense_while_driving,
+                tight_margin=self.config.tight_margin,
             )
         self.plan_ms += nav.plan_ms
         self.collisions += nav.collisions
@@ -422,6 +429,7 @@ def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
             probs,
             min_confidence=min_confidence,
             with_dropped=True,
+            tight_margin=c.tight_margin,
         )
         kept = [g for g in found if g.dropped is None]
         candidates[cls] = kept[: c.max_candidates]

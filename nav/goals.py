@@ -137,6 +137,7 @@ def goal_candidates(
     approach: float = 0.7,
     link: int = 2,
     with_dropped: bool = False,
+    tight_margin: float | None = None,
 ) -> list[GoalCandidate]:
     """Object hypotheses of ``cls`` in the map, most confident first.
 
@@ -148,6 +149,8 @@ def goal_candidates(
     candidate; so are clusters with no reachable goal.
     with_dropped: also return those clusters, after the candidates, each with its ``dropped``
     reason (and no goal).
+    tight_margin: when no goal is reachable on the map's own inflation, one reachable on the
+    map inflated by the base's radius plus this only (None: never).
     """
     k = class_id(cls)
     if approach <= 0:
@@ -175,6 +178,7 @@ def goal_candidates(
         reachable_unknown = navmap.reachable(*robot_xy, unknown_is_free=True)
     except ValueError:
         reachable = reachable_unknown = np.zeros(spec.shape, bool)
+    tight = None
     cell_xy = spec.cell_centres()
     out, dropped = [], []
     for c in np.unique(comp):
@@ -198,6 +202,10 @@ def goal_candidates(
                 ok = reachable & (dist <= approach + FARTHER)
             if not ok.any():
                 ok = reachable_unknown & (dist <= approach + FARTHER)
+            if not ok.any() and tight_margin is not None:  # behind a gap the margin closes
+                if tight is None:
+                    tight = navmap.reachable(*robot_xy, unknown_is_free=True, safety_margin=tight_margin)
+                ok = tight & (dist <= approach + FARTHER)
             if ok.any():
                 r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
                 score = np.where(ok, dist + 0.05 * r_xy, np.inf)

@@ -40,10 +40,12 @@ def navigate_to(
     follower: FollowerConfig | None = None,
     on_step: Callable[[World], None] | None = None,
     max_replans: int = 4,
+    tight_margin: float | None = None,
 ) -> NavigationResult:
     """Drive to ``goal`` (x, y, yaw). Each attempt plans on the map as it is now (``on_step``
     may keep updating it from the sensors), with unknown cells as the planner config says;
-    if no plan exists on known free space, unknown space is tried once before giving up."""
+    if no plan exists on known free space, unknown space is tried once before giving up, and
+    then, with ``tight_margin``, the map inflated by the base's radius plus that margin only."""
     planner = planner or PlannerConfig()
     result = NavigationResult("max_replans")
     trajs = []
@@ -56,6 +58,9 @@ def navigate_to(
         plan = plan_near(navmap, planner, start, goal)
         if not plan.ok and not planner.unknown_is_free:
             plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
+        if not plan.ok and tight_margin is not None:
+            tight = replace(planner, unknown_is_free=True, safety_margin=tight_margin)
+            plan = plan_near(navmap, tight, start, goal)
         result.plan_ms.append(plan.plan_ms)
         if not plan.ok:
             result.status, result.reason = plan.status, plan.reason

@@ -201,11 +201,13 @@ class NavMap:
         cx, cy = self.spec.cell_centres()[rr[k] + r0, cc[k] + c0]
         return (float(cx), float(cy))
 
-    def reachable(self, x: float, y: float, unknown_is_free: bool = False) -> np.ndarray:
+    def reachable(
+        self, x: float, y: float, unknown_is_free: bool = False, safety_margin: float | None = None
+    ) -> np.ndarray:
         """Traversable cells connected to (x, y), or to the nearest traversable cell if (x, y)
         is inside an obstacle's inflation (8-connectivity); empty if none is near."""
-        free = self.traversable(unknown_is_free)
-        near = self.nearest_traversable(x, y, unknown_is_free=unknown_is_free)
+        free = self.traversable(unknown_is_free, safety_margin)
+        near = self.nearest_traversable(x, y, unknown_is_free=unknown_is_free, safety_margin=safety_margin)
         if near is None:
             return np.zeros_like(free)
         labels, _ = ndimage.label(free, structure=np.ones((3, 3)))

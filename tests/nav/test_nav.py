@@ -286,6 +286,16 @@ def test_a_tighter_margin_opens_a_gap_the_usual_inflation_closes():
         PlannerConfig(safety_margin=-0.1)
 
 
+def test_goals_behind_a_gap_the_inflation_closes_need_the_tight_margin():
+    smap, m = _chair_map(), _open_map()
+    c = m.spec.cell_centres()
+    m.set_cells((np.abs(c[..., 0] + 1.2) < 0.05) & (np.abs(c[..., 1] - 0.2) > 0.25), OCCUPIED)  # 0.5 m gap
+    usual = goal_candidates(smap, m, "chair", (-2.0, 0.2), with_dropped=True)
+    assert [g.dropped for g in usual] == ["no_reachable_goal"] * 2
+    tight = goal_candidates(smap, m, "chair", (-2.0, 0.2), tight_margin=0.04)
+    assert len(tight) == 2 and all(g.goal[0] > -1.2 for g in tight)
+
+
 def test_the_search_stops_on_an_iteration_budget_not_the_clock():
     """A doorway the sampler finds slowly: a tiny iteration budget answers ``timeout``, the
     default finds the way; the same seed plans the same path again."""
