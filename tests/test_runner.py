@@ -248,11 +248,16 @@ def test_a_damaged_results_file_is_refused_before_any_mission(tmp_path, monkeypa
     assert (out / "results.jsonl").read_text() == '{"key": "a"}\nnot json\n{"key": "b"}\n'
 
 
+def _candidate(cls: str, conf: float, verdict: str, inst: int | None, size: int = 9) -> dict:
+    """A mission result's candidate record, as the confidence replay reads it."""
+    return {"class": cls, "confidence": conf, "verdict": verdict, "cluster_instance": inst, "size": size}
+
+
 def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     from envs.tuning import choose_min_confidence, replay
 
     def cand(conf, verdict, inst):
-        return {"class": "chair", "confidence": conf, "verdict": verdict, "cluster_instance": inst, "size": 9}
+        return _candidate("chair", conf, verdict, inst)
 
     result = {
         "scene": "seed:1000",
@@ -280,13 +285,7 @@ def test_a_bar_by_cluster_size_is_chosen_only_where_it_scores_better():
     from nav.goals import ConfidenceBar
 
     def cand(conf, verdict, inst, size):
-        return {
-            "class": "sofa",
-            "confidence": conf,
-            "verdict": verdict,
-            "cluster_instance": inst,
-            "size": size,
-        }
+        return _candidate("sofa", conf, verdict, inst, size)
 
     result = {
         "scene": "seed:1000",
