@@ -18,8 +18,22 @@ import time
 import numpy as np
 
 from envs.mission import MIN_CONFIDENCE
-from envs.objectnav import AGENT_MODE, MOVE_FORWARD, STOP, TURN_ANGLE, TURN_LEFT, TURN_RIGHT, ObjectNavEnv
+from envs.objectnav import (
+    AGENT_MODE,
+    FORWARD_STEP,
+    MOVE_FORWARD,
+    STOP,
+    TURN_ANGLE,
+    TURN_LEFT,
+    TURN_RIGHT,
+    ObjectNavEnv,
+)
 from sim.classes import CLASS_NAMES
+
+#: where no frontier is left, exploration goes on with frontier regions down to this many cells
+#: and frontier cells this near (m) an earlier viewpoint; where no cluster passes even a bar of
+#: 0, one of this many voxels is the guess (the steps left would otherwise be lost to a STOP)
+FINE_FRONTIER_CELLS, FINE_VISITED_RADIUS, GUESS_MIN_VOXELS = 3, 0.4, 10
 
 
 class RandomAgent:
@@ -58,6 +72,13 @@ class ModularAgent:
     given up for the next, or, within ``near`` m of an object goal, stopped at: the base is as
     near as the furniture lets it. Each episode plans with the same OMPL seeds (``seed``).
 
+    Where the nav map's inflation closes every way to a goal or a frontier (a narrow doorway
+    of its own map), it tries again on the map inflated by ``tight_margin`` only, as a
+    mission's ``tight_margin`` does; once no frontier is left it goes on to small openings
+    and to floor beside earlier viewpoints (``FINE_FRONTIER_CELLS``), and only then guesses.
+    The path is followed towards its first point a forward step ahead of the point nearest
+    the base (``follow_step``).
+
     perception: a 2D model name (it sees depth and the 16x12 RGB only); backend: its inference
     backend. replan_every: actions between plans. stop_distance: STOP this close to the goal (m).
     """
@@ -71,6 +92,7 @@ class ModularAgent:
         stop_distance: float = 0.3,
         stall_steps: int = 24,
         near: float = 0.6,
+        tight_margin: float | None = 0.04,
         seed: int = 0,
     ):
         from perception.evaluate3d import default_mapping, load_refiners, predictor_for, reads_fusion
@@ -86,9 +108,14 @@ class ModularAgent:
         self.min_confidence = MIN_CONFIDENCE[self.mapping]
         self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
         self.stall_steps, self.near, self.seed = stall_steps, near, seed
+        self.tight_margin = tight_margin
         from nav.planner import PlannerConfig
 
         self.planner = PlannerConfig(unknown_is_free=True)
+        # the fallback for a goal the usual inflation closes off (None: none)
+        self.tight_planner = (
+            None if tight_margin is None else PlannerConfig(unknown_is_free=True, safety_margin=tight_margin)
+        )
         self.reset()
 
     def make_env(self, **kwargs) -> ObjectNavEnv:
@@ -131,9 +158,10 @@ class ModularAgent:
 
     def _choose_goal(self, xy, cls: str) -> None:
         """The best reachable candidate of ``cls`` under the mapping, else the nearest
-        reachable frontier; with no frontier left, the most confident cluster of ``cls``
-        whatever its confidence (a guess scores no worse than stopping elsewhere), else
-        nothing (``goal`` None: STOP)."""
+        reachable frontier (``_next_frontier``); with no frontier left, the most confident
+        cluster of ``cls`` whatever its confidence, then whatever its size down to
+        ``GUESS_MIN_VOXELS`` (a guess scores no worse than stopping elsewhere), else nothing
+        (``goal`` None: STOP)."""
         from perception.evaluate3d import voxel_predictions
 
         # the refinement runs once per choice, for the bar and for the fallback below
@@ -144,17 +172,28 @@ class ModularAgent:
             return
         self._next_frontier(xy)
         if self.goal is None:
-            found = self._candidates(xy, cls, predictions, 0.0)
+            found = self._candidates(xy, cls, predictions, 0.0) or self._candidates(
+                xy, cls, predictions, 0.0, GUESS_MIN_VOXELS
+            )
             if found:
                 self._set_goal(found[0].goal, True)
 
-    def _candidates(self, xy, cls: str, predictions, min_confidence) -> list:
+    def _candidates(self, xy, cls: str, predictions, min_confidence, min_voxels: int = 40) -> list:
         from nav.goals import goal_candidates
 
         if predictions is None:
             return []
         labels, probs = predictions
-        found = goal_candidates(self.smap, self.navmap, cls, xy, labels, probs, min_confidence=min_confidence)
+        found = goal_candidates(
+            self.smap,
+            self.navmap,
+            cls,
+            xy,
+            labels,
+            probs,
+            min_voxels=min_voxels,
+            min_confidence=min_confidence,
+        )
         return [g for g in found if all(math.dist(g.goal[:2], u) > 0.3 for u in self.unreachable)]
 
     def _look(self, obs: dict, pose: np.ndarray, xy, cls: str) -> int | None:
@@ -210,6 +249,8 @@ class ModularAgent:
                 return self._look(obs, pose, (x, y), cls) or TURN_LEFT
             if self.path is None or self.steps % self.replan_every == 0:
                 plan = plan_near(self.navmap, self.planner, (x, y, yaw), self.goal)
+                if not plan.ok and self.tight_planner is not None:  # a gap the inflation closes
+                    plan = plan_near(self.navmap, self.tight_planner, (x, y, yaw), self.goal)
                 self.plans.append(plan.status)
                 self.path = plan.path[:, :2] if plan.ok else None
             if self.path is not None:
@@ -217,15 +258,10 @@ class ModularAgent:
             self._give_up((x, y), cls)
         else:
             return TURN_LEFT
-        # the first waypoint at least one forward step ahead
-        d = np.hypot(self.path[:, 0] - x, self.path[:, 1] - y)
-        ahead = np.flatnonzero(d >= 0.25)
-        tx, ty = self.path[ahead[0]] if len(ahead) else self.path[-1]
-        bearing = math.atan2(ty - y, tx - x) - yaw
-        err = math.atan2(math.sin(bearing), math.cos(bearing))
-        if abs(err) > TURN_ANGLE / 2:
-            return TURN_LEFT if err > 0 else TURN_RIGHT
-        return MOVE_FORWARD
+        return follow_step(self.path, xyyaw, self._last_action())
+
+    def _last_action(self) -> int | None:
+        return None if self.last is None else self.last[2]
 
     def _give_up(self, xy, cls: str) -> None:
         """The current goal cannot be reached: choose again without it (a frontier stays
@@ -238,6 +274,17 @@ class ModularAgent:
         from nav.explore import next_frontier
 
         f = next_frontier(self.navmap, xy, self.visited)
+        if f is None and self.tight_margin is not None:  # behind a gap the inflation closes
+            f = next_frontier(self.navmap, xy, self.visited, safety_margin=self.tight_margin)
+        if f is None:  # small openings, and floor just beside earlier viewpoints
+            f = next_frontier(
+                self.navmap,
+                xy,
+                self.visited,
+                min_cells=FINE_FRONTIER_CELLS,
+                visited_radius=FINE_VISITED_RADIUS,
+                safety_margin=self.tight_margin,
+            )
         self._set_goal(None if f is None else (f[0], f[1], 0.0), False)
         if f is not None:
             self.visited.append(f)
@@ -245,6 +292,34 @@ class ModularAgent:
     def _set_goal(self, goal, is_object: bool) -> None:
         self.goal, self.is_object, self.path = goal, is_object, None
         self.best = (math.inf, self.steps)
+
+
+def turn_towards(bearing: float, last_action: int | None = None) -> int | None:
+    """The turn that brings a bearing (rad, from the heading) nearer, or None when it is within
+    half a turn, or when the turn would undo ``last_action``: a turn of the physics is a little
+    more than ``TURN_ANGLE``, so a bearing just past half of it either way had the base turn
+    back and forth for ever."""
+    err = math.atan2(math.sin(bearing), math.cos(bearing))
+    if abs(err) <= TURN_ANGLE / 2:
+        return None
+    turn = TURN_LEFT if err > 0 else TURN_RIGHT
+    undo = TURN_RIGHT if turn == TURN_LEFT else TURN_LEFT
+    if abs(err) < TURN_ANGLE and last_action == undo:
+        return None
+    return turn
+
+
+def follow_step(path: np.ndarray, xyyaw, last_action: int | None = None) -> int:
+    """The env action that follows a path (N, 2+) from the pose (x, y, yaw): towards its first
+    point at least one forward step ahead, past the point of the path nearest the base (the
+    path's start lies behind once the base has moved along it), turning first where the
+    bearing is more than half a turn off (``turn_towards``)."""
+    x, y, yaw = xyyaw
+    d = np.hypot(path[:, 0] - x, path[:, 1] - y)
+    nearest = int(np.argmin(d))
+    ahead = nearest + np.flatnonzero(d[nearest:] >= FORWARD_STEP)
+    tx, ty = path[ahead[0], :2] if len(ahead) else path[-1, :2]
+    return turn_towards(math.atan2(ty - y, tx - x) - yaw, last_action) or MOVE_FORWARD
 
 
 def make_agent(agent: str, perception: str = "ours", seed: int = 0):

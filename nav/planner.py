@@ -248,6 +248,12 @@ def _grid_motion_validator_class():
             # a blocked border: every index a point of the map's bounds gives, less one or
             # plus one, lands on the padded grid, so one gather needs no on-grid mask
             self._padded = np.pad(free, 1, constant_values=False)
+            # each cell's distance (cells) to the nearest blocked cell centre: a segment from a
+            # cell with more clearance than its length plus a cell diagonal (every point's cell
+            # centre lies within that of the start's) is free without looking at its points
+            from scipy import ndimage
+
+            self._clearance = ndimage.distance_transform_edt(self._padded)
             self._fractions: dict[int, np.ndarray] = {}  # validSegmentCount -> the inner t
 
         def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
@@ -261,6 +267,9 @@ def _grid_motion_validator_class():
             end = _padded_index(y2, oy, res, padded.shape[0]), _padded_index(x2, ox, res, padded.shape[1])
             if not padded[end]:
                 return False
+            start = _padded_index(y1, oy, res, padded.shape[0]), _padded_index(x1, ox, res, padded.shape[1])
+            if self._clearance[start] > math.hypot(x2 - x1, y2 - y1) / res + CLEAR_SLACK:
+                return True
             n = self._space.validSegmentCount(s1, s2)
             t = self._fractions.get(n)
             if t is None:
@@ -274,6 +283,11 @@ def _grid_motion_validator_class():
             return bool(padded[r, c].all())
 
     return GridMotionValidator
+
+
+#: cells added to a segment's length for its points' cells to lie within the start cell's
+#: clearance: a cell diagonal (sqrt 2), rounded up against floating point
+CLEAR_SLACK = 1.5
 
 
 def _padded_index(v: float, origin: float, resolution: float, size: int) -> int:
