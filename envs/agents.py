@@ -77,10 +77,13 @@ class ModularAgent:
     mission's ``tight_margin`` does; once no frontier is left it goes on to small openings
     and to floor beside earlier viewpoints (``FINE_FRONTIER_CELLS``), and only then guesses.
     The path is followed towards its first point a forward step ahead of the point nearest
-    the base (``follow_step``).
+    the base (``follow_step``). It is kept while it stays usable (``path_usable``): a plan is
+    made for a new goal, when the map has closed the path ahead, when the base has left it,
+    and at the latest every ``replan_every`` actions (None: never for age alone); planning was
+    half of the agent's time when it replanned every 4 actions.
 
     perception: a 2D model name (it sees depth and the 16x12 RGB only); backend: its inference
-    backend. replan_every: actions between plans. stop_distance: STOP this close to the goal (m).
+    backend. stop_distance: STOP this close to the goal (m).
     """
 
     def __init__(
@@ -88,7 +91,7 @@ class ModularAgent:
         perception: str = "ours",
         backend: str = "torch",
         headings: int = 12,
-        replan_every: int = 4,
+        replan_every: int | None = None,
         stop_distance: float = 0.3,
         stall_steps: int = 24,
         near: float = 0.6,
@@ -131,6 +134,7 @@ class ModularAgent:
         self.smap = SemanticMap()
         self.navmap = NavMap((0.0, 0.0), NavMapConfig())
         self.steps, self.path, self.goal, self.is_object = 0, None, None, False
+        self.planned_at, self.path_margin = 0, None  # the step of the last plan, its margin
         self.looks_left, self.visited, self.last = self.headings, [(0.0, 0.0)], None
         self.unreachable: list[tuple[float, float]] = []  # object goals no plan reached
         self.plans: list[str] = []  # each plan's status
@@ -247,18 +251,29 @@ class ModularAgent:
             if not self.is_object and d <= 0.3:  # at the frontier: look around there
                 self.looks_left = self.headings
                 return self._look(obs, pose, (x, y), cls) or TURN_LEFT
-            if self.path is None or self.steps % self.replan_every == 0:
-                plan = plan_near(self.navmap, self.planner, (x, y, yaw), self.goal)
+            if not self._keep_path((x, y)):
+                config = self.planner
+                plan = plan_near(self.navmap, config, (x, y, yaw), self.goal)
                 if not plan.ok and self.tight_planner is not None:  # a gap the inflation closes
-                    plan = plan_near(self.navmap, self.tight_planner, (x, y, yaw), self.goal)
+                    config = self.tight_planner
+                    plan = plan_near(self.navmap, config, (x, y, yaw), self.goal)
                 self.plans.append(plan.status)
                 self.path = plan.path[:, :2] if plan.ok else None
+                self.planned_at, self.path_margin = self.steps, config.safety_margin
             if self.path is not None:
                 break
             self._give_up((x, y), cls)
         else:
             return TURN_LEFT
         return follow_step(self.path, xyyaw, self._last_action())
+
+    def _keep_path(self, xy) -> bool:
+        """Whether the current path is followed on without a new plan."""
+        if self.path is None:
+            return False
+        if self.replan_every is not None and self.steps - self.planned_at >= self.replan_every:
+            return False
+        return path_usable(self.path, xy, lambda p: self.navmap.traversable_at(p, True, self.path_margin))
 
     def _last_action(self) -> int | None:
         return None if self.last is None else self.last[2]
@@ -307,6 +322,23 @@ def turn_towards(bearing: float, last_action: int | None = None) -> int | None:
     if abs(err) < TURN_ANGLE and last_action == undo:
         return None
     return turn
+
+
+#: a path is planned again once the base is this far (m) from its nearest point
+OFF_PATH = 0.5
+
+
+def path_usable(path: np.ndarray, xy, is_free) -> bool:
+    """Whether a path (N, 2+) can still be followed from ``xy``: the base is within ``OFF_PATH``
+    of it, and every point past the one nearest the base is free (``is_free``: (M, 2) points ->
+    (M,) bool, the map as it is now; the nearest point is skipped, as a path planned from
+    inside an obstacle's inflation starts at the base's own position)."""
+    d = np.hypot(path[:, 0] - xy[0], path[:, 1] - xy[1])
+    nearest = int(np.argmin(d))
+    if d[nearest] > OFF_PATH:
+        return False
+    ahead = path[nearest + 1 :, :2]
+    return bool(np.all(is_free(ahead))) if len(ahead) else True
 
 
 def follow_step(path: np.ndarray, xyyaw, last_action: int | None = None) -> int:

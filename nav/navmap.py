@@ -17,6 +17,7 @@ robot radius; unknown cells count as free or occupied, as configured.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,16 +150,24 @@ class NavMap:
         """Cells where the base's centre may be: farther than its radius plus the safety margin
         (the config's, or ``safety_margin``) from every occupied cell, and from every unknown
         cell unless ``unknown_is_free``."""
-        c = self.config
-        margin = c.safety_margin if safety_margin is None else float(safety_margin)
-        key = (unknown_is_free, margin)
+        key = self._key(unknown_is_free, safety_margin)
         if key not in self._traversable:
-            blocked = self._grid == OCCUPIED
-            if not unknown_is_free:
-                blocked |= self._grid == UNKNOWN
-            clearance = ndimage.distance_transform_edt(~blocked) * c.resolution
-            self._traversable[key] = clearance > c.robot_radius + margin
+            self._traversable[key] = self._clear(self._blocked(self._grid, unknown_is_free), key[1])
         return self._traversable[key]
+
+    def _key(self, unknown_is_free: bool, safety_margin: float | None) -> tuple[bool, float]:
+        return unknown_is_free, self.config.safety_margin if safety_margin is None else float(safety_margin)
+
+    @staticmethod
+    def _blocked(grid: np.ndarray, unknown_is_free: bool) -> np.ndarray:
+        return (grid == OCCUPIED) if unknown_is_free else (grid == OCCUPIED) | (grid == UNKNOWN)
+
+    def _clear(self, blocked: np.ndarray, margin: float) -> np.ndarray:
+        """Cells farther than the base's radius plus ``margin`` from every blocked cell."""
+        c = self.config
+        if not blocked.any():  # no cell to measure from (the transform would measure nothing)
+            return np.ones(blocked.shape, dtype=bool)
+        return ndimage.distance_transform_edt(~blocked) * c.resolution > c.robot_radius + margin
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a world point; ValueError outside the map."""
@@ -168,11 +177,32 @@ class NavMap:
         return int(r), int(c)
 
     def is_traversable(self, x: float, y: float, unknown_is_free: bool = False) -> bool:
-        try:
-            r, c = self.cell(x, y)
-        except ValueError:
-            return False
-        return bool(self.traversable(unknown_is_free)[r, c])
+        """``traversable_at`` for one point."""
+        return bool(self.traversable_at(np.array([[x, y]]), unknown_is_free)[0])
+
+    def traversable_at(
+        self, xy: np.ndarray, unknown_is_free: bool = False, safety_margin: float | None = None
+    ) -> np.ndarray:
+        """Whether each world point (N, 2) is traversable (``traversable``); False off the map.
+        Where the whole map's answer is not cached, only the window round the points is
+        measured (every cell within the base's reach of a point lies in it, so the answers are
+        the same): checking a path at every step would otherwise transform the whole grid
+        every time the map changed."""
+        cells = self.spec.to_cell(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
+        on = self.spec.contains(cells)
+        out = np.zeros(len(cells), dtype=bool)
+        if not on.any():
+            return out
+        r, c = cells[on, 0], cells[on, 1]
+        key = self._key(unknown_is_free, safety_margin)
+        if key in self._traversable:
+            out[on] = self._traversable[key][r, c]
+            return out
+        n = int(math.ceil((self.config.robot_radius + key[1]) / self.config.resolution)) + 2
+        r0, c0 = max(int(r.min()) - n, 0), max(int(c.min()) - n, 0)
+        window = self._grid[r0 : int(r.max()) + n + 1, c0 : int(c.max()) + n + 1]
+        out[on] = self._clear(self._blocked(window, unknown_is_free), key[1])[r - r0, c - c0]
+        return out
 
     def nearest_traversable(
         self,

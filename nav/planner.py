@@ -244,13 +244,18 @@ def _grid_motion_validator_class():
     class GridMotionValidator(ob.MotionValidator):
         def __init__(self, si, space, free: np.ndarray, spec):
             super().__init__(si)
-            self._space, self._spec = space, spec
+            self._space = space
+            # Python floats and ints: numpy scalars made the per-call arithmetic slower
+            self._ox, self._oy = float(spec.origin[0]), float(spec.origin[1])
+            self._res = float(spec.resolution)
             # a blocked border: every index a point of the map's bounds gives, less one or
             # plus one, lands on the padded grid, so one gather needs no on-grid mask
             self._padded = np.pad(free, 1, constant_values=False)
-            # each cell's distance (cells) to the nearest blocked cell centre: a segment from a
-            # cell with more clearance than its length plus a cell diagonal (every point's cell
-            # centre lies within that of the start's) is free without looking at its points
+            self._rows, self._cols = self._padded.shape
+            # each cell's distance (cells) to the nearest blocked cell centre: every point of a
+            # segment whose length plus a cell diagonal is under the clearance of the cell of
+            # one of its ends lies in a free cell (its cell centre is nearer to that end's than
+            # any blocked one), so the segment is free without looking at its points
             from scipy import ndimage
 
             self._clearance = ndimage.distance_transform_edt(self._padded)
@@ -260,15 +265,19 @@ def _grid_motion_validator_class():
             if last_valid:  # the (lastValid) overload: none of PLANNERS calls it on SE2
                 raise NotImplementedError("checkMotion with lastValid")
             x1, y1, x2, y2 = s1.getX(), s1.getY(), s2.getX(), s2.getY()
-            ox, oy = self._spec.origin[:2]
-            res = self._spec.resolution
+            ox, oy, res, rows, cols = self._ox, self._oy, self._res, self._rows, self._cols
+            # padded indices of both ends (clamped onto the border off the map's bounds)
+            r2 = min(max(math.floor((y2 - oy) / res) + 1, 0), rows - 1)
+            c2 = min(max(math.floor((x2 - ox) / res) + 1, 0), cols - 1)
             padded = self._padded
-            # the end state first, as a scalar: most motions a planner rejects end blocked
-            end = _padded_index(y2, oy, res, padded.shape[0]), _padded_index(x2, ox, res, padded.shape[1])
-            if not padded[end]:
+            # the end state first: most motions a planner rejects end blocked
+            if not padded[r2, c2]:
                 return False
-            start = _padded_index(y1, oy, res, padded.shape[0]), _padded_index(x1, ox, res, padded.shape[1])
-            if self._clearance[start] > math.hypot(x2 - x1, y2 - y1) / res + CLEAR_SLACK:
+            r1 = min(max(math.floor((y1 - oy) / res) + 1, 0), rows - 1)
+            c1 = min(max(math.floor((x1 - ox) / res) + 1, 0), cols - 1)
+            clearance = self._clearance
+            reach = math.hypot(x2 - x1, y2 - y1) / res + CLEAR_SLACK
+            if clearance[r1, c1] > reach or clearance[r2, c2] > reach:
                 return True
             n = self._space.validSegmentCount(s1, s2)
             t = self._fractions.get(n)
@@ -277,9 +286,14 @@ def _grid_motion_validator_class():
             # the inner points as OMPL interpolates them (its division, so the same cells)
             c = np.floor((x1 + (x2 - x1) * t - ox) / res).astype(np.intp)
             r = np.floor((y1 + (y2 - y1) * t - oy) / res).astype(np.intp)
-            # the ufuncs, not np.clip, whose Python wrapper cost more than the check itself
-            c = np.minimum(np.maximum(c + 1, 0), padded.shape[1] - 1)
-            r = np.minimum(np.maximum(r + 1, 0), padded.shape[0] - 1)
+            c += 1
+            r += 1
+            if not (0 < r1 < rows - 1 and 0 < c1 < cols - 1 and 0 < r2 < rows - 1 and 0 < c2 < cols - 1):
+                # an end off the map's bounds (no planner's state is): clamp onto the border;
+                # the ufuncs, not np.clip, whose Python wrapper cost more than the check itself
+                c = np.minimum(np.maximum(c, 0), cols - 1)
+                r = np.minimum(np.maximum(r, 0), rows - 1)
+            # between two ends within the bounds every inner point is within them too
             return bool(padded[r, c].all())
 
     return GridMotionValidator
@@ -288,11 +302,6 @@ def _grid_motion_validator_class():
 #: cells added to a segment's length for its points' cells to lie within the start cell's
 #: clearance: a cell diagonal (sqrt 2), rounded up against floating point
 CLEAR_SLACK = 1.5
-
-
-def _padded_index(v: float, origin: float, resolution: float, size: int) -> int:
-    """The index of coordinate ``v`` on a grid padded by one blocked cell each side."""
-    return min(max(math.floor((v - origin) / resolution) + 1, 0), size - 1)
 
 
 def _states(path) -> np.ndarray:

@@ -342,3 +342,36 @@ def test_the_bulk_motion_check_gives_the_default_validators_paths(monkeypatch):
     assert all(len(p) > 2 for p in bulk)
     for a, b in zip(bulk, default, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_bulk_motion_check_answers_every_segment_as_the_default_validator(monkeypatch):
+    """Random segments of every length among single blocked cells (no inflation, so segments
+    graze them), ends on the map's bounds included: the clearance accepts and the numpy check
+    answer exactly as OMPL's own validator."""
+    from nav import planner as P
+
+    m = _open_map()
+    rng = np.random.default_rng(0)
+    free = rng.random(m.spec.shape) > 0.02
+    planner = P.Planner(m)
+    ours = P._grid_motion_validator_class()(planner._si, planner._space, free, m.spec)
+    monkeypatch.setattr(P, "_grid_motion_validator_class", lambda: lambda si, *_: si.getMotionValidator())
+    reference = P.Planner(m)
+    default = reference._validator  # OMPL's DiscreteMotionValidator, on the same cells
+    reference.free = free
+    for p in (planner, reference):  # as ``solve`` does: the segment counts need the setup
+        p._ss.setup()
+    lo = np.array(m.spec.origin[:2])
+    hi = lo + np.array(m.spec.shape[::-1]) * m.spec.resolution
+    answers = []
+    for i in range(3000):
+        a = rng.uniform(lo, hi)
+        b = a + rng.normal(0.0, [0.1, 0.4, 1.5][i % 3], 2)
+        if i % 50 == 0:  # an end on the map's bounds
+            b = np.array([hi[0], rng.uniform(lo[1], hi[1])])
+        b = np.clip(b, lo, hi)
+        s1, s2 = reference._state(*a, 0.0), reference._state(*b, 1.0)
+        want = default.checkMotion(s1, s2)
+        assert ours.checkMotion(s1, s2) == want, (a, b)
+        answers.append(want)
+    assert 0.2 < np.mean(answers) < 0.9  # both answers, many of them
