@@ -79,14 +79,18 @@ def generate_dataset(
     privileged: bool = True,
     depth_noise: bool = False,
     progress: bool = True,
+    style: str = "classic",
 ) -> dict:
-    """Render (or resume) a dataset; returns a summary of what is on disk."""
+    """Render (or resume) a dataset of scenes in ``style``; returns a summary of what is on
+    disk."""
     if frames_per_scene < 1:
         raise ValueError(f"--frames-per-scene must be >= 1, got {frames_per_scene}")
     settings = {"scene_rooms": "1 + seed % 4", "depth_noise": depth_noise, "sr_shape": list(SR_SHAPE)}
+    if style != "classic":  # classic datasets keep the settings they were rendered with
+        settings["style"] = style
     writer = ShardWriter(out_dir, split, seeds, frames_per_scene, privileged, settings)
     # a shard of a scene that generates differently now (the generator changed) is stale
-    scenes = {s: scene_for_seed(s) for s in seeds}
+    scenes = {s: scene_for_seed(s, style) for s in seeds}
     fingerprints = {s: scene_fingerprint(scene) for s, scene in scenes.items()}
     todo = writer.pending(seeds, fingerprints)
     from tqdm import tqdm
@@ -102,4 +106,5 @@ def generate_dataset(
         "frames": m.frames,
         "rendered_now": len(todo),
         "privileged": privileged,
+        "style": style,
     }

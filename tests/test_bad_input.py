@@ -161,6 +161,10 @@ CASES = [
         "must be >= 1",
     ),
     (["data", "gen", "--seeds", "1", "--split", "t", "--out", "{afile}"], "is an existing file"),
+    (["data", "gen", "--seeds", "1", "--split", "t", "--out", "{tmp}/d", "--style", "gothic"], "--style"),
+    (["scene", "gen", "--seed", "1", "--out", "{tmp}/s", "--style", "gothic"], "--style"),
+    (["data", "colour-cue", "--train", "{tmp}/nodir", "--test", "{tmp}/nodir"], "no dataset manifest"),
+    (["data", "colour-cue", "--train", "{folder}", "--test", "{folder}", "--bins", "1"], "--bins: must"),
     (
         ["data", "scannet", "--scenes", "{tmp}/nodir", "--split", "t", "--out", "{tmp}/d"],
         "ScanNet scene folder",

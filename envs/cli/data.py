@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from envs.cli.common import at_least, check_model, out_dir
+from sim.scenes.config import STYLES
 
 
 def cmd_data_gen(args: argparse.Namespace) -> dict:
@@ -21,6 +22,7 @@ def cmd_data_gen(args: argparse.Namespace) -> dict:
         args.split,
         privileged=not args.public,
         depth_noise=args.depth_noise,
+        style=args.style,
     )
 
 
@@ -35,6 +37,16 @@ def cmd_data_scannet(args: argparse.Namespace) -> dict:
         args.every,
         Path(args.label_map) if args.label_map else None,
     )
+
+
+def cmd_data_colour_cue(args: argparse.Namespace) -> dict:
+    """`privnav data colour-cue`: how well the 16x12 colour alone tells the class."""
+    from perception.colour_cue import colour_cue
+    from perception.datasets import FrameDataset, check_disjoint
+
+    train, test = FrameDataset(Path(args.train)), FrameDataset(Path(args.test))
+    check_disjoint(train, test)
+    return {"train": args.train, "test": args.test, **colour_cue(train, test, args.bins)}
 
 
 def cmd_data_lift(args: argparse.Namespace) -> dict:
@@ -61,6 +73,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="leave out the privileged RGB target (a dataset fit for deployment)",
     )
     dg.add_argument("--depth-noise", action="store_true", help="apply the depth noise model")
+    dg.add_argument(
+        "--style",
+        choices=STYLES,
+        default="classic",
+        help="scene appearance (sim.scenes.styles): classic, home, or shifted, the zero-shot "
+        "style training never sees (default: classic)",
+    )
     dg.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     dg.set_defaults(func=cmd_data_gen)
     ds = data.add_parser(
@@ -77,6 +96,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     ds.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ds.set_defaults(func=cmd_data_scannet)
+
+    dc = data.add_parser(
+        "colour-cue", help="accuracy of a class-from-16x12-colour classifier (perception.colour_cue)"
+    )
+    dc.add_argument("--train", required=True, help="dataset the colour classifier is fit on")
+    dc.add_argument("--test", required=True, help="dataset of other scenes it is scored on")
+    dc.add_argument("--bins", type=at_least(2), default=8, help="colour cells per channel (default 8)")
+    dc.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    dc.set_defaults(func=cmd_data_colour_cue)
 
     dl = data.add_parser("lift", help="survey scenes and cache their lifted maps for train3d (resumable)")
     dl.add_argument("--seeds", required=True, help="scene seeds, e.g. 3000-3079")

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 
 from envs.cli.common import at_least, out_dir
+from sim.scenes.config import STYLES
 
 
 def _scene_config(args: argparse.Namespace):
@@ -23,6 +24,8 @@ def _scene_config(args: argparse.Namespace):
         fields.update(load_yaml_mapping(args.config, "--config"))
     if args.rooms is not None:
         fields["num_rooms"] = args.rooms
+    if getattr(args, "style", None) is not None:
+        fields["style"] = args.style
     if not fields:
         return base
     from sim.config import to_dict
@@ -39,6 +42,12 @@ def _add_scene_args(p: argparse.ArgumentParser) -> None:
         "--rooms", type=int, help="number of rooms (1..6), overrides the preset (default: the preset's)"
     )
     p.add_argument("--config", help="YAML file of SceneConfig fields, overrides the preset (default: none)")
+    p.add_argument(
+        "--style",
+        choices=STYLES,
+        help="appearance (sim.scenes.styles): classic, home, or shifted (the zero-shot style "
+        "training never sees); overrides the preset (default: the preset's, classic)",
+    )
 
 
 def cmd_scene_gen(args: argparse.Namespace) -> dict:

@@ -8,6 +8,8 @@ from sim.config import require
 from sim.sensitive import SENSITIVE_OBJECTS
 
 LAYOUTS = ("apartment", "lab")
+#: appearance styles (``sim.scenes.styles``; named here so that the config imports no scene code)
+STYLES = ("classic", "home", "shifted")
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,10 @@ class SceneConfig:
         hold them all is regenerated.
     grid_resolution: cell size of the navigability grid used to validate scenes.
     max_attempts: generation retries before giving up with the last reason.
+    style: the appearance (``sim.scenes.styles``): ``classic`` (each class in its own colours,
+        what the shipped 2D models were trained on), ``home`` (colours shared across classes,
+        varied lighting) or ``shifted`` (palettes, textures, shape details and lighting that
+        training never sees: the zero-shot split). The layout of a seed is the same in each.
     """
 
     layout: str = "apartment"
@@ -47,8 +53,10 @@ class SceneConfig:
     sensitive: tuple[str, ...] = ()
     grid_resolution: float = 0.05
     max_attempts: int = 30
+    style: str = "classic"
 
     def __post_init__(self) -> None:
+        require(self.style in STYLES, "style", f"{self.style!r} not in {STYLES}")
         require(self.layout in LAYOUTS, "layout", f"{self.layout!r} not in {LAYOUTS}")
         require(
             isinstance(self.num_rooms, int) and 1 <= self.num_rooms <= 6,

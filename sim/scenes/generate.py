@@ -17,6 +17,7 @@ from sim.scenes.config import SceneConfig
 from sim.scenes.navigability import ROBOT_HEIGHT
 from sim.scenes.objects import SceneObject, footprints_overlap
 from sim.scenes.scene import Doorway, Light, Lighting, Room, Scene, SceneValidationError
+from sim.scenes.styles import restyle
 
 ROOM_KINDS = ("living", "bedroom", "kitchen", "bathroom", "office", "dining")
 
@@ -28,14 +29,16 @@ class SceneGenerationError(RuntimeError):
 def generate(config: SceneConfig, rng: np.random.Generator, seed: int | None = None) -> Scene:
     """Generate a valid scene, retrying with fresh draws up to ``config.max_attempts`` times.
 
-    ``seed`` is only recorded in the scene (``generate_from_seed`` passes it).
+    ``seed`` is only recorded in the scene (``generate_from_seed`` passes it). A style other
+    than ``classic`` re-dresses the valid scene with the generator's next draws
+    (``sim.scenes.styles.restyle``), so a seed's layout is the same in every style.
     """
     reason = ""
     for _ in range(config.max_attempts):
         try:
             scene = _attempt(config, rng, seed)
             scene.validate()
-            return scene
+            return restyle(scene, config.style, rng)
         except SceneValidationError as e:
             reason = str(e)
     raise SceneGenerationError(f"no valid scene in {config.max_attempts} attempts; last reason: {reason}")
@@ -46,9 +49,9 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
     return generate(config, np.random.default_rng(seed), seed=seed)
 
 
-def scene_for_seed(seed: int) -> Scene:
-    """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed."""
-    return generate_from_seed(SceneConfig(num_rooms=rooms_for_seed(seed)), seed)
+def scene_for_seed(seed: int, style: str = "classic") -> Scene:
+    """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed, in ``style``."""
+    return generate_from_seed(SceneConfig(num_rooms=rooms_for_seed(seed), style=style), seed)
 
 
 def rooms_for_seed(seed: int) -> int:
