@@ -36,8 +36,15 @@ class TrainArgs:
     model: registry name (ours, ulr_only, depth_only, rgbd_fusion, rgbd_hr).
     data: training dataset directory; val: validation dataset directory (or None).
     out: output directory for checkpoints and the log.
-    epochs, batch_size, lr, weight_decay: optimisation (AdamW, cosine schedule).
-    seed: seeds torch (initialisation) and the shuffling generator.
+    epochs, batch_size, lr, weight_decay: optimisation (AdamW). With ``patience`` 0 the
+    schedule is one-cycle over ``epochs``; with ``patience`` P (a validation set needed) it is
+    one epoch of warm-up, then ``lr`` until validation mIoU has not risen by ``MIN_GAIN`` for P
+    epochs, then a fifth of it, twice (``PLATEAU_DROPS``), and training stops at the plateau
+    after the last drop (or at ``epochs``): the budget is where the curve flattens, not a fixed
+    count. Each improvement is kept as ``best.pt``, which ``export2d`` ships.
+    depth_noise: the share of training frames whose depth gets the sensor's noise model
+    (``sim.sensors.apply_depth_noise``), drawn afresh every epoch.
+    seed: seeds torch (initialisation), the shuffling generator and the depth noise.
     max_frames: use at most this many training frames (0 = all), for quick runs.
     threads: torch intra-op threads.
     """
@@ -53,12 +60,47 @@ class TrainArgs:
     seed: int = 0
     max_frames: int = 0
     threads: int = 2
+    patience: int = 0
+    depth_noise: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in TRAINABLE:
             raise ValueError(f"model: {self.model!r} is not trainable; choose one of {', '.join(TRAINABLE)}")
         if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
             raise ValueError("epochs, batch_size must be >= 1 and lr > 0")
+        if self.patience < 0 or (self.patience > 0 and not self.val):
+            raise ValueError("patience must be >= 0, and a plateau needs a validation set (--val)")
+        if not 0.0 <= self.depth_noise <= 1.0:
+            raise ValueError(f"depth_noise must be in [0, 1], got {self.depth_noise}")
+
+
+#: the plateau schedule: a rise in validation mIoU smaller than this is no rise; the learning
+#: rate drops this many times, by ``PLATEAU_FACTOR`` each, before a plateau ends training
+MIN_GAIN, PLATEAU_DROPS, PLATEAU_FACTOR = 0.002, 2, 0.2
+
+
+@dataclass
+class Plateau:
+    """The plateau schedule's state (saved in each checkpoint, so a resumed run goes on)."""
+
+    best: float = -1.0
+    best_epoch: int = 0
+    waited: int = 0
+    drops: int = 0
+    scale: float = 1.0
+
+    def update(self, miou: float, epoch: int, patience: int) -> tuple[bool, bool]:
+        """After an epoch: (improved, stop)."""
+        if miou > self.best + MIN_GAIN:
+            self.best, self.best_epoch, self.waited = miou, epoch, 0
+            return True, False
+        self.waited += 1
+        if self.waited < patience:
+            return False, False
+        if self.drops == PLATEAU_DROPS:
+            return False, True
+        self.drops, self.waited, self.scale = self.drops + 1, 0, self.scale * PLATEAU_FACTOR
+        return False, False
 
 
 def load_arrays(ds: FrameDataset, limit: int = 0) -> dict[str, np.ndarray]:
@@ -78,8 +120,18 @@ def load_arrays(ds: FrameDataset, limit: int = 0) -> dict[str, np.ndarray]:
     return {"depth": depth, "label": label, "rgb": rgb, "hr": hr}
 
 
-def batch_tensors(arrays: dict, idx: np.ndarray, flip: np.ndarray | None = None) -> dict[str, torch.Tensor]:
-    depth = torch.from_numpy(arrays["depth"][idx].astype(np.float32) / 1000.0)[:, None]
+def batch_tensors(
+    arrays: dict, idx: np.ndarray, flip: np.ndarray | None = None, noisy: np.ndarray | None = None, rng=None
+) -> dict[str, torch.Tensor]:
+    """A batch of frames ``idx``; ``flip`` and ``noisy`` (per frame) flip them and put the
+    sensor's depth noise on them (drawn from ``rng``)."""
+    depth_m = arrays["depth"][idx].astype(np.float32) / 1000.0
+    if noisy is not None and noisy.any():
+        from sim.sensors import DepthNoiseConfig, apply_depth_noise
+
+        for k in np.flatnonzero(noisy):
+            depth_m[k] = apply_depth_noise(depth_m[k], DepthNoiseConfig(), rng)
+    depth = torch.from_numpy(depth_m)[:, None]
     label = torch.from_numpy(arrays["label"][idx].astype(np.int64))
     rgb = torch.from_numpy(arrays["rgb"][idx]).permute(0, 3, 1, 2).float() / 255.0
     hr = (
@@ -167,9 +219,14 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     val = load_arrays(val_ds) if val_ds is not None else None
     n = len(data["depth"])
     steps_per_epoch = max(1, n // args.batch_size)
-    sched = torch.optim.lr_scheduler.OneCycleLR(
-        opt, max_lr=args.lr, total_steps=args.epochs * steps_per_epoch, pct_start=0.15
+    sched = (
+        None
+        if args.patience
+        else torch.optim.lr_scheduler.OneCycleLR(
+            opt, max_lr=args.lr, total_steps=args.epochs * steps_per_epoch, pct_start=0.15
+        )
     )
+    plateau = Plateau()
     gen = torch.Generator().manual_seed(args.seed)
     history: list[dict] = []
     start = 0
@@ -180,15 +237,21 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             raise ValueError(f"{out} holds a run with other arguments {ckpt['args']}; use another --out")
         model.load_state_dict(ckpt["state_dict"])
         opt.load_state_dict(ckpt["optimizer"])
-        sched.load_state_dict(ckpt["scheduler"])
+        if sched is not None:
+            sched.load_state_dict(ckpt["scheduler"])
+        plateau = Plateau(**ckpt.get("plateau", {}))
         gen.set_state(ckpt["generator"])
         history, start = ckpt["history"], ckpt["epoch"] + 1
+        if ckpt.get("stopped"):
+            return history[-1]
     feed_hr = args.model == "rgbd_hr"
     model.train()
     for epoch in range(start, args.epochs):
         t0 = time.time()
         order = torch.randperm(n, generator=gen).numpy()
         flips = (torch.rand(n, generator=gen) < 0.5).numpy()
+        noise_rng = np.random.default_rng([args.seed, epoch])  # the same draws on a resume
+        noisy = noise_rng.random(n) < args.depth_noise
         sums: dict[str, float] = {}
         bar = tqdm(
             range(steps_per_epoch),
@@ -198,13 +261,18 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         )
         for step in bar:
             idx = order[step * args.batch_size : (step + 1) * args.batch_size]
-            batch = batch_tensors(data, idx, flips[idx])
+            batch = batch_tensors(data, idx, flips[idx], noisy[idx], noise_rng)
             out_ = model(batch["depth"], batch["rgb"], batch["hr"] if feed_hr else None)
             terms = losses(model, out_, batch)
             opt.zero_grad(set_to_none=True)
             terms["total"].backward()
+            if sched is None:  # the plateau schedule: a linear warm-up over the first epoch
+                warm = min(1.0, (epoch * steps_per_epoch + step + 1) / steps_per_epoch)
+                for group in opt.param_groups:
+                    group["lr"] = args.lr * warm * plateau.scale
             opt.step()
-            sched.step()
+            if sched is not None:
+                sched.step()
             for k, v in terms.items():
                 sums[k] = sums.get(k, 0.0) + float(v.detach())
             bar.set_postfix(loss=f"{float(terms['total'].detach()):.3f}")
@@ -212,9 +280,13 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             "epoch": epoch + 1,
             **{f"loss_{k}": round(v / steps_per_epoch, 5) for k, v in sorted(sums.items())},
         }
+        improved = stop = False
         if val is not None:
             v = validate(model, val, feed_hr)
             record.update(val_miou=round(v["miou"], 4), val_macc=round(v["macc"], 4))
+            if args.patience:
+                record["lr"] = args.lr * plateau.scale
+                improved, stop = plateau.update(v["miou"], epoch + 1, args.patience)
         record["seconds"] = round(time.time() - t0, 1)
         history.append(record)
         ckpt = {
@@ -222,7 +294,9 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             "model": model.config,
             "state_dict": model.state_dict(),
             "optimizer": opt.state_dict(),
-            "scheduler": sched.state_dict(),
+            "scheduler": None if sched is None else sched.state_dict(),
+            "plateau": asdict(plateau),
+            "stopped": stop,
             "generator": gen.get_state(),
             "epoch": epoch,
             "args": asdict(args),
@@ -234,19 +308,26 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             },
         }
         _save(ckpt, out / f"epoch_{epoch + 1:03d}.pt")
+        if improved:
+            _save(ckpt, out / "best.pt")
         _save(ckpt, last)
         _write_log(history, out / "log.csv")
         print(record, flush=True)
+        if stop:
+            break
     return history[-1]
 
 
 def export_checkpoint(run_dir: Path, dest: Path) -> dict:
-    """Strip a run's last checkpoint to what inference needs (no optimiser state, fp16
-    weights) and record it in ``manifest.json`` beside ``dest``; returns that record."""
+    """Strip a run's best checkpoint (a plateau run's ``best.pt``), else its last, to what
+    inference needs (no optimiser state, fp16 weights) and record it in ``manifest.json``
+    beside ``dest``; returns that record."""
     import json
 
-    ckpt = read_checkpoint(Path(run_dir) / "last.pt", SEGMENTATION_2D)
-    slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator")}
+    best = Path(run_dir) / "best.pt"
+    final = read_checkpoint(Path(run_dir) / "last.pt", SEGMENTATION_2D)
+    ckpt = read_checkpoint(best, SEGMENTATION_2D) if best.exists() else final
+    slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator", "plateau")}
     slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
     dest = Path(dest)
     _save(slim, dest)
@@ -264,7 +345,8 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
         ),
         "train_frames": ckpt["data"]["train_frames"],
         "val_miou": last.get("val_miou"),
-        "train_minutes": round(sum(h["seconds"] for h in ckpt["history"]) / 60, 1),
+        "epochs_trained": len(final["history"]),
+        "train_minutes": round(sum(h["seconds"] for h in final["history"]) / 60, 1),
     }
     manifest_path = dest.parent / "manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}

@@ -25,6 +25,8 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
             seed=args.seed,
             max_frames=args.max_frames,
             threads=args.threads,
+            patience=args.patience,
+            depth_noise=args.depth_noise,
         )
     )
 
@@ -82,6 +84,19 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--seed", type=at_least(0), default=0, help="seeds initialisation and batch order")
     tr.add_argument("--max-frames", type=at_least(0), default=0, help="use at most this many frames; 0: all")
     tr.add_argument("--threads", type=at_least(1), default=2, help="torch threads")
+    tr.add_argument(
+        "--patience",
+        type=at_least(0),
+        default=0,
+        help="0: one-cycle over --epochs; P: constant rate, cut by 5 after P epochs without a "
+        "validation gain, twice, then stop at the next plateau (--epochs the most); needs --val",
+    )
+    tr.add_argument(
+        "--depth-noise",
+        type=float,
+        default=0.0,
+        help="share of training frames given the sensor's depth noise, drawn every epoch (0 to 1)",
+    )
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)
 

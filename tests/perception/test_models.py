@@ -107,3 +107,59 @@ def test_oracle_is_one_hot():
     assert probs.shape == (20, 2, 2)
     assert probs[0, 0, 0] == 1 and probs[3, 0, 1] == 1 and probs[19, 1, 1] == 1
     np.testing.assert_allclose(probs[:, 1, 0], 1 / 20)
+
+
+def test_the_plateau_schedule_drops_the_rate_twice_then_stops():
+    from perception.train import MIN_GAIN, PLATEAU_FACTOR, Plateau
+
+    p = Plateau()
+    steps = [p.update(m, e, patience=2) for e, m in enumerate([0.30, 0.35, 0.35, 0.35 + MIN_GAIN / 2], 1)]
+    assert steps == [(True, False), (True, False), (False, False), (False, False)]
+    assert p.drops == 1 and p.scale == PLATEAU_FACTOR and p.best_epoch == 2  # a tiny gain is none
+    assert p.update(0.40, 5, 2) == (True, False) and p.waited == 0
+    rest = [p.update(0.40, e, 2) for e in range(6, 10)]
+    assert rest[-1] == (False, True) and p.drops == 2 and p.best_epoch == 5
+
+
+def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_path, tiny_dataset):
+    from envs.datagen import generate_dataset
+    from perception.train import export_checkpoint, train
+
+    val = generate_dataset(tmp_path / "val", [510], 2, "val", progress=False)["out"]
+    args = TrainArgs(
+        model="depth_only",
+        data=str(tiny_dataset),
+        val=val,
+        out=str(tmp_path / "run"),
+        epochs=10,
+        batch_size=2,
+        lr=1e-9,  # nothing moves: no epoch after the first is a gain
+        patience=1,
+        max_frames=2,
+        threads=1,
+    )
+    last = train(args, progress=False)
+    assert last["epoch"] == 4  # 1: the best; 2 and 3: a drop each; 4: the plateau after them
+    log = (tmp_path / "run" / "log.csv").read_text().splitlines()
+    assert len(log) == 5 and "lr" in log[0]
+    record = export_checkpoint(tmp_path / "run", tmp_path / "m.pt")
+    assert record["epochs"] == 1 and record["epochs_trained"] == 4
+    assert train(args, progress=False)["epoch"] == 4  # resuming a stopped run trains nothing
+    with pytest.raises(ValueError, match="validation set"):
+        TrainArgs(model="depth_only", data="d", out="o", patience=2)
+
+
+def test_depth_noise_augmentation_is_the_sensors_model_and_repeats(tiny_dataset):
+    data = load_arrays(FrameDataset(tiny_dataset))
+    idx = np.arange(2)
+    clean = batch_tensors(data, idx)["depth"]
+    noisy = [
+        batch_tensors(data, idx, noisy=np.array([True, False]), rng=np.random.default_rng(3))["depth"]
+        for _ in range(2)
+    ]
+    assert torch.equal(noisy[0], noisy[1])
+    assert not torch.equal(noisy[0][0], clean[0]) and torch.equal(noisy[0][1], clean[1])
+    assert torch.all(noisy[0][0][clean[0] == 0] == 0)  # no return stays no return
+    kept = noisy[0][0] > 0  # edge dropout reads some pixels as no return; the rest move a little
+    assert 0.9 < float(kept.float().mean()) < 1.0
+    assert float((noisy[0][0] - clean[0])[kept].abs().max()) < 0.5
