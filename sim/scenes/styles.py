@@ -29,6 +29,7 @@ import dataclasses
 
 import numpy as np
 
+from sim.scenes.catalog import hsv_color
 from sim.scenes.config import STYLES
 from sim.scenes.scene import Light, Lighting, Scene
 from sim.textures import Material
@@ -125,9 +126,7 @@ class _Dress:
 
     def _mix(self, mixture) -> tuple[float, float, float]:
         weights = np.array([w for w, _ in mixture])
-        (h, s, v) = mixture[int(self.rng.choice(len(mixture), p=weights / weights.sum()))][1]
-        rgb = colorsys.hsv_to_rgb(self.rng.uniform(*h) % 1.0, self.rng.uniform(*s), self.rng.uniform(*v))
-        return tuple(round(float(c), 4) for c in rgb)
+        return hsv_color(self.rng, *mixture[int(self.rng.choice(len(mixture), p=weights / weights.sum()))][1])
 
     def _material(self, kind: str, mixture, tile: float) -> Material:
         return Material(kind, self._mix(mixture), int(self.rng.integers(0, 2**31 - 1)), tile)
