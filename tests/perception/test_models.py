@@ -163,3 +163,29 @@ def test_depth_noise_augmentation_is_the_sensors_model_and_repeats(tiny_dataset)
     kept = noisy[0][0] > 0  # edge dropout reads some pixels as no return; the rest move a little
     assert 0.9 < float(kept.float().mean()) < 1.0
     assert float((noisy[0][0] - clean[0])[kept].abs().max()) < 0.5
+
+
+def test_batchnorm_recalibration_gives_the_statistics_of_the_frames(tiny_dataset):
+    from perception.train import recalibrate_batchnorm
+
+    torch.manual_seed(0)
+    data = load_arrays(FrameDataset(tiny_dataset))
+    model = build("depth_only")
+    norms = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    first, inputs = norms[0], []
+    first.register_forward_hook(lambda m, x, y: inputs.append(x[0].detach()))
+    for m in norms:  # stale statistics, as momentum leaves them behind moving weights
+        m.running_mean.fill_(5.0)
+        m.running_var.fill_(50.0)
+    model.eval()
+    idx = np.arange(6)
+    recalibrate_batchnorm(model, data, idx, 4, feed_hr=False)
+    assert not model.training and first.momentum == 0.1  # the model is left as it was
+    x = torch.cat(inputs)  # two batches (4 + 2 frames) of the first layer's input
+    assert x.shape[0] == 6
+    # a cumulative average over the two batches, each weighted equally
+    mean = (inputs[0].mean((0, 2, 3)) + inputs[1].mean((0, 2, 3))) / 2
+    var = (inputs[0].var((0, 2, 3)) + inputs[1].var((0, 2, 3))) / 2  # unbiased, as BatchNorm's
+    torch.testing.assert_close(first.running_mean, mean, rtol=1e-4, atol=1e-6)
+    torch.testing.assert_close(first.running_var, var, rtol=1e-4, atol=1e-6)
+    assert all(float(m.running_var.mean()) != 50.0 for m in norms)
