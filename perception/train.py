@@ -179,7 +179,7 @@ def recalibrate_batchnorm(
             )
             model(b["depth"], b["rgb"], b["hr"] if feed_hr else None)
     finally:
-        for m, momentum in zip(norms, saved):
+        for m, momentum in zip(norms, saved, strict=True):
             m.momentum = momentum
         model.train(was_training)
 
