@@ -40,37 +40,73 @@ def record_fixture(data: Path, seeds: list[int], frames_per_scene: int) -> dict:
     return manifest["fixture"]
 
 
-def report2d(data: Path, out: Path, figures: Path | None = None) -> dict:
-    """Evaluate every protocol on ``data``; write a markdown table (and figures) to ``out``."""
-    results = {}
-    for name, *_ in ROWS:
-        results[name] = evaluate(name, data, figures / name if figures else None)
+def _style(data: Path) -> str:
+    from perception.datasets import FrameDataset
+
+    return FrameDataset(data).manifest.settings.get("style", "classic")
+
+
+def _split_text(results: dict, data: Path) -> tuple[str, str]:
+    """(a description of the split ``results`` ran on, the command that renders it)."""
     frames, seeds = results["ours"]["frames"], results["ours"]["scene_seeds"]
+    style = _style(data)
+    text = f"{len(seeds)} scenes (seeds {seeds[0]}-{seeds[-1]}, style `{style}`), {frames} frames"
+    gen = (
+        f"privnav data gen --seeds {seeds[0]}-{seeds[-1]} --frames-per-scene {frames // len(seeds)} "
+        f"--split test --style {style} --out {data}"
+    )
+    return text, gen
+
+
+def report2d(data: Path, out: Path, figures: Path | None = None, zero_shot: Path | None = None) -> dict:
+    """Evaluate every protocol on the test split ``data`` (and, given ``zero_shot``, on that
+    split too: a style that no model was trained on, the paper's SUN RGB-D column); write a
+    markdown table (and the test split's figures) to ``out``."""
+    from perception.datasets import FrameDataset
+
+    for d in (data, zero_shot):  # both splits readable before any model runs
+        if d is not None:
+            FrameDataset(d)
+    results = {name: evaluate(name, data, figures / name if figures else None) for name, *_ in ROWS}
+    shifted = {name: evaluate(name, zero_shot) for name, *_ in ROWS} if zero_shot else None
+    test_text, test_gen = _split_text(results, data)
+    made_by = [test_gen]
+    header = "| model | input at test time | trained on | privacy-preserving | mIoU | mAcc |"
+    rule = "| --- | --- | --- | --- | ---: | ---: |"
+    intro = f"Held-out test split: {test_text}"
+    if shifted is not None:
+        zs_text, zs_gen = _split_text(shifted, zero_shot)
+        made_by.append(zs_gen)
+        header += " zero-shot mIoU | zero-shot mAcc |"
+        rule += " ---: | ---: |"
+        intro += f"; zero-shot split: {zs_text}"
+    report = f"privnav report2d --data {data} --out {out}"
+    report += f" --figures {figures}" if figures else ""
+    report += f" --zero-shot {zero_shot}" if zero_shot else ""
     lines = [
         "# 2D semantic segmentation: the testbed's Table I",
         "",
-        f"Held-out test split: {len(seeds)} scenes (seeds {seeds[0]}-{seeds[-1]}), {frames} frames, 480x640, "
-        "ScanNet 20-class protocol (ignore label skipped; classes absent from ground truth and prediction "
-        "left out of the mean). Made by:",
+        f"{intro}; 480x640, ScanNet 20-class protocol (ignore label skipped; classes absent from "
+        "ground truth and prediction left out of the mean). Made by:",
         "",
         "```",
-        f"privnav data gen --seeds {seeds[0]}-{seeds[-1]} --frames-per-scene {frames // len(seeds)} "
-        f"--split test --out {data}",
-        f"privnav report2d --data {data} --out {out}" + (f" --figures {figures}" if figures else ""),
+        *made_by,
+        report,
         "```",
         "",
-        "| model | input at test time | trained on | privacy-preserving | mIoU | mAcc |",
-        "| --- | --- | --- | --- | ---: | ---: |",
+        header,
+        rule,
     ]
     for name, inp, trained, private in ROWS:
         r = results[name]
         flag = "yes" if private else "**no** (reference)"
-        lines.append(
-            f"| `{name}` | {inp} | {trained} | {flag} | {100 * r['miou']:.1f} | {100 * r['macc']:.1f} |"
-        )
+        row = f"| `{name}` | {inp} | {trained} | {flag} | {100 * r['miou']:.1f} | {100 * r['macc']:.1f} |"
+        if shifted is not None:
+            row += f" {100 * shifted[name]['miou']:.1f} | {100 * shifted[name]['macc']:.1f} |"
+        lines.append(row)
     lines += [
         "",
-        "Per-class IoU (%), `-` where a class is absent from ground truth and predictions:",
+        "Per-class IoU (%) on the test split, `-` where a class is absent from ground truth and predictions:",
         "",
         "| class | " + " | ".join(f"`{n}`" for n, *_ in ROWS) + " |",
         "| --- |" + " ---: |" * len(ROWS),
@@ -82,4 +118,8 @@ def report2d(data: Path, out: Path, figures: Path | None = None) -> dict:
             cells.append("-" if v is None else f"{100 * v:.1f}")
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
     atomic_write_bytes(out, ("\n".join(lines) + "\n").encode())
-    return {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
+    summary = {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
+    if shifted is not None:
+        for name, r in shifted.items():
+            summary[name] |= {"zero_shot_miou": r["miou"], "zero_shot_macc": r["macc"]}
+    return summary

@@ -187,6 +187,11 @@ CASES = [
     (["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--lr", "-1"], "--lr: must be"),
     (["train2d", "--model", "ourz", "--data", "{tmp}/d", "--out", "{tmp}/o"], "'ourz' is not trainable"),
     (["train2d", "--model", "ours", "--data", "{tmp}/nodata", "--out", "{tmp}/o"], "no dataset manifest"),
+    (["report2d", "--data", "{tmp}/nodata", "--out", "{tmp}/t.md"], "no dataset manifest"),
+    (
+        ["report2d", "--data", "{folder}", "--out", "{tmp}/t.md", "--zero-shot", "{tmp}/nodata"],
+        "no dataset manifest",
+    ),
     (["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{afile}"], "is an existing file"),
     (_eval2d("{ckpt_10k}"), f"a truncated or damaged torch file \\(10,000 bytes\\); {TWO_D}"),
     (_eval2d("{ckpt_1m}"), f"a truncated or damaged torch file \\(1,000,000 bytes\\); {TWO_D}"),

@@ -59,7 +59,8 @@ def cmd_report2d(args: argparse.Namespace) -> dict:
     from perception.report import report2d
 
     figures = out_dir(args.figures, "--figures") if args.figures else None
-    return report2d(Path(args.data), Path(args.out), figures)
+    zero_shot = Path(args.zero_shot) if args.zero_shot else None
+    return report2d(Path(args.data), Path(args.out), figures, zero_shot)
 
 
 def cmd_fixture2d(args: argparse.Namespace) -> dict:
@@ -134,6 +135,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rp.add_argument("--out", required=True, help="markdown file to write")
     rp.add_argument(
         "--figures", help="directory for each model's confusion matrix and examples (default: none)"
+    )
+    rp.add_argument(
+        "--zero-shot",
+        help="a test split in a style no model was trained on (e.g. --style shifted): "
+        "Table I's zero-shot column (default: none)",
     )
     rp.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     rp.set_defaults(func=cmd_report2d)

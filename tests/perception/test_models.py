@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -189,3 +191,23 @@ def test_batchnorm_recalibration_gives_the_statistics_of_the_frames(tiny_dataset
     torch.testing.assert_close(first.running_mean, mean, rtol=1e-4, atol=1e-6)
     torch.testing.assert_close(first.running_var, var, rtol=1e-4, atol=1e-6)
     assert all(float(m.running_var.mean()) != 50.0 for m in norms)
+
+
+def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_dataset):
+    from envs.datagen import generate_dataset
+    from perception.report import ROWS, report2d
+
+    shifted = generate_dataset(tmp_path / "shifted", [520], 2, "test", style="shifted", progress=False)["out"]
+    out = tmp_path / "table.md"
+    summary = report2d(tiny_dataset, out, zero_shot=Path(shifted))
+    text = out.read_text()
+    assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `classic`" in text
+    assert f"--zero-shot {shifted}" in text and "--style shifted" in text
+    for name, *_ in ROWS:
+        assert 0.0 <= summary[name]["zero_shot_miou"] <= 1.0
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{name}` |"))
+        assert row.endswith(
+            f" {100 * summary[name]['zero_shot_miou']:.1f} | {100 * summary[name]['zero_shot_macc']:.1f} |"
+        )
+    # the columns are two measurements: a split unlike training scores otherwise
+    assert any(summary[n]["zero_shot_miou"] != summary[n]["miou"] for n, *_ in ROWS)
