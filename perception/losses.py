@@ -47,15 +47,26 @@ def _zero(x: Tensor) -> Tensor:
 
 
 def _masked_cross_entropy(
-    logits: Tensor, target: Tensor, ignore_index: int, label_smoothing: float = 0.0
+    logits: Tensor,
+    target: Tensor,
+    ignore_index: int,
+    label_smoothing: float = 0.0,
+    weight: Tensor | None = None,
 ) -> Tensor:
-    # F.cross_entropy's "mean" is 0/0 = NaN when every pixel is ignored: sum, then
-    # divide by the labelled count clamped to 1 (identical otherwise).
+    # F.cross_entropy's "mean" is 0/0 = NaN when every pixel is ignored: sum, then divide by
+    # the labelled pixels' total weight (their count unweighted) clamped to 1e-12 (identical
+    # otherwise)
     total = F.cross_entropy(
-        logits, target, ignore_index=ignore_index, label_smoothing=label_smoothing, reduction="sum"
+        logits,
+        target,
+        weight=weight,
+        ignore_index=ignore_index,
+        label_smoothing=label_smoothing,
+        reduction="sum",
     )
-    count = (target != ignore_index).sum().clamp(min=1)
-    return total / count
+    labelled = target != ignore_index
+    count = labelled.sum() if weight is None else weight[target[labelled]].sum()
+    return total / count.clamp(min=1e-12)
 
 
 def dice_loss(logits: Tensor, target: Tensor, ignore_index: int = IGNORE, eps: float = 1.0) -> Tensor:
@@ -173,12 +184,15 @@ def boundary_loss(logits: Tensor, target: Tensor, ignore_index: int = IGNORE, wi
     return per_pixel[mask].mean()
 
 
-def semantic_loss(logits: Tensor, target: Tensor, ignore_index: int = IGNORE) -> Tensor:
+def semantic_loss(
+    logits: Tensor, target: Tensor, ignore_index: int = IGNORE, class_weight: Tensor | None = None
+) -> Tensor:
     """The paper's segmentation loss:
-    ``CE(label_smoothing=0.01) + 0.05 Dice + 0.2 Lovasz-Softmax + 0.1 boundary CE``."""
+    ``CE(label_smoothing=0.01) + 0.05 Dice + 0.2 Lovasz-Softmax + 0.1 boundary CE``;
+    ``class_weight`` (per class) weights the CE term's pixels by their class."""
     _check_seg(logits, target)
     target = target.long()
-    ce = _masked_cross_entropy(logits, target, ignore_index, CE_LABEL_SMOOTHING)
+    ce = _masked_cross_entropy(logits, target, ignore_index, CE_LABEL_SMOOTHING, class_weight)
     return (
         ce
         + DICE_WEIGHT * dice_loss(logits, target, ignore_index)

@@ -23,6 +23,7 @@ from perception.datasets import PRIVILEGED_FIELD, FrameDataset, check_disjoint
 from perception.losses import semantic_loss, sr_loss
 from perception.metrics import ConfusionMatrix
 from perception.models import CHECKPOINT_FORMAT, TRAINABLE, build
+from sim.classes import NUM_CLASSES
 from sim.scenes.export import atomic_write_bytes
 
 LABEL_STRIDE = 4  # losses at 120x160: labels subsampled (nearest), logits upsampled
@@ -44,6 +45,7 @@ class TrainArgs:
     count. Each improvement is kept as ``best.pt``, which ``export2d`` ships.
     depth_noise: the share of training frames whose depth gets the sensor's noise model
     (``sim.sensors.apply_depth_noise``), drawn afresh every epoch.
+    class_balance: the power of ``class_weights``, the CE term's weight per class (0 = none).
     seed: seeds torch (initialisation), the shuffling generator and the depth noise.
     max_frames: use at most this many training frames (0 = all), for quick runs.
     threads: torch intra-op threads.
@@ -62,6 +64,7 @@ class TrainArgs:
     threads: int = 2
     patience: int = 0
     depth_noise: float = 0.0
+    class_balance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in TRAINABLE:
@@ -72,6 +75,8 @@ class TrainArgs:
             raise ValueError("patience must be >= 0, and a plateau needs a validation set (--val)")
         if not 0.0 <= self.depth_noise <= 1.0:
             raise ValueError(f"depth_noise must be in [0, 1], got {self.depth_noise}")
+        if not 0.0 <= self.class_balance <= 1.0:
+            raise ValueError(f"class_balance must be in [0, 1], got {self.class_balance}")
 
 
 #: the plateau schedule: a rise in validation mIoU smaller than this is no rise; the learning
@@ -184,16 +189,37 @@ def recalibrate_batchnorm(
         model.train(was_training)
 
 
-def losses(model, out: dict, batch: dict) -> dict[str, torch.Tensor]:
-    """The paper's losses; models without an SR branch train on the semantic terms alone."""
+def class_weights(labels: np.ndarray, power: float) -> torch.Tensor:
+    """Per-class CE weights from the training labels' pixel frequencies f_c:
+    ``(median f / f_c) ** power`` over the classes present (1 for absent ones). The scenes'
+    frames are 61% wall and 0.2% toilet, and with the paper's unweighted loss no model
+    labelled a single toilet pixel of the test split right; ``power`` 0 is that loss."""
+    counts = np.bincount(labels.ravel(), minlength=256)[:NUM_CLASSES].astype(np.float64)
+    weight = np.ones(NUM_CLASSES)
+    present = counts > 0
+    if power > 0 and present.any():
+        freq = counts[present] / counts[present].sum()
+        weight[present] = (np.median(freq) / freq) ** power
+    return torch.tensor(weight, dtype=torch.float32)
+
+
+def losses(
+    model, out: dict, batch: dict, class_weight: torch.Tensor | None = None
+) -> dict[str, torch.Tensor]:
+    """The paper's losses (the CE terms weighted per class by ``class_weight``); models without
+    an SR branch train on the semantic terms alone."""
     label = batch["label"]
     main = semantic_loss(
-        F.interpolate(out["logits"], size=label.shape[-2:], mode="bilinear", align_corners=False), label
+        F.interpolate(out["logits"], size=label.shape[-2:], mode="bilinear", align_corners=False),
+        label,
+        class_weight=class_weight,
     )
     # the auxiliary head is scored at its own (coarse) resolution: Lovasz-Softmax sorts
     # every pixel, and at full size it would cost as much as the rest of the step
     stride = label.shape[-1] // out["aux"].shape[-1]
-    aux = semantic_loss(out["aux"], label[:, stride // 2 :: stride, stride // 2 :: stride])
+    aux = semantic_loss(
+        out["aux"], label[:, stride // 2 :: stride, stride // 2 :: stride], class_weight=class_weight
+    )
     ss = main + AUX_WEIGHT * aux
     result = {"ss": ss.detach(), "aux": aux.detach()}
     if model.has_sr:
@@ -255,6 +281,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     data = load_arrays(train_ds, args.max_frames)
     val = load_arrays(val_ds) if val_ds is not None else None
     n = len(data["depth"])
+    weight = class_weights(data["label"], args.class_balance) if args.class_balance else None
     steps_per_epoch = max(1, n // args.batch_size)
     sched = (
         None
@@ -300,7 +327,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             idx = order[step * args.batch_size : (step + 1) * args.batch_size]
             batch = batch_tensors(data, idx, flips[idx], noisy[idx], noise_rng)
             out_ = model(batch["depth"], batch["rgb"], batch["hr"] if feed_hr else None)
-            terms = losses(model, out_, batch)
+            terms = losses(model, out_, batch, weight)
             opt.zero_grad(set_to_none=True)
             terms["total"].backward()
             if sched is None:  # the plateau schedule: a linear warm-up over the first epoch

@@ -27,6 +27,7 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
             threads=args.threads,
             patience=args.patience,
             depth_noise=args.depth_noise,
+            class_balance=args.class_balance,
         )
     )
 
@@ -97,6 +98,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=0.0,
         help="share of training frames given the sensor's depth noise, drawn every epoch (0 to 1)",
+    )
+    tr.add_argument(
+        "--class-balance",
+        type=float,
+        default=0.0,
+        help="weight the CE terms per class by (median frequency / class frequency) ** P, from the "
+        "training labels (0, the paper's loss, to 1)",
     )
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)

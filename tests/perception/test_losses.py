@@ -135,6 +135,25 @@ def test_semantic_loss_combines_terms():
     assert semantic_loss(logits, target).item() == pytest.approx(expected.item(), rel=1e-6)
 
 
+def test_class_weighted_ce_is_torchs_weighted_mean_and_changes_only_the_ce_term():
+    torch.manual_seed(0)
+    logits = torch.randn(2, 4, 6, 5)
+    target = torch.randint(0, 4, (2, 6, 5))
+    target[0, 0, :3] = IGN
+    weight = torch.tensor([0.2, 1.0, 3.0, 0.5])
+    ce = F.cross_entropy(logits, target, ignore_index=IGN, label_smoothing=CE_LABEL_SMOOTHING)
+    weighted = F.cross_entropy(
+        logits, target, weight=weight, ignore_index=IGN, label_smoothing=CE_LABEL_SMOOTHING
+    )
+    assert weighted.item() != pytest.approx(ce.item(), rel=1e-3)
+    difference = semantic_loss(logits, target, class_weight=weight) - semantic_loss(logits, target)
+    assert difference.item() == pytest.approx((weighted - ce).item(), abs=1e-6)
+    ones = semantic_loss(logits, target, class_weight=torch.ones(4))
+    assert ones.item() == pytest.approx(semantic_loss(logits, target).item(), rel=1e-6)
+    every = torch.full((2, 6, 5), IGN)
+    assert semantic_loss(logits, every, class_weight=weight).item() == 0.0
+
+
 @pytest.mark.parametrize(
     "loss_fn",
     [

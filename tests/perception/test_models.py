@@ -211,3 +211,18 @@ def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_
         )
     # the columns are two measurements: a split unlike training scores otherwise
     assert any(summary[n]["zero_shot_miou"] != summary[n]["miou"] for n, *_ in ROWS)
+
+
+def test_class_weights_lift_rare_classes_by_the_power_of_their_rarity():
+    from perception.train import class_weights
+    from sim.classes import NUM_CLASSES
+
+    labels = np.array([0] * 600 + [1] * 100 + [4] * 100 + [16] * 25 + [255] * 50, np.uint8)
+    w = class_weights(labels, 0.5)
+    assert w.shape == (NUM_CLASSES,)
+    assert w[1] == pytest.approx(1.0) and w[4] == pytest.approx(1.0)  # the median frequency
+    assert w[0] == pytest.approx((100 / 600) ** 0.5) and w[16] == pytest.approx(2.0)
+    assert w[2] == 1.0  # absent from training: no pixel to weigh
+    assert torch.equal(class_weights(labels, 0.0), torch.ones(NUM_CLASSES))
+    with pytest.raises(ValueError, match="class_balance"):
+        TrainArgs(model="depth_only", data="d", out="o", class_balance=2.0)
