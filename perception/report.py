@@ -29,12 +29,14 @@ def record_fixture(data: Path, seeds: list[int], frames_per_scene: int) -> dict:
     miou = {name: round(evaluate(name, data)["miou"], 4) for name in PROTOCOLS}
     path = ASSET_DIR / "manifest.json"
     manifest = json.loads(path.read_text())
+    style = _style(data)
     manifest["fixture"] = {
         "seeds": seeds,
         "frames_per_scene": frames_per_scene,
+        "style": style,
         "miou": miou,
         "made_by": f"privnav data gen --seeds {seeds[0]}-{seeds[-1]} --frames-per-scene {frames_per_scene} "
-        "--split fixture --out DIR; privnav fixture2d --data DIR",
+        f"--split fixture --style {style} --out DIR; privnav fixture2d --data DIR",
     }
     atomic_write_bytes(path, json.dumps(manifest, indent=1, sort_keys=True).encode())
     return manifest["fixture"]

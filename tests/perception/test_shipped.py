@@ -18,7 +18,10 @@ def fixture_set(tmp_path_factory):
     from envs.datagen import generate_dataset
 
     out = tmp_path_factory.mktemp("fixture")
-    generate_dataset(out, FIXTURE["seeds"], FIXTURE["frames_per_scene"], "fixture", progress=False)
+    style = FIXTURE.get("style", "classic")  # the style the stated figures were measured in
+    generate_dataset(
+        out, FIXTURE["seeds"], FIXTURE["frames_per_scene"], "fixture", progress=False, style=style
+    )
     return out
 
 
