@@ -40,16 +40,18 @@ def evaluate(
     batch_size: int = 8,
     examples: int = 6,
     backend: str = "torch",
+    models_dir: Path | None = None,
 ) -> dict:
     """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory,
-    on an inference backend (``perception.models.backend``)."""
+    on an inference backend (``perception.models.backend``); protocol names read their
+    checkpoints from ``models_dir`` (default: the shipped ones)."""
     from perception.models.backend import with_backend
 
     configure_threads()
     if model_name == "oracle":
         model, meta, feed_hr, private = None, {}, False, True
     else:
-        model, meta, feed_hr = resolve(model_name)
+        model, meta, feed_hr = resolve(model_name, models_dir)
         model = with_backend(model, backend, feed_hr)
         private = not feed_hr
     # private models read a dataset without touching its privileged field

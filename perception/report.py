@@ -60,17 +60,33 @@ def _split_text(results: dict, data: Path) -> tuple[str, str]:
     return text, gen
 
 
-def report2d(data: Path, out: Path, figures: Path | None = None, zero_shot: Path | None = None) -> dict:
+def report2d(
+    data: Path,
+    out: Path,
+    figures: Path | None = None,
+    zero_shot: Path | None = None,
+    models_dir: Path | None = None,
+) -> dict:
     """Evaluate every protocol on the test split ``data`` (and, given ``zero_shot``, on that
-    split too: a style that no model was trained on, the paper's SUN RGB-D column); write a
-    markdown table (and the test split's figures) to ``out``."""
+    split too: a style that no model was trained on, the paper's SUN RGB-D column), with the
+    checkpoints of ``models_dir`` (default: the shipped ones); write a markdown table (and the
+    test split's figures) to ``out``."""
     from perception.datasets import FrameDataset
+    from perception.models import PROTOCOLS
 
     for d in (data, zero_shot):  # both splits readable before any model runs
         if d is not None:
             FrameDataset(d)
-    results = {name: evaluate(name, data, figures / name if figures else None) for name, *_ in ROWS}
-    shifted = {name: evaluate(name, zero_shot) for name, *_ in ROWS} if zero_shot else None
+    if models_dir is not None:
+        missing = sorted({c for c, _ in PROTOCOLS.values() if not (Path(models_dir) / f"{c}.pt").is_file()})
+        if missing:
+            raise ValueError(f"--models: {models_dir} has no {', '.join(m + '.pt' for m in missing)}")
+
+    def run(name: str, split: Path, fig: Path | None = None) -> dict:
+        return evaluate(name, split, fig, models_dir=models_dir)
+
+    results = {name: run(name, data, figures / name if figures else None) for name, *_ in ROWS}
+    shifted = {name: run(name, zero_shot) for name, *_ in ROWS} if zero_shot else None
     test_text, test_gen = _split_text(results, data)
     made_by = [test_gen]
     header = "| model | input at test time | trained on | privacy-preserving | mIoU | mAcc |"
@@ -85,11 +101,13 @@ def report2d(data: Path, out: Path, figures: Path | None = None, zero_shot: Path
     report = f"privnav report2d --data {data} --out {out}"
     report += f" --figures {figures}" if figures else ""
     report += f" --zero-shot {zero_shot}" if zero_shot else ""
+    report += f" --models {models_dir}" if models_dir else ""
     lines = [
         "# 2D semantic segmentation: the testbed's Table I",
         "",
         f"{intro}; 480x640, ScanNet 20-class protocol (ignore label skipped; classes absent from "
-        "ground truth and prediction left out of the mean). Made by:",
+        "ground truth and prediction left out of the mean); checkpoints from "
+        f"`{models_dir or 'assets/models'}`. Made by:",
         "",
         "```",
         *made_by,

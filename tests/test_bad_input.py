@@ -89,6 +89,13 @@ def files(tmp_path, checkpoint_bytes):
     }.items():
         f[name] = tmp_path / FILE_NAMES.get(name, name)
         f[name].write_bytes(data)
+    f["dataset"] = tmp_path / "dataset"  # a readable dataset of no frames
+    f["dataset"].mkdir()
+    from perception.datasets import FORMAT_VERSION
+
+    manifest = {"format": FORMAT_VERSION, "split": "t", "seeds": [], "frames_per_scene": 1}
+    manifest |= {"privileged": False, "settings": {}, "shards": []}
+    (f["dataset"] / "manifest.json").write_text(json.dumps(manifest))
     f["ckpt_list"] = tmp_path / "ckpt_list.pt"
     torch.save([1, 2, 3], f["ckpt_list"])
     shutil.copyfile(f["ckpt_3d"], f["run2d"] / "last.pt")  # a 3D run where a 2D one is asked for
@@ -189,8 +196,12 @@ CASES = [
     (["train2d", "--model", "ours", "--data", "{tmp}/nodata", "--out", "{tmp}/o"], "no dataset manifest"),
     (["report2d", "--data", "{tmp}/nodata", "--out", "{tmp}/t.md"], "no dataset manifest"),
     (
-        ["report2d", "--data", "{folder}", "--out", "{tmp}/t.md", "--zero-shot", "{tmp}/nodata"],
+        ["report2d", "--data", "{dataset}", "--out", "{tmp}/t.md", "--zero-shot", "{tmp}/nodata"],
         "no dataset manifest",
+    ),
+    (
+        ["report2d", "--data", "{dataset}", "--out", "{tmp}/t.md", "--models", "{folder}"],
+        "--models: .* has no",
     ),
     (["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{afile}"], "is an existing file"),
     (_eval2d("{ckpt_10k}"), f"a truncated or damaged torch file \\(10,000 bytes\\); {TWO_D}"),

@@ -61,7 +61,8 @@ def cmd_report2d(args: argparse.Namespace) -> dict:
 
     figures = out_dir(args.figures, "--figures") if args.figures else None
     zero_shot = Path(args.zero_shot) if args.zero_shot else None
-    return report2d(Path(args.data), Path(args.out), figures, zero_shot)
+    models = Path(args.models) if args.models else None
+    return report2d(Path(args.data), Path(args.out), figures, zero_shot, models)
 
 
 def cmd_fixture2d(args: argparse.Namespace) -> dict:
@@ -148,6 +149,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--zero-shot",
         help="a test split in a style no model was trained on (e.g. --style shifted): "
         "Table I's zero-shot column (default: none)",
+    )
+    rp.add_argument(
+        "--models",
+        help="a folder of checkpoints named as the shipped ones (export2d --out DIR/NAME.pt), "
+        "e.g. a retrained set before it is shipped (default: assets/models)",
     )
     rp.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     rp.set_defaults(func=cmd_report2d)

@@ -61,12 +61,12 @@ def load_checkpoint(path: Path) -> tuple[SegmentationModel, dict]:
     return model, {k: v for k, v in ckpt.items() if k not in ("state_dict", "optimizer")}
 
 
-def resolve(name_or_path: str) -> tuple[SegmentationModel, dict, bool]:
-    """An evaluation protocol name (shipped checkpoint) or a checkpoint path ->
-    (model, metadata, feed_hr)."""
+def resolve(name_or_path: str, models_dir: Path | None = None) -> tuple[SegmentationModel, dict, bool]:
+    """An evaluation protocol name (a checkpoint of ``models_dir``, by default the shipped
+    ones of ``ASSET_DIR``) or a checkpoint path -> (model, metadata, feed_hr)."""
     if name_or_path in PROTOCOLS:
         ckpt, feed_hr = PROTOCOLS[name_or_path]
-        model, meta = load_checkpoint(ASSET_DIR / f"{ckpt}.pt")
+        model, meta = load_checkpoint(Path(models_dir or ASSET_DIR) / f"{ckpt}.pt")
         return model, meta, feed_hr
     path = Path(name_or_path)
     if path.suffix == ".pt" or path.exists():

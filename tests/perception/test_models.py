@@ -199,8 +199,11 @@ def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_
 
     shifted = generate_dataset(tmp_path / "shifted", [520], 2, "test", style="shifted", progress=False)["out"]
     out = tmp_path / "table.md"
-    summary = report2d(tiny_dataset, out, zero_shot=Path(shifted))
+    from perception.models import ASSET_DIR
+
+    summary = report2d(tiny_dataset, out, zero_shot=Path(shifted), models_dir=ASSET_DIR)
     text = out.read_text()
+    assert f"checkpoints from `{ASSET_DIR}`" in text and f"--models {ASSET_DIR}" in text
     assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `classic`" in text
     assert f"--zero-shot {shifted}" in text and "--style shifted" in text
     for name, *_ in ROWS:
