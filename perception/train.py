@@ -374,6 +374,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
                 "train_seeds": train_ds.seeds,
                 "val_seeds": val_ds.seeds if val_ds else [],
                 "train_frames": n,
+                "style": train_ds.manifest.settings.get("style", "classic"),
             },
         }
         _save(ckpt, out / f"epoch_{epoch + 1:03d}.pt")
@@ -385,6 +386,17 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         if stop:
             break
     return history[-1]
+
+
+def _train_style(ckpt: dict) -> str | None:
+    """The scene style of a run's training frames: recorded in the checkpoint, or (runs from
+    before it was) in its dataset's manifest if that is still there."""
+    if "style" in ckpt["data"]:
+        return ckpt["data"]["style"]
+    try:
+        return FrameDataset(Path(ckpt["args"]["data"])).manifest.settings.get("style", "classic")
+    except (OSError, ValueError):
+        return None
 
 
 def export_checkpoint(run_dir: Path, dest: Path) -> dict:
@@ -413,6 +425,7 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
             else None
         ),
         "train_frames": ckpt["data"]["train_frames"],
+        "train_style": _train_style(ckpt),
         "val_miou": last.get("val_miou"),
         "epochs_trained": len(final["history"]),
         "train_minutes": round(sum(h["seconds"] for h in final["history"]) / 60, 1),

@@ -145,7 +145,7 @@ def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_pat
     log = (tmp_path / "run" / "log.csv").read_text().splitlines()
     assert len(log) == 5 and "lr" in log[0]
     record = export_checkpoint(tmp_path / "run", tmp_path / "m.pt")
-    assert record["epochs"] == 1 and record["epochs_trained"] == 4
+    assert record["epochs"] == 1 and record["epochs_trained"] == 4 and record["train_style"] == "classic"
     assert train(args, progress=False)["epoch"] == 4  # resuming a stopped run trains nothing
     with pytest.raises(ValueError, match="validation set"):
         TrainArgs(model="depth_only", data="d", out="o", patience=2)
