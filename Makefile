@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d table2d table3d tablenav privacy attacker baseline choose-confidence agents
+.PHONY: setup system demo test test-slow lint format clean models models3d models-home table2d table2d-home table3d tablenav privacy attacker baseline choose-confidence agents
 
 setup: system $(STAMP)
 
@@ -69,6 +69,34 @@ models: setup
 	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --out $(DATA)/fixture
 	.venv/bin/privnav fixture2d --data $(DATA)/fixture
 	$(MAKE) models3d
+
+# The home-style 2D set (assets/models/home/*.pt), not shipped yet: Table I's new models,
+# trained on `home` scenes with the same budget for every model (a plateau schedule on
+# validation, depth noise on half the frames, class-balanced CE, precise BatchNorm). It
+# replaces the shipped set once the 3D refinement is retrained on its `ours` and the
+# navigation tables are re-run. About 3 h on a 2-core CPU (two queues).
+HOME      := out/home
+HOMETRAIN := .venv/bin/privnav train2d --data $(HOME)/train --val $(HOME)/val --epochs 20 --batch-size 8 \
+             --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
+models-home: setup
+	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(HOME)/train
+	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style home --out $(HOME)/val
+	( $(HOMETRAIN) --model ours --out $(HOME)/runs/ours && $(HOMETRAIN) --model ulr_only --out $(HOME)/runs/ulr_only ) & \
+	( $(HOMETRAIN) --model depth_only --out $(HOME)/runs/depth_only && \
+	  $(HOMETRAIN) --model rgbd_fusion --out $(HOME)/runs/rgbd_fusion && \
+	  $(HOMETRAIN) --model rgbd_hr --out $(HOME)/runs/rgbd_hr ) & wait
+	mkdir -p assets/models/home
+	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
+	  .venv/bin/privnav export2d --run $(HOME)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
+
+# Table I of the home-style set: the held-out test split (20 scenes) in `home`, and the same
+# viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
+table2d-home: setup
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style home --out $(HOME)/test
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style shifted \
+	  --out $(HOME)/test_shifted
+	.venv/bin/privnav report2d --data $(HOME)/test --zero-shot $(HOME)/test_shifted --models assets/models/home \
+	  --out docs/perception2d_home.md --figures docs/img/perception2d_home
 
 # The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`:
 # survey and lift 80 scenes the 2D models never saw (cached), then train both variants
