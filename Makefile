@@ -61,9 +61,9 @@ TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epoc
 models: setup
 	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --out $(DATA)/train
 	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --out $(DATA)/val
-	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & \
+	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & p1=$$!; \
 	( $(TRAIN) --model depth_only --out $(RUNS)/depth_only && $(TRAIN) --model rgbd_fusion --out $(RUNS)/rgbd_fusion \
-	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & wait
+	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out assets/models/$$m.pt || exit 1; done
 	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --out $(DATA)/fixture
@@ -75,27 +75,27 @@ models: setup
 # validation, depth noise on half the frames, class-balanced CE, precise BatchNorm). It
 # replaces the shipped set once the 3D refinement is retrained on its `ours` and the
 # navigation tables are re-run. About 3 h on a 2-core CPU (two queues).
-HOME      := out/home
-HOMETRAIN := .venv/bin/privnav train2d --data $(HOME)/train --val $(HOME)/val --epochs 20 --batch-size 8 \
+H2D       := out/home
+H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --epochs 20 --batch-size 8 \
              --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
 models-home: setup
-	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(HOME)/train
-	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style home --out $(HOME)/val
-	( $(HOMETRAIN) --model ours --out $(HOME)/runs/ours && $(HOMETRAIN) --model ulr_only --out $(HOME)/runs/ulr_only ) & \
-	( $(HOMETRAIN) --model depth_only --out $(HOME)/runs/depth_only && \
-	  $(HOMETRAIN) --model rgbd_fusion --out $(HOME)/runs/rgbd_fusion && \
-	  $(HOMETRAIN) --model rgbd_hr --out $(HOME)/runs/rgbd_hr ) & wait
+	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(H2D)/train
+	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style home --out $(H2D)/val
+	( $(H2DTRAIN) --model ours --out $(H2D)/runs/ours && $(H2DTRAIN) --model ulr_only --out $(H2D)/runs/ulr_only ) & p1=$$!; \
+	( $(H2DTRAIN) --model depth_only --out $(H2D)/runs/depth_only && \
+	  $(H2DTRAIN) --model rgbd_fusion --out $(H2D)/runs/rgbd_fusion && \
+	  $(H2DTRAIN) --model rgbd_hr --out $(H2D)/runs/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
 	mkdir -p assets/models/home
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
-	  .venv/bin/privnav export2d --run $(HOME)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
+	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
 
 # Table I of the home-style set: the held-out test split (20 scenes) in `home`, and the same
 # viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
 table2d-home: setup
-	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style home --out $(HOME)/test
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style home --out $(H2D)/test
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style shifted \
-	  --out $(HOME)/test_shifted
-	.venv/bin/privnav report2d --data $(HOME)/test --zero-shot $(HOME)/test_shifted --models assets/models/home \
+	  --out $(H2D)/test_shifted
+	.venv/bin/privnav report2d --data $(H2D)/test --zero-shot $(H2D)/test_shifted --models assets/models/home \
 	  --out docs/perception2d_home.md --figures docs/img/perception2d_home
 
 # The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`:
@@ -107,7 +107,8 @@ TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-10
 models3d: setup
 	.venv/bin/privnav data lift --seeds 3000-3079 --cache $(MAPS)
 	.venv/bin/privnav data lift --seeds 1000-1004 --cache $(MAPS)
-	$(TRAIN3D) --variant full --out $(RUNS)/refine3d & $(TRAIN3D) --variant nolift --out $(RUNS)/refine3d_nolift & wait
+	$(TRAIN3D) --variant full --out $(RUNS)/refine3d & p1=$$!; \
+	  $(TRAIN3D) --variant nolift --out $(RUNS)/refine3d_nolift & p2=$$!; wait $$p1 && wait $$p2
 	.venv/bin/privnav export3d --run $(RUNS)/refine3d --out assets/models/refine3d.pt
 	.venv/bin/privnav export3d --run $(RUNS)/refine3d_nolift --out assets/models/refine3d_nolift.pt
 

@@ -190,10 +190,14 @@ def recalibrate_batchnorm(
 
 
 def class_weights(labels: np.ndarray, power: float) -> torch.Tensor:
-    """Per-class CE weights from the training labels' pixel frequencies f_c:
+    """Per-class weights of the main and auxiliary CE terms (not the boundary CE) from the
+    training labels' pixel frequencies f_c:
     ``(median f / f_c) ** power`` over the classes present (1 for absent ones). The scenes'
     frames are 61% wall and 0.2% toilet, and with the paper's unweighted loss no model
-    labelled a single toilet pixel of the test split right; ``power`` 0 is that loss."""
+    labelled a single toilet pixel of the test split right; ``power`` 0 is that loss. With
+    torch's weighted label smoothing, the smoothing term is weighted by the mean class weight
+    over the batch's mean target weight: walls, the bulk of the pixels, weigh below 1, so the
+    smoothing is stronger than the unweighted loss's 0.01."""
     counts = np.bincount(labels.ravel(), minlength=256)[:NUM_CLASSES].astype(np.float64)
     weight = np.ones(NUM_CLASSES)
     present = counts > 0
@@ -345,7 +349,9 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             **{f"loss_{k}": round(v / steps_per_epoch, 5) for k, v in sorted(sums.items())},
         }
         # the statistics of this epoch's weights, on frames drawn and augmented as in training
-        bn = order[: min(n, BN_FRAMES)]
+        # whole batches only: with momentum None every batch counts alike, as in training,
+        # which drops the last partial batch too
+        bn = order[: max(args.batch_size, min(n, BN_FRAMES) // args.batch_size * args.batch_size)]
         recalibrate_batchnorm(
             model, data, bn, args.batch_size, feed_hr, flip=flips[bn], noisy=noisy[bn], rng=noise_rng
         )

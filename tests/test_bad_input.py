@@ -193,6 +193,18 @@ CASES = [
     ),
     (["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--lr", "-1"], "--lr: must be"),
     (["train2d", "--model", "ourz", "--data", "{tmp}/d", "--out", "{tmp}/o"], "'ourz' is not trainable"),
+    (
+        ["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--depth-noise", "1.5"],
+        r"--depth-noise: must be in \[0, 1\], got 1.5",
+    ),
+    (
+        ["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--class-balance", "nan"],
+        r"--class-balance: must be in \[0, 1\], got nan",
+    ),
+    (
+        ["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--class-balance", "x"],
+        "--class-balance: expected a number in",
+    ),
     (["train2d", "--model", "ours", "--data", "{tmp}/nodata", "--out", "{tmp}/o"], "no dataset manifest"),
     (["report2d", "--data", "{tmp}/nodata", "--out", "{tmp}/t.md"], "no dataset manifest"),
     (

@@ -92,6 +92,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def unit_interval(text: str) -> float:
+    """An argparse ``type``: a number in [0, 1] (shares and powers)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
+    if not 0.0 <= value <= 1.0:  # NaN fails both comparisons
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return value
+
+
 def classes(text: str, flag: str = "--targets") -> tuple[str, ...]:
     """Comma-separated class names; an empty list or an unknown class names ``flag``."""
     from sim.classes import class_index

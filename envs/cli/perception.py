@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from envs.cli.common import add_backend, at_least, check_model, out_dir, positive_float
+from envs.cli.common import add_backend, at_least, check_model, out_dir, positive_float, unit_interval
 
 
 def cmd_train2d(args: argparse.Namespace) -> dict:
@@ -96,16 +96,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     tr.add_argument(
         "--depth-noise",
-        type=float,
+        type=unit_interval,
         default=0.0,
         help="share of training frames given the sensor's depth noise, drawn every epoch (0 to 1)",
     )
     tr.add_argument(
         "--class-balance",
-        type=float,
+        type=unit_interval,
         default=0.0,
-        help="weight the CE terms per class by (median frequency / class frequency) ** P, from the "
-        "training labels (0, the paper's loss, to 1)",
+        help="weight the main and auxiliary CE terms per class by (median frequency / class "
+        "frequency) ** P, from the training labels (0, the paper's loss, to 1)",
     )
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)

@@ -199,11 +199,19 @@ def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_
 
     shifted = generate_dataset(tmp_path / "shifted", [520], 2, "test", style="shifted", progress=False)["out"]
     out = tmp_path / "table.md"
-    from perception.models import ASSET_DIR
+    import shutil
 
-    summary = report2d(tiny_dataset, out, zero_shot=Path(shifted), models_dir=ASSET_DIR)
+    from perception.models import ASSET_DIR, TRAINABLE
+
+    models = tmp_path / "models"  # one set in which every model is the shipped depth_only
+    models.mkdir()
+    for name in TRAINABLE:
+        shutil.copyfile(ASSET_DIR / "depth_only.pt", models / f"{name}.pt")
+    summary = report2d(tiny_dataset, out, zero_shot=Path(shifted), models_dir=models)
     text = out.read_text()
-    assert f"checkpoints from `{ASSET_DIR}`" in text and f"--models {ASSET_DIR}" in text
+    assert f"checkpoints from `{models}`" in text and f"--models {models}" in text
+    # every row ran the folder's checkpoint, not the shipped one of its name
+    assert len({(r["miou"], r["zero_shot_miou"]) for r in summary.values()}) == 1
     assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `classic`" in text
     assert f"--zero-shot {shifted}" in text and "--style shifted" in text
     for name, *_ in ROWS:
