@@ -46,6 +46,8 @@ class TrainArgs:
     depth_noise: the share of training frames whose depth gets the sensor's noise model
     (``sim.sensors.apply_depth_noise``), drawn afresh every epoch.
     class_balance: the power of ``class_weights``, the CE term's weight per class (0 = none).
+    ss_weight: the weight of the segmentation terms against super-resolution in the joint loss
+    of the models with an SR branch (``ours``, ``ulr_only``); the paper's is ``SS_WEIGHT``.
     seed: seeds torch (initialisation), the shuffling generator and the depth noise.
     max_frames: use at most this many training frames (0 = all), for quick runs.
     threads: torch intra-op threads.
@@ -65,6 +67,7 @@ class TrainArgs:
     patience: int = 0
     depth_noise: float = 0.0
     class_balance: float = 0.0
+    ss_weight: float = SS_WEIGHT
 
     def __post_init__(self) -> None:
         if self.model not in TRAINABLE:
@@ -77,6 +80,8 @@ class TrainArgs:
             raise ValueError(f"depth_noise must be in [0, 1], got {self.depth_noise}")
         if not 0.0 <= self.class_balance <= 1.0:
             raise ValueError(f"class_balance must be in [0, 1], got {self.class_balance}")
+        if not 0.0 < self.ss_weight < float("inf"):
+            raise ValueError(f"ss_weight must be a finite number > 0, got {self.ss_weight}")
 
 
 #: the plateau schedule: a rise in validation mIoU smaller than this is no rise; the learning
@@ -208,10 +213,11 @@ def class_weights(labels: np.ndarray, power: float) -> torch.Tensor:
 
 
 def losses(
-    model, out: dict, batch: dict, class_weight: torch.Tensor | None = None
+    model, out: dict, batch: dict, class_weight: torch.Tensor | None = None, ss_weight: float = SS_WEIGHT
 ) -> dict[str, torch.Tensor]:
-    """The paper's losses (the CE terms weighted per class by ``class_weight``); models without
-    an SR branch train on the semantic terms alone."""
+    """The paper's losses (the CE terms weighted per class by ``class_weight``, the semantic
+    terms by ``ss_weight`` against SR); models without an SR branch train on the semantic
+    terms alone."""
     label = batch["label"]
     main = semantic_loss(
         F.interpolate(out["logits"], size=label.shape[-2:], mode="bilinear", align_corners=False),
@@ -229,7 +235,7 @@ def losses(
     if model.has_sr:
         sr = sr_loss(out["sr"], batch["hr"])
         result["sr"] = sr.detach()
-        result["total"] = sr + SS_WEIGHT * ss
+        result["total"] = sr + ss_weight * ss
     else:
         result["total"] = ss
     return result
@@ -301,7 +307,9 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     last = out / "last.pt"
     if last.exists():  # resume
         ckpt = read_checkpoint(last, SEGMENTATION_2D)
-        if ckpt["args"] != asdict(args):
+        # a run from before an argument existed resumes with that argument's default
+        defaults = asdict(TrainArgs(model=args.model, data=args.data, out=args.out))
+        if {**defaults, **ckpt["args"]} != asdict(args):
             raise ValueError(f"{out} holds a run with other arguments {ckpt['args']}; use another --out")
         model.load_state_dict(ckpt["state_dict"])
         opt.load_state_dict(ckpt["optimizer"])
@@ -331,7 +339,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
             idx = order[step * args.batch_size : (step + 1) * args.batch_size]
             batch = batch_tensors(data, idx, flips[idx], noisy[idx], noise_rng)
             out_ = model(batch["depth"], batch["rgb"], batch["hr"] if feed_hr else None)
-            terms = losses(model, out_, batch, weight)
+            terms = losses(model, out_, batch, weight, args.ss_weight)
             opt.zero_grad(set_to_none=True)
             terms["total"].backward()
             if sched is None:  # the plateau schedule: a linear warm-up over the first epoch

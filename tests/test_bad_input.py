@@ -205,6 +205,10 @@ CASES = [
         ["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--class-balance", "x"],
         "--class-balance: expected a number in",
     ),
+    (
+        ["train2d", "--model", "ours", "--data", "{tmp}/d", "--out", "{tmp}/o", "--ss-weight", "0"],
+        "--ss-weight: must be a finite number > 0",
+    ),
     (["train2d", "--model", "ours", "--data", "{tmp}/nodata", "--out", "{tmp}/o"], "no dataset manifest"),
     (["report2d", "--data", "{tmp}/nodata", "--out", "{tmp}/t.md"], "no dataset manifest"),
     (

@@ -28,6 +28,7 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
             patience=args.patience,
             depth_noise=args.depth_noise,
             class_balance=args.class_balance,
+            ss_weight=args.ss_weight,
         )
     )
 
@@ -106,6 +107,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=0.0,
         help="weight the main and auxiliary CE terms per class by (median frequency / class "
         "frequency) ** P, from the training labels (0, the paper's loss, to 1)",
+    )
+    tr.add_argument(
+        "--ss-weight",
+        type=positive_float,
+        default=0.1,
+        help="weight of the segmentation terms against super-resolution, for the models with an "
+        "SR branch (ours, ulr_only; default: the paper's 0.1)",
     )
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)

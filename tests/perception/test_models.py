@@ -237,3 +237,31 @@ def test_class_weights_lift_rare_classes_by_the_power_of_their_rarity():
     assert torch.equal(class_weights(labels, 0.0), torch.ones(NUM_CLASSES))
     with pytest.raises(ValueError, match="class_balance"):
         TrainArgs(model="depth_only", data="d", out="o", class_balance=2.0)
+
+
+def test_a_run_from_before_an_argument_existed_resumes_with_its_default(tmp_path, tiny_dataset):
+    from perception.train import train
+
+    args = TrainArgs(model="depth_only", data=str(tiny_dataset), out=str(tmp_path), epochs=1, batch_size=2)
+    first = train(args, progress=False)
+    ckpt = torch.load(tmp_path / "last.pt", weights_only=True)
+    del ckpt["args"]["ss_weight"]  # as written before the argument was added
+    torch.save(ckpt, tmp_path / "last.pt")
+    assert train(args, progress=False) == first  # resumed: nothing left to train
+    other = TrainArgs(
+        model="depth_only", data=str(tiny_dataset), out=str(tmp_path), epochs=1, batch_size=2, ss_weight=1.0
+    )
+    with pytest.raises(ValueError, match="other arguments"):
+        train(other, progress=False)
+
+
+def test_the_ss_weight_scales_the_semantic_terms_against_sr(tiny_dataset):
+    torch.manual_seed(0)
+    data = load_arrays(FrameDataset(tiny_dataset, privileged=True))
+    model = build("ours")
+    batch = batch_tensors(data, np.arange(2))
+    with torch.no_grad():
+        out = model(batch["depth"], batch["rgb"], None)
+    paper, equal = losses(model, out, batch), losses(model, out, batch, ss_weight=1.0)
+    assert float(paper["total"]) == pytest.approx(float(paper["sr"] + 0.1 * paper["ss"]), rel=1e-6)
+    assert float(equal["total"]) == pytest.approx(float(equal["sr"] + equal["ss"]), rel=1e-6)
