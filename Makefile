@@ -74,9 +74,9 @@ models: setup
 # trained on `home` scenes with the same budget for every model (a plateau schedule on
 # validation, depth noise on half the frames, class-balanced CE, precise BatchNorm). It
 # replaces the shipped set once the 3D refinement is retrained on its `ours` and the
-# navigation tables are re-run. About 3 h on a 2-core CPU (two queues).
+# navigation tables are re-run. About 5 h on a 2-core CPU (two queues); the runs resume.
 H2D       := out/home
-H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --epochs 20 --batch-size 8 \
+H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --epochs 40 --batch-size 8 \
              --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
 models-home: setup
 	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(H2D)/train

@@ -130,7 +130,7 @@ def busy_load(processes: int):
 MISSION_SEEDS = (1, 2, 3)
 
 
-def _mission_run(seed: int, backend: str = "torch") -> dict:
+def _mission_run(seed: int, backend: str = "onnx") -> dict:
     from envs.mission import MissionConfig, run_mission
     from sim.scenes import scene_for_seed
 
@@ -138,7 +138,7 @@ def _mission_run(seed: int, backend: str = "torch") -> dict:
     return run_mission(scene_for_seed(seed), config, progress=False).metrics
 
 
-def bench_mission(seeds=MISSION_SEEDS, load: int = 0, backend: str = "torch") -> dict:
+def bench_mission(seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx") -> dict:
     """Median wall time of the fixed missions and where it goes (``envs.timing.STAGES``, summed
     over the missions); with ``load``, the same missions again beside that many busy-looping
     processes: ``loaded_ratio`` of the medians, and whether the results were the same."""

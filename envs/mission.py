@@ -83,10 +83,12 @@ class MissionConfig:
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
     backend: the 2D model's inference backend (``perception.models.backend``: ``torch`` or
-    ``onnx``; the two agree on the argmax of every pixel we have tested, not bit for bit)."""
+    ``onnx``; the two agree on the argmax of every pixel we have tested, not bit for bit).
+    ONNX Runtime by default: it runs the network in about 0.7x of torch's time, and gave the
+    same candidates and verdicts as torch on every mission compared (README, "Speed")."""
 
     perception: str = "ours"
-    backend: str = "torch"
+    backend: str = "onnx"
     mapping: str | None = None
     targets: tuple[str, ...] = DEFAULT_TARGETS
     headings: int = 12

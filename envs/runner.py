@@ -12,7 +12,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     depth_noise: [false, true]  # optional: a row per model with the sensor's depth noise on
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
-    backend: torch           # or onnx: the 2D models' inference (perception.models.backend)
+    backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -64,7 +64,7 @@ class Mission:
     exploration: str
     plan_seed: int
     min_confidence: float | None = None
-    backend: str = "torch"
+    backend: str = "onnx"  # MissionConfig's
     depth_noise: bool = False
 
     @property
@@ -176,7 +176,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         raise ValueError(f"{path}: min_confidence must be a number in [0, 1], got {min_confidence!r}")
     from perception.models.backend import BACKENDS
 
-    backend = spec.get("backend", "torch")
+    backend = spec.get("backend", Mission.backend)
     if backend not in BACKENDS:
         raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     missions = [

@@ -68,6 +68,8 @@ class NavMap:
         self._grid = np.full((n, n), UNKNOWN, np.uint8)
         self.floor_z = floor_z
         self._traversable: dict[tuple[bool, float], np.ndarray] = {}
+        self._rays_key: tuple | None = None
+        self._rays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def grid(self) -> np.ndarray:
@@ -87,13 +89,13 @@ class NavMap:
     def integrate(self, depth: np.ndarray, K: np.ndarray, pose: np.ndarray) -> None:
         """Add one depth frame (H, W) m with intrinsics K and camera-to-world pose."""
         c = self.config
+        a, b, ray = self._pixel_rays(depth.shape, K)
         d = depth[:: c.row_step, :: c.column_step].astype(np.float64)
-        h, w = depth.shape
-        v, u = np.mgrid[0 : h : c.row_step, 0 : w : c.column_step].astype(np.float64)
-        cam = np.stack([(u - K[0, 2]) / K[0, 0] * d, (v - K[1, 2]) / K[1, 1] * d, d], -1)
-        world = cam @ pose[:3, :3].T + pose[:3, 3]
+        cam = np.stack([a * d, b * d, d], -1)
+        world = (cam.reshape(-1, 3) @ pose[:3, :3].T + pose[:3, 3]).reshape(cam.shape)
         origin = pose[:3, 3]
-        rng = np.linalg.norm(world[..., :2] - origin[:2], axis=-1)
+        dx, dy = world[..., 0] - origin[0], world[..., 1] - origin[1]
+        rng = np.sqrt(dx * dx + dy * dy)  # np.linalg.norm's arithmetic, without its copies
         height = world[..., 2] - self.floor_z
         valid = (d > 0) & (rng <= c.max_range)
         floor = valid & (height < c.floor_margin)
@@ -103,14 +105,27 @@ class NavMap:
         floor_far = np.where(floor, rng, 0.0).max(0)
         reach = np.where(np.isfinite(obstacle), obstacle - c.resolution, floor_far)
         # the column's azimuth: its ray at the principal row
-        ray = np.stack([(u[0] - K[0, 2]) / K[0, 0], np.zeros_like(u[0]), np.ones_like(u[0])], -1)
         direction = (ray @ pose[:3, :3].T)[:, :2]
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
+        # the points along each column's azimuth up to its reach, and only those (a column's
+        # whole range, then a mask, was most of this function's time)
         steps = np.arange(0.0, c.max_range, c.resolution / 2)
-        along = steps[None, :] <= reach[:, None]
-        pts = origin[:2] + direction[:, None, :] * steps[None, :, None]
-        self._mark(pts[along], FREE)
+        column, step = np.nonzero(steps[None, :] <= reach[:, None])
+        self._mark(origin[:2] + direction[column] * steps[step, None], FREE)
         self._mark(world[band][:, :2], OCCUPIED)
+
+    def _pixel_rays(self, shape: tuple[int, int], K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The subsampled pixels' (u - cx) / fx and (v - cy) / fy, and each column's ray at the
+        principal row: the same for every frame of a camera, so computed once."""
+        c = self.config
+        key = (shape, c.row_step, c.column_step, K.tobytes())
+        if self._rays_key != key:
+            h, w = shape
+            v, u = np.mgrid[0 : h : c.row_step, 0 : w : c.column_step].astype(np.float64)
+            a, b = (u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1]
+            ray = np.stack([(u[0] - K[0, 2]) / K[0, 0], np.zeros_like(u[0]), np.ones_like(u[0])], -1)
+            self._rays_key, self._rays = key, (a, b, ray)
+        return self._rays
 
     def mark_occupied(self, xy: np.ndarray) -> None:
         """Obstacles felt rather than seen (a bump): the cells of these world points (N, 2)."""
@@ -136,9 +151,13 @@ class NavMap:
     def _mark(self, xy: np.ndarray, value: int) -> None:
         if len(xy) == 0:
             return
-        cells = self.spec.to_cell(xy)
-        inside = self.spec.contains(cells)
-        r, col = cells[inside, 0], cells[inside, 1]
+        # ``spec.to_cell`` and ``spec.contains`` inlined (the same arithmetic): their stacking
+        # and re-slicing cost as much as the marking
+        spec = self.spec
+        col = np.floor((xy[:, 0] - spec.origin[0]) / spec.resolution).astype(int)
+        r = np.floor((xy[:, 1] - spec.origin[1]) / spec.resolution).astype(int)
+        inside = (r >= 0) & (r < spec.shape[0]) & (col >= 0) & (col < spec.shape[1])
+        r, col = r[inside], col[inside]
         if value == FREE:
             keep = self._grid[r, col] != OCCUPIED  # occupied is sticky
             r, col = r[keep], col[keep]

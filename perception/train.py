@@ -42,7 +42,8 @@ class TrainArgs:
     one epoch of warm-up, then ``lr`` until validation mIoU has not risen by ``MIN_GAIN`` for P
     epochs, then a fifth of it, twice (``PLATEAU_DROPS``), and training stops at the plateau
     after the last drop (or at ``epochs``): the budget is where the curve flattens, not a fixed
-    count. Each improvement is kept as ``best.pt``, which ``export2d`` ships.
+    count. Each improvement is kept as ``best.pt``, which ``export2d`` ships. Since that schedule
+    never reads ``epochs``, a plateau run that reached its cap resumes under a higher one.
     depth_noise: the share of training frames whose depth gets the sensor's noise model
     (``sim.sensors.apply_depth_noise``), drawn afresh every epoch.
     class_balance: the power of ``class_weights``, the CE term's weight per class (0 = none).
@@ -309,7 +310,12 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         ckpt = read_checkpoint(last, SEGMENTATION_2D)
         # a run from before an argument existed resumes with that argument's default
         defaults = asdict(TrainArgs(model=args.model, data=args.data, out=args.out))
-        if {**defaults, **ckpt["args"]} != asdict(args):
+        before, now = {**defaults, **ckpt["args"]}, asdict(args)
+        if args.patience and before["patience"]:
+            # the plateau schedule never reads the cap, so a run that reached it goes on as if
+            # it had been given the higher one from the start
+            before["epochs"] = now["epochs"] = max(before["epochs"], now["epochs"])
+        if before != now:
             raise ValueError(f"{out} holds a run with other arguments {ckpt['args']}; use another --out")
         model.load_state_dict(ckpt["state_dict"])
         opt.load_state_dict(ckpt["optimizer"])

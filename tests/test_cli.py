@@ -221,3 +221,18 @@ def test_help_shows_defaults(capsys):
     assert "scene seed for --preset (default: 0)" in out
     assert "--mapping {fused,lifted,refine3d,refine3d_nolift}" in out
     assert "(default: refine3d for ours, lifted for oracle, else fused)" in out
+
+
+def test_the_loop_runs_one_backend_by_default_and_eval2d_scores_torch():
+    """navigate, demo, bench mission, run's experiments and MissionConfig share one default
+    backend; eval2d's is eager torch (Table I scores the model, not a runtime)."""
+    from envs.cli import build_parser
+    from envs.cli.common import BACKENDS, LOOP_BACKEND
+    from envs.mission import MissionConfig
+    from envs.runner import Mission
+
+    options = _options(build_parser())  # the renderers' --backend (mujoco, pyrender) left out
+    defaults = {command: a.default for command, a in options if a.dest == "backend" and a.choices == BACKENDS}
+    assert defaults.pop("privnav eval2d") == "torch"
+    assert {"privnav navigate", "privnav demo", "privnav bench mission"} <= set(defaults)
+    assert set(defaults.values()) == {LOOP_BACKEND} == {MissionConfig().backend, Mission.backend}

@@ -10,13 +10,15 @@ MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
 MAPPING_HELP = "how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)"
 #: the 2D models' inference backends (perception.models.backend; kept here so --help needs no torch)
 BACKENDS = ("torch", "onnx")
+#: the closed loop's backend (``envs.mission.MissionConfig.backend``); eval2d scores eager torch
+LOOP_BACKEND = "onnx"
 
 
-def add_backend(parser: argparse.ArgumentParser) -> None:
+def add_backend(parser: argparse.ArgumentParser, default: str = LOOP_BACKEND) -> None:
     """The ``--backend`` option of every command that runs a 2D model."""
     parser.add_argument(
         "--backend",
-        default="torch",
+        default=default,
         choices=BACKENDS,
         help="2D inference: eager torch, or ONNX Runtime (exported at first use, cached; same argmax)",
     )

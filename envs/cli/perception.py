@@ -132,7 +132,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     ev.add_argument(
         "--max-frames", type=at_least(0), default=0, help="evaluate at most this many frames; 0: all"
     )
-    add_backend(ev)
+    add_backend(ev, default="torch")  # Table I scores the model itself, not a runtime
     ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ev.set_defaults(func=cmd_eval2d)
 

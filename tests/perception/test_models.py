@@ -151,6 +151,29 @@ def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_pat
         TrainArgs(model="depth_only", data="d", out="o", patience=2)
 
 
+def test_a_plateau_run_that_reached_its_cap_goes_on_under_a_higher_one(tmp_path, tiny_dataset):
+    from dataclasses import replace
+
+    from envs.datagen import generate_dataset
+    from perception.train import train
+
+    val = generate_dataset(tmp_path / "val", [510], 2, "val", progress=False)["out"]
+    base = dict(model="depth_only", data=str(tiny_dataset), val=val, batch_size=2, patience=3, threads=1)
+    capped = TrainArgs(out=str(tmp_path / "a"), epochs=1, **base)
+    train(capped, progress=False)
+    train(replace(capped, epochs=2), progress=False)  # raised: resumes at epoch 2
+    whole = train(TrainArgs(out=str(tmp_path / "b"), epochs=2, **base), progress=False)
+
+    def curve(run):
+        return [r.split(",")[:-1] for r in (tmp_path / run / "log.csv").read_text().splitlines()]
+
+    assert curve("a") == curve("b") and len(curve("a")) == 3 and whole["epoch"] == 2  # no seconds
+    one_cycle = TrainArgs(model="depth_only", data=str(tiny_dataset), out=str(tmp_path / "c"), epochs=1, batch_size=2)
+    train(one_cycle, progress=False)
+    with pytest.raises(ValueError, match="other arguments"):  # its schedule spans the cap
+        train(replace(one_cycle, epochs=2), progress=False)
+
+
 def test_depth_noise_augmentation_is_the_sensors_model_and_repeats(tiny_dataset):
     data = load_arrays(FrameDataset(tiny_dataset))
     idx = np.arange(2)
