@@ -168,7 +168,9 @@ def test_a_plateau_run_that_reached_its_cap_goes_on_under_a_higher_one(tmp_path,
         return [r.split(",")[:-1] for r in (tmp_path / run / "log.csv").read_text().splitlines()]
 
     assert curve("a") == curve("b") and len(curve("a")) == 3 and whole["epoch"] == 2  # no seconds
-    one_cycle = TrainArgs(model="depth_only", data=str(tiny_dataset), out=str(tmp_path / "c"), epochs=1, batch_size=2)
+    one_cycle = TrainArgs(
+        model="depth_only", data=str(tiny_dataset), out=str(tmp_path / "c"), epochs=1, batch_size=2
+    )
     train(one_cycle, progress=False)
     with pytest.raises(ValueError, match="other arguments"):  # its schedule spans the cap
         train(replace(one_cycle, epochs=2), progress=False)
