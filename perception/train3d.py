@@ -33,9 +33,9 @@ from sim.scenes.export import atomic_write_bytes
 NORMAL_COLS = slice(NUM_CLASSES + 4, NUM_CLASSES + 7)  # the normal inside voxel_inputs' stats
 
 
-def _cache_dir(cache: Path, model2d: str) -> Path:
-    """The cache of one 2D checkpoint: named by its content, so a retrained model never
-    reads maps lifted from its predecessor's predictions."""
+def _cache_dir(cache: Path, model2d: str, style: str = "classic") -> Path:
+    """The cache of one 2D checkpoint and scene style: named by the checkpoint's content, so a
+    retrained model never reads maps lifted from its predecessor's predictions."""
     import hashlib
 
     from perception.models import ASSET_DIR, PROTOCOLS
@@ -44,12 +44,16 @@ def _cache_dir(cache: Path, model2d: str) -> Path:
     if not ckpt.is_file():
         raise FileNotFoundError(f"no 2D checkpoint for {model2d!r} at {ckpt}")
     digest = hashlib.sha256(ckpt.read_bytes()).hexdigest()[:12]
-    return Path(cache) / f"{ckpt.stem}-{digest}"
+    # classic maps keep the name they had before styles existed
+    return Path(cache) / (f"{ckpt.stem}-{digest}" + ("" if style == "classic" else f"-{style}"))
 
 
-def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, np.ndarray]:
-    """Refinement inputs and voxel targets of one surveyed scene, from the cache if there."""
-    path = None if cache is None else _cache_dir(cache, model2d) / f"scene_{seed:06d}.npz"
+def scene_map_inputs(
+    seed: int, model2d: str, cache: Path | None, style: str = "classic"
+) -> dict[str, np.ndarray]:
+    """Refinement inputs and voxel targets of one surveyed scene in ``style``, from the cache
+    if there."""
+    path = None if cache is None else _cache_dir(cache, model2d, style) / f"scene_{seed:06d}.npz"
     if path is not None and path.exists():
         with np.load(path) as z:
             return dict(z)
@@ -60,7 +64,7 @@ def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, n
     model, _, feed_hr = resolve(model2d)
     if feed_hr:
         raise ValueError(f"{model2d} reads HR RGB: the 3D refinement is trained on private models only")
-    frames = render_survey(scene_for_seed(seed))
+    frames = render_survey(scene_for_seed(seed, style))
     m = build_map(frames, model_predictor(model))
     out = voxel_inputs(m) | {"target": voxel_targets(m, frames)}
     if path is not None:
@@ -70,14 +74,21 @@ def scene_map_inputs(seed: int, model2d: str, cache: Path | None) -> dict[str, n
     return out
 
 
-def lift_scenes(seeds: list[int], model2d: str, cache: Path, progress: bool = True) -> dict:
-    """Survey and lift scenes into the cache (``privnav data lift``); resumable."""
+def lift_scenes(
+    seeds: list[int], model2d: str, cache: Path, style: str = "classic", progress: bool = True
+) -> dict:
+    """Survey and lift scenes in ``style`` into the cache (``privnav data lift``); resumable."""
     from tqdm import tqdm
 
     voxels = 0
     for s in tqdm(seeds, desc=f"lifting ({model2d})", unit="scene", disable=not progress):
-        voxels += len(scene_map_inputs(s, model2d, cache)["coords"])
-    return {"scenes": len(seeds), "voxels": voxels, "cache": str(_cache_dir(cache, model2d))}
+        voxels += len(scene_map_inputs(s, model2d, cache, style)["coords"])
+    return {
+        "scenes": len(seeds),
+        "voxels": voxels,
+        "style": style,
+        "cache": str(_cache_dir(cache, model2d, style)),
+    }
 
 
 def crop(v: dict[str, np.ndarray], size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -108,6 +119,7 @@ class Train3DArgs:
     variant: ``full`` (adapter + lifted statistics) or ``nolift`` (fused probabilities only).
     model2d: the frozen 2D model whose predictions are lifted (a protocol name or checkpoint).
     train_seeds, val_seeds: scene seeds (disjoint); cache: where lifted maps are kept.
+    style: the scenes' appearance (``sim.scenes.styles``), as the 2D model's training data.
     epochs, lr, weight_decay, width: optimisation and network size; seed: torch and shuffling.
     crop: train on a random square of this many voxels per side of each scene (0: whole).
     """
@@ -126,6 +138,7 @@ class Train3DArgs:
     crop: int = 80
     seed: int = 0
     threads: int = 2
+    style: str = "classic"
 
 
 def _loss(logits: torch.Tensor, target: torch.Tensor, lovasz_weight: float) -> torch.Tensor:
@@ -161,11 +174,11 @@ def train3d(args: Train3DArgs, progress: bool = True) -> dict:
     cache = None if args.cache is None else Path(args.cache)
     t0 = time.time()
     train = [
-        scene_map_inputs(s, args.model2d, cache)
+        scene_map_inputs(s, args.model2d, cache, args.style)
         for s in tqdm(args.train_seeds, desc="lifting train scenes", disable=not progress)
     ]
     val = [
-        scene_map_inputs(s, args.model2d, cache)
+        scene_map_inputs(s, args.model2d, cache, args.style)
         for s in tqdm(args.val_seeds, desc="lifting val scenes", disable=not progress)
     ]
     for v in val:
@@ -181,7 +194,9 @@ def train3d(args: Train3DArgs, progress: bool = True) -> dict:
     last = out / "last.pt"
     if last.exists():
         ckpt = read_checkpoint(last, REFINEMENT_3D)
-        if ckpt["args"] != asdict(args):
+        # a run from before an argument existed resumes with that argument's default
+        defaults = asdict(Train3DArgs(out=args.out, train_seeds=args.train_seeds))
+        if {**defaults, **ckpt["args"]} != asdict(args):
             raise ValueError(f"{last} was trained with other arguments; use a new --out")
         net.load_state_dict(ckpt["state_dict"])
         opt.load_state_dict(ckpt["optimizer"])
@@ -267,6 +282,7 @@ def export_refiner(run_dir: Path, dest: Path) -> dict:
         "epochs": ckpt["epoch"] + 1,
         "args": args,
         "train_seeds": f"{min(args['train_seeds'])}-{max(args['train_seeds'])}",
+        "style": args.get("style", "classic"),
         "val_miou": last.get("val_miou"),
         "val_miou_input": last.get("val_miou_input"),
         "train_minutes": round(sum(h["seconds"] for h in ckpt["history"]) / 60, 1),

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from sim.scenes.config import STYLES
+
 #: the --mapping choices every command that maps a scene offers.
 MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
 MAPPING_HELP = "how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)"
@@ -21,6 +23,17 @@ def add_backend(parser: argparse.ArgumentParser, default: str = LOOP_BACKEND) ->
         default=default,
         choices=BACKENDS,
         help="2D inference: eager torch, or ONNX Runtime (exported at first use, cached; same argmax)",
+    )
+
+
+def add_style(parser: argparse.ArgumentParser, what: str = "scene appearance") -> None:
+    """The ``--style`` option of the commands that render scenes by seed (``sim.scenes.styles``)."""
+    parser.add_argument(
+        "--style",
+        choices=STYLES,
+        default="classic",
+        help=f"{what} (sim.scenes.styles): classic, home, or shifted, the zero-shot style "
+        "training never sees",
     )
 
 

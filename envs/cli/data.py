@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from envs.cli.common import at_least, check_model, out_dir
-from sim.scenes.config import STYLES
+from envs.cli.common import add_style, at_least, check_model, out_dir
 
 
 def cmd_data_gen(args: argparse.Namespace) -> dict:
@@ -56,7 +55,7 @@ def cmd_data_lift(args: argparse.Namespace) -> dict:
 
     seeds = parse_seeds(args.seeds)
     check_model(args.model2d, "--model2d", oracle=False, private=True)
-    return lift_scenes(seeds, args.model2d, out_dir(args.cache, "--cache"))
+    return lift_scenes(seeds, args.model2d, out_dir(args.cache, "--cache"), args.style)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -73,13 +72,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="leave out the privileged RGB target (a dataset fit for deployment)",
     )
     dg.add_argument("--depth-noise", action="store_true", help="apply the depth noise model")
-    dg.add_argument(
-        "--style",
-        choices=STYLES,
-        default="classic",
-        help="scene appearance (sim.scenes.styles): classic, home, or shifted, the zero-shot "
-        "style training never sees (default: classic)",
-    )
+    add_style(dg)
     dg.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     dg.set_defaults(func=cmd_data_gen)
     ds = data.add_parser(
@@ -110,5 +103,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     dl.add_argument("--seeds", required=True, help="scene seeds, e.g. 3000-3079")
     dl.add_argument("--model2d", default="ours", help="frozen 2D model whose predictions are lifted")
     dl.add_argument("--cache", required=True, help="cache directory (train3d --cache)")
+    add_style(dl, "the scenes' appearance, as the 2D model's training data")
     dl.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     dl.set_defaults(func=cmd_data_lift)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from envs.cli.common import MAPPING_HELP, MAPPINGS, at_least, check_model, out_dir, positive_float
+from envs.cli.common import MAPPING_HELP, MAPPINGS, add_style, at_least, check_model, out_dir, positive_float
 
 
 def cmd_eval3d(args: argparse.Namespace) -> dict:
@@ -58,6 +58,7 @@ def cmd_train3d(args: argparse.Namespace) -> dict:
             lr=args.lr,
             seed=args.seed,
             threads=args.threads,
+            style=args.style,
         )
     )
 
@@ -114,6 +115,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     t3.add_argument("--lr", type=positive_float, default=2e-3, help="learning rate")
     t3.add_argument("--seed", type=at_least(0), default=0, help="seeds initialisation and scene order")
     t3.add_argument("--threads", type=at_least(1), default=2, help="torch threads")
+    add_style(t3, "the scenes' appearance, as the 2D model's training data")
     t3.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     t3.set_defaults(func=cmd_train3d)
     x3 = sub.add_parser("export3d", help="strip a train3d run's last checkpoint for shipping (fp16)")

@@ -71,18 +71,20 @@ def test_crop_keeps_one_square_of_every_per_voxel_array():
     assert (span < 10).all()
 
 
-def _write_cache(root, seeds):
+def _write_cache(root, seeds, style="classic"):
     for s in seeds:
         m, target = _noisy_map(s)
         buf = io.BytesIO()
         np.savez_compressed(buf, **(voxel_inputs(m) | {"target": target}))
-        path = _cache_dir(root, "ours") / f"scene_{s:06d}.npz"
+        path = _cache_dir(root, "ours", style) / f"scene_{s:06d}.npz"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(buf.getvalue())
 
 
 def test_training_learns_resumes_and_exports(tmp_path):
-    _write_cache(tmp_path / "cache", [1, 2, 3])
+    # home-style maps only: a run that read another style's cache would survey the scenes
+    _write_cache(tmp_path / "cache", [1, 2, 3], style="home")
+    assert _cache_dir(tmp_path / "cache", "ours", "home") != _cache_dir(tmp_path / "cache", "ours")
     args = dict(
         out=str(tmp_path / "run"),
         train_seeds=(1, 2),
@@ -91,6 +93,7 @@ def test_training_learns_resumes_and_exports(tmp_path):
         epochs=6,
         lr=5e-3,
         width=8,
+        style="home",
     )
     result = train3d(Train3DArgs(**args), progress=False)
     last = result["last"]
@@ -103,8 +106,14 @@ def test_training_learns_resumes_and_exports(tmp_path):
     assert again["last"] == last
     with pytest.raises(ValueError, match="other arguments"):
         train3d(Train3DArgs(**(args | {"lr": 1e-3})), progress=False)
+    ckpt = torch.load(tmp_path / "run" / "last.pt", weights_only=True)
+    del ckpt["args"]["style"]  # as written before styles existed: resumes as classic
+    torch.save(ckpt, tmp_path / "run" / "last.pt")
+    assert train3d(Train3DArgs(**(args | {"style": "classic"})), progress=False)["last"] == last
+    ckpt["args"]["style"] = "home"
+    torch.save(ckpt, tmp_path / "run" / "last.pt")
     info = export_refiner(tmp_path / "run", tmp_path / "refine3d.pt")
-    assert info["epochs"] == 6 and info["train_seeds"] == "1-2"
+    assert info["epochs"] == 6 and info["train_seeds"] == "1-2" and info["style"] == "home"
     net, meta = load_refiner(tmp_path / "refine3d.pt")
     assert meta["net"]["width"] == 8 and not net.training
 
