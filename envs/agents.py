@@ -286,19 +286,13 @@ class ModularAgent:
         self._choose_goal(xy, cls)
 
     def _next_frontier(self, xy) -> None:
-        from functools import partial
-
         from nav.explore import next_frontier
 
-        # the agent's step budget was chosen with pockets counted as looked into from any
-        # viewpoint near them (its validation and test figures): the missions' sight rule
-        # is not validated for it yet
-        frontier = partial(next_frontier, look_needs_sight=False)
-        f = frontier(self.navmap, xy, self.visited)
+        f = next_frontier(self.navmap, xy, self.visited)
         if f is None and self.tight_margin is not None:  # behind a gap the inflation closes
-            f = frontier(self.navmap, xy, self.visited, safety_margin=self.tight_margin)
+            f = next_frontier(self.navmap, xy, self.visited, safety_margin=self.tight_margin)
         if f is None:  # small openings, and floor just beside earlier viewpoints
-            f = frontier(
+            f = next_frontier(
                 self.navmap,
                 xy,
                 self.visited,

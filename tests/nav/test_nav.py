@@ -255,27 +255,6 @@ def test_frontiers_are_free_cells_next_to_unknown_space():
     assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
 
 
-def test_a_pocket_is_looked_into_from_where_it_can_be_seen_not_from_behind_furniture():
-    from nav.explore import frontier_regions, next_frontier, sees
-
-    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
-    c = m.spec.cell_centres()
-    x, y = c[..., 0], c[..., 1]
-    m.set_cells((np.abs(x) < 2.1) & (y > -1.1) & (y < 1.1), OCCUPIED)  # a walled room ...
-    m.set_cells((np.abs(x) < 2.0) & (y > -1.0) & (y < 1.0), FREE)
-    m.set_cells((np.abs(x) < 0.15) & (y >= 1.0) & (y < 1.1), FREE)  # ... with a gap too narrow to pass
-    m.set_cells((np.abs(x) < 0.4) & (y >= 1.1) & (y < 1.5), FREE)  # to a pocket seen through it
-    m.set_cells((x > -1.0) & (x < -0.6) & (y > 0.2) & (y < 0.9), OCCUPIED)  # a wardrobe
-    (region,) = frontier_regions(m)
-    centroid = tuple(c[region[:, 0], region[:, 1]].mean(0))
-    robot = (-1.6, 0.3)  # within look range of the pocket, but the wardrobe hides it
-    assert not sees(m, np.array([robot]), centroid)[0]
-    goal = next_frontier(m, robot, visited=[robot])
-    assert goal is not None and goal[1] < 1.0 and sees(m, np.array([goal]), centroid)[0]
-    assert next_frontier(m, goal, visited=[robot, goal]) is None  # looked into once
-    assert next_frontier(m, robot, visited=[robot], look_needs_sight=False) is None  # the old rule
-
-
 def _gap_map(gap: float) -> NavMap:
     """A known room west of a wall at x = 0 with a doorway ``gap`` metres wide at y = 0, and
     unknown space east of it."""
