@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d models-home table2d table2d-home table3d tablenav privacy attacker baseline choose-confidence agents
+.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d tablenav privacy attacker baseline choose-confidence agents
 
 setup: system $(STAMP)
 
@@ -88,6 +88,18 @@ models-home: setup
 	mkdir -p assets/models/home
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
+	$(MAKE) models3d-home
+
+# The 3D refinements of the home-style set, on its `ours`, from home-style scenes (as models3d).
+H3DTRAIN := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --style home \
+            --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d --epochs 16 --seed 0 --threads 1
+models3d-home: setup
+	.venv/bin/privnav data lift --seeds 3000-3079 --style home --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d
+	.venv/bin/privnav data lift --seeds 1000-1004 --style home --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d
+	$(H3DTRAIN) --variant full --out $(H2D)/runs/refine3d & p1=$$!; \
+	  $(H3DTRAIN) --variant nolift --out $(H2D)/runs/refine3d_nolift & p2=$$!; wait $$p1 && wait $$p2
+	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d --out assets/models/home/refine3d.pt
+	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d_nolift --out assets/models/home/refine3d_nolift.pt
 
 # Table I of the home-style set: the held-out test split (20 scenes) in `home`, and the same
 # viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
