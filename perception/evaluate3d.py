@@ -63,10 +63,12 @@ def voxel_predictions(m, mapping: str, refiner=None) -> tuple[np.ndarray, np.nda
     return np.where(held, probs.argmax(1), IGNORE).astype(np.uint8), probs
 
 
-def load_refiners(mappings) -> dict:
+def load_refiners(mappings, models_dir: Path | None = None) -> dict:
+    """The 3D refinement networks the mappings need, from ``models_dir`` (default: shipped)."""
     from perception.train3d import load_refiner
 
-    return {k: load_refiner(ASSET_DIR / REFINERS[k])[0] for k in set(mappings) if k in REFINERS}
+    root = Path(models_dir or ASSET_DIR)
+    return {k: load_refiner(root / REFINERS[k])[0] for k in set(mappings) if k in REFINERS}
 
 
 @dataclass
@@ -79,13 +81,14 @@ class SurveyedScene:
     labels: np.ndarray  # (V,) their classes
 
 
-def survey_scene(seed: int) -> SurveyedScene:
-    """Render the survey of the scene of ``seed`` and its observed ground-truth vertices."""
+def survey_scene(seed: int, style: str = "classic") -> SurveyedScene:
+    """Render the survey of the scene of ``seed`` in ``style`` and its observed ground-truth
+    vertices."""
     from perception.mapping import observed_vertices, render_survey
     from sim.scenes import scene_for_seed
     from sim.scenes.export import labelled_mesh
 
-    scene = scene_for_seed(seed)
+    scene = scene_for_seed(seed, style)
     frames = render_survey(scene)
     mesh = labelled_mesh(scene, max_edge=VERTEX_SPACING)
     vertices = np.asarray(mesh.vertices)
@@ -96,16 +99,16 @@ def survey_scene(seed: int) -> SurveyedScene:
     return SurveyedScene(seed, frames, vertices[seen], labels[seen])
 
 
-def predictor_for(model: str, backend: str = "torch", stride: int = 1):
+def predictor_for(model: str, backend: str = "torch", stride: int = 1, models_dir: Path | None = None):
     """The survey predictor of a 2D model name (or ``oracle``) on an inference backend
-    (``perception.models.backend``), predicting at every ``stride``-th pixel; HR-RGB models
-    are refused."""
+    (``perception.models.backend``), predicting at every ``stride``-th pixel; names read their
+    checkpoints from ``models_dir`` (default: the shipped ones); HR-RGB models are refused."""
     from perception.mapping import model_predictor, oracle_predictor
     from perception.models.backend import with_backend
 
     if model == "oracle":
         return lambda frame: oracle_predictor(frame, stride)
-    net, _, feed_hr = resolve(model)
+    net, _, feed_hr = resolve(model, models_dir)
     if feed_hr:
         raise ValueError(f"{model} reads HR RGB, which the survey does not render: not private")
     return model_predictor(with_backend(net, backend), stride)
@@ -124,9 +127,12 @@ def evaluate_rows(
     seeds: list[int],
     voxel_size: float = 0.05,
     progress: bool = True,
+    style: str = "classic",
+    models_dir: Path | None = None,
 ) -> dict[str, dict]:
-    """Score rows ``(name, 2D model, mapping)`` on the surveyed scenes ``seeds``. Each
-    scene is rendered once and each 2D model maps it once, whatever rows share them."""
+    """Score rows ``(name, 2D model, mapping)`` on the surveyed scenes ``seeds`` in ``style``,
+    with the checkpoints of ``models_dir`` (default: the shipped ones). Each scene is rendered
+    once and each 2D model maps it once, whatever rows share them."""
     from tqdm import tqdm
 
     from perception.mapping import build_map
@@ -138,12 +144,21 @@ def evaluate_rows(
             raise ValueError(f"row {name!r}: the 3D refinement is trained on 'ours' 2D predictions only")
     if not seeds:
         raise ValueError("no scenes to evaluate")
-    refiners = load_refiners(m for _, _, m in rows)
-    predictors = {model: predictor_for(model) for model in {r[1] for r in rows}}
+    if models_dir is not None:  # every missing file named at once, before any work
+        from perception.models import PROTOCOLS
+
+        needed = {f"{PROTOCOLS[m][0]}.pt" for _, m, _ in rows if m in PROTOCOLS}
+        needed |= {REFINERS[k] for _, _, k in rows if k in REFINERS}
+        missing = sorted(n for n in needed if not (Path(models_dir) / n).is_file())
+        if missing:
+            raise ValueError(f"--models: {models_dir} has no {', '.join(missing)}")
+    # every checkpoint is loaded before the first scene is rendered: a broken one fails at once
+    refiners = load_refiners((m for _, _, m in rows), models_dir)
+    predictors = {model: predictor_for(model, models_dir=models_dir) for model in {r[1] for r in rows}}
     cms = {name: ConfusionMatrix() for name, _, _ in rows}
     seconds = {name: 0.0 for name, _, _ in rows}
     for seed in tqdm(seeds, desc="eval3d", unit="scene", disable=not progress):
-        truth = survey_scene(seed)
+        truth = survey_scene(seed, style)
         maps, map_s = {}, {}
         for model in predictors:
             t = time.perf_counter()
@@ -196,18 +211,24 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f}"
 
 
-def report3d(seeds: list[int], out: Path, progress: bool = True) -> dict:
-    """Table II and the ablation as markdown at ``out``; returns every row's result."""
+def report3d(
+    seeds: list[int], out: Path, progress: bool = True, style: str = "classic", models_dir: Path | None = None
+) -> dict:
+    """Table II and the ablation as markdown at ``out``, on scenes in ``style`` with the
+    checkpoints of ``models_dir`` (default: the shipped ones); returns every row's result."""
     from sim.scenes.export import atomic_write_bytes
 
     rows = list(dict.fromkeys(TABLE_ROWS + ABLATION_ROWS))
     t0 = time.time()
-    results = evaluate_rows(rows, seeds, progress=progress)
+    results = evaluate_rows(rows, seeds, progress=progress, style=style, models_dir=models_dir)
     span = f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else str(seeds)
+    flags = ("" if style == "classic" else f" --style {style}") + (
+        f" --models {models_dir}" if models_dir else ""
+    )
     lines = [
         "# 3D semantic segmentation (the testbed's Table II)",
         "",
-        f"Made by `privnav report3d --scenes {span} --out {out}` ({len(seeds)} held-out scenes, "
+        f"Made by `privnav report3d --scenes {span}{flags} --out {out}` ({len(seeds)} held-out scenes, "
         f"{time.time() - t0:.0f} s on this CPU). mIoU / mAcc (%) over the ground-truth mesh vertices "
         "the survey observes; unlabelled vertices count as false negatives.",
         "",

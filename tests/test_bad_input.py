@@ -246,6 +246,10 @@ CASES = [
     (["map3d", "--seed", "1", "--model", "{ckpt_3d}", "--out", "{tmp}/m"], "3D refinement checkpoint"),
     (["map3d", "--seed", "1", "--out", "{afile}"], "is an existing file"),
     (["report3d", "--scenes", "5-2", "--out", "{tmp}/r.md"], "--scenes: expected 'A-B'"),
+    (
+        ["report3d", "--scenes", "2000-2001", "--out", "{tmp}/r.md", "--models", "{folder}"],
+        "--models: .* has no",
+    ),
     (["train3d", "--train-seeds", "x", "--out", "{tmp}/t"], "--train-seeds: expected 'A-B'"),
     (["train3d", "--train-seeds", "1-3", "--val-seeds", "x", "--out", "{tmp}/t"], "--val-seeds: expected"),
     (["train3d", "--train-seeds", "1-3", "--out", "{tmp}/t", "--epochs", "0"], "--epochs: must be >= 1"),

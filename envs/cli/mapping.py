@@ -31,7 +31,10 @@ def cmd_report3d(args: argparse.Namespace) -> dict:
     from perception.datasets import parse_seeds
     from perception.evaluate3d import report3d
 
-    results = report3d(parse_seeds(args.scenes, "--scenes"), Path(args.out))
+    models = Path(args.models) if args.models else None
+    results = report3d(
+        parse_seeds(args.scenes, "--scenes"), Path(args.out), style=args.style, models_dir=models
+    )
     return {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
 
 
@@ -95,6 +98,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     r3 = sub.add_parser("report3d", help="the 3D methods table and ablation as markdown")
     r3.add_argument("--scenes", required=True, help="held-out scene seeds, e.g. 2000-2011")
     r3.add_argument("--out", required=True, help="markdown file to write")
+    add_style(r3, "the scenes' appearance")
+    r3.add_argument(
+        "--models", help="directory of the checkpoints to evaluate (default: the shipped ones, assets/models)"
+    )
     r3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     r3.set_defaults(func=cmd_report3d)
     t3 = sub.add_parser("train3d", help="train the 3D refinement on lifted maps (resumes)")

@@ -67,3 +67,20 @@ def test_refinement_rows_need_ours_and_known_mappings():
         evaluate_rows([("x", "depth_only", "refine3d")], [2000], progress=False)
     with pytest.raises(ValueError, match="mapping must be one of"):
         evaluate_rows([("x", "ours", "voxels")], [2000], progress=False)
+
+
+def test_a_survey_in_another_style_has_the_same_layout_and_other_colours():
+    from perception.evaluate3d import survey_scene
+
+    classic, home = survey_scene(2001), survey_scene(2001, "home")
+    assert np.array_equal(classic.vertices, home.vertices) and np.array_equal(classic.labels, home.labels)
+    assert len(classic.frames) == len(home.frames)
+    pairs = zip(classic.frames, home.frames, strict=True)
+    assert any(not np.array_equal(a.rgb_ulr, b.rgb_ulr) for a, b in pairs)
+
+
+def test_a_checkpoint_folder_missing_files_is_named_before_any_work(tmp_path):
+    from perception.evaluate3d import evaluate_rows
+
+    with pytest.raises(ValueError, match=r"has no ours\.pt, refine3d\.pt"):
+        evaluate_rows([("ours", "ours", "refine3d"), ("o", "oracle", "lifted")], [2000], models_dir=tmp_path)
