@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d tablenav privacy attacker baseline choose-confidence agents
+.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d table3d-home tablenav privacy attacker baseline choose-confidence agents
 
 setup: system $(STAMP)
 
@@ -132,6 +132,11 @@ table2d: setup
 # The testbed's Table II and its ablation: 12 held-out scenes, surveyed and mapped.
 table3d: setup
 	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
+
+# Table II of the home-style set (assets/models/home), on the same scenes in `home`.
+table3d-home: setup
+	.venv/bin/privnav report3d --scenes 2000-2011 --style home --models assets/models/home \
+	  --out docs/perception3d_home.md
 
 # README's multi-room navigation table: 12 test apartments (8000-8011) x 5 perception models x depth noise off/on;
 # its summary is committed as docs/results/multiroom.json.
