@@ -130,7 +130,7 @@ def busy_load(processes: int):
 MISSION_SEEDS = (1, 2, 3)
 
 
-def _mission_run(seed: int, backend: str = "onnx") -> dict:
+def _mission_run(seed: int, backend: str) -> dict:
     from envs.mission import MissionConfig, run_mission
     from sim.scenes import scene_for_seed
 

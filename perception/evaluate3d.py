@@ -144,14 +144,11 @@ def evaluate_rows(
             raise ValueError(f"row {name!r}: the 3D refinement is trained on 'ours' 2D predictions only")
     if not seeds:
         raise ValueError("no scenes to evaluate")
-    if models_dir is not None:  # every missing file named at once, before any work
-        from perception.models import PROTOCOLS
+    if models_dir is not None:
+        from perception.models import PROTOCOLS, require_files
 
         needed = {f"{PROTOCOLS[m][0]}.pt" for _, m, _ in rows if m in PROTOCOLS}
-        needed |= {REFINERS[k] for _, _, k in rows if k in REFINERS}
-        missing = sorted(n for n in needed if not (Path(models_dir) / n).is_file())
-        if missing:
-            raise ValueError(f"--models: {models_dir} has no {', '.join(missing)}")
+        require_files(models_dir, needed | {REFINERS[k] for _, _, k in rows if k in REFINERS})
     # every checkpoint is loaded before the first scene is rendered: a broken one fails at once
     refiners = load_refiners((m for _, _, m in rows), models_dir)
     predictors = {model: predictor_for(model, models_dir=models_dir) for model in {r[1] for r in rows}}

@@ -72,15 +72,13 @@ def report2d(
     checkpoints of ``models_dir`` (default: the shipped ones); write a markdown table (and the
     test split's figures) to ``out``."""
     from perception.datasets import FrameDataset
-    from perception.models import PROTOCOLS
+    from perception.models import PROTOCOLS, require_files
 
     for d in (data, zero_shot):  # both splits readable before any model runs
         if d is not None:
             FrameDataset(d)
     if models_dir is not None:
-        missing = sorted({c for c, _ in PROTOCOLS.values() if not (Path(models_dir) / f"{c}.pt").is_file()})
-        if missing:
-            raise ValueError(f"--models: {models_dir} has no {', '.join(m + '.pt' for m in missing)}")
+        require_files(models_dir, (f"{c}.pt" for c, _ in PROTOCOLS.values()))
 
     def run(name: str, split: Path, fig: Path | None = None) -> dict:
         return evaluate(name, split, fig, models_dir=models_dir)

@@ -61,6 +61,14 @@ def load_checkpoint(path: Path) -> tuple[SegmentationModel, dict]:
     return model, {k: v for k, v in ckpt.items() if k not in ("state_dict", "optimizer")}
 
 
+def require_files(models_dir: Path, files) -> None:
+    """ValueError naming every one of ``files`` that the checkpoint folder ``models_dir``
+    (``--models``) lacks, so that a run fails before any work rather than at the first."""
+    missing = sorted({f for f in files if not (Path(models_dir) / f).is_file()})
+    if missing:
+        raise ValueError(f"--models: {models_dir} has no {', '.join(missing)}")
+
+
 def resolve(name_or_path: str, models_dir: Path | None = None) -> tuple[SegmentationModel, dict, bool]:
     """An evaluation protocol name (a checkpoint of ``models_dir``, by default the shipped
     ones of ``ASSET_DIR``) or a checkpoint path -> (model, metadata, feed_hr)."""
@@ -87,5 +95,6 @@ __all__ = [
     "SegmentationModel",
     "build",
     "load_checkpoint",
+    "require_files",
     "resolve",
 ]
