@@ -508,6 +508,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "plan_ms_median": float(np.median(robot.plan_ms)) if robot.plan_ms else None,
         "path_length": float(sum(r.driven for r in records)),
         "perception": config.perception,
+        "backend": config.backend,
         "mapping": robot.mapping,
         "min_confidence": min_confidence.as_json(),
         "targets": list(config.targets),

@@ -370,7 +370,8 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 <span class="kpi">success <b>{_pct(m["success"])}</b></span>
 <span class="kpi">SPL <b>{"-" if m["spl"] is None else f"{m['spl']:.3f}"}</b></span>
 <span class="kpi">collisions <b>{m["collisions"]}</b></span></p>
-<p>{m["frames"]} frames (640x480 depth + 16x12 RGB), {m["voxels"]} voxels, median plan
+<p>{m["frames"]} frames (640x480 depth + 16x12 RGB; 2D inference on
+<code>{html.escape(str(m.get("backend", "torch")))}</code>), {m["voxels"]} voxels, median plan
 {"-" if m["plan_ms_median"] is None else f"{m['plan_ms_median']:.1f} ms"}, path {m["path_length"]:.1f} m,
 {m["seconds"]} s.</p>
 <p>Exploration <code>{html.escape(str(m.get("exploration")))}</code>{_privileged(m)}: {m.get("viewpoints")}

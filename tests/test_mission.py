@@ -24,6 +24,7 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
     assert main(["navigate", "--preset", "lab", "--perception", "oracle", "--out", str(out), "--json"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["grounding_precision"] == 1.0 and metrics["grounding_recall"] == 1.0
+    assert metrics["backend"] == "onnx"  # the default, recorded with the results
     chair = metrics["per_class"]["chair"]
     assert (chair["gt"], chair["generated"], chair["valid"], chair["covered"]) == (2, 2, 2, 2)
     assert chair["duplicates"] == chair["wrong_object"] == 0
