@@ -55,9 +55,9 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: ``refine3d``'s bar.
 MIN_CONFIDENCE = {
     "lifted": ConfidenceBar(0.95, 0.8, 200),
-    "fused": ConfidenceBar(0.8, 0.4, 100),
-    "refine3d": ConfidenceBar(0.85, 0.55, 200),
-    "refine3d_nolift": ConfidenceBar(0.85, 0.55, 200),
+    "fused": ConfidenceBar(0.85, 0.4, 100),
+    "refine3d": ConfidenceBar(0.9, 0.55, 200),
+    "refine3d_nolift": ConfidenceBar(0.9, 0.55, 200),
 }
 
 

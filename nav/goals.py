@@ -2,7 +2,9 @@
 
 Voxels labelled with the class are grouped into connected components (voxels
 within ``link`` voxels of each other are connected: a chair's legs and seat are
-one object even where a voxel between them was never seen), components smaller
+one object even where a voxel between them was never seen); a component of a class whose
+objects stand side by side (``GROUPED``: chairs) that is wider than one object is split into
+objects by k-means on its footprint (``split_grouped``). Components smaller
 than ``min_voxels`` or less sure than ``min_confidence`` (by size: ``ConfidenceBar``) are
 dropped as noise, and so are those with no reachable goal (each with its reason,
 ``DROP_REASONS``). Each hypothesis's footprint (its voxels projected onto the navigation
@@ -32,6 +34,12 @@ from sim.classes import CLASS_NAMES
 FARTHER = 0.3
 #: why a cluster of the queried class gave no candidate
 DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
+#: classes whose objects stand side by side (chairs round a table, touching or a few cm apart,
+#: so one component at any link): the largest horizontal extent one object's voxels span
+#: (m, along their principal axes). A cluster that spans more is split (``split_grouped``).
+#: What one knows of the class, not of any scene: a chair is at most about 0.6 x 0.6 m, 0.8 m
+#: across.
+GROUPED = {"chair": 0.8}
 
 
 @dataclass(frozen=True)
@@ -125,6 +133,33 @@ def cluster_voxels(coords: np.ndarray, link: int = 2) -> np.ndarray:
     return connected_components(graph, directed=False)[1]
 
 
+def split_grouped(xy: np.ndarray, extent: float) -> np.ndarray:
+    """Part label per point (N,) of one cluster's horizontal voxel centres ``xy`` (N, 2): a
+    cluster that spans more than ``extent`` along its principal axes is cut in two by k-means
+    (seeded, so a mission repeats), and so is each part, until every part spans at most
+    ``extent``. Bisection rather than one k-means with k guessed from the footprint: a chair
+    seen from one side leaves a fraction of its footprint, so areas undercount."""
+    from scipy.cluster.vq import kmeans2
+
+    part = np.zeros(len(xy), np.int64)
+    todo, done = [np.arange(len(xy))], 0
+    while todo:
+        members = todo.pop()
+        p = xy[members] - xy[members].mean(0)
+        span = np.ptp(p @ np.linalg.svd(p, full_matrices=False)[2].T, 0).max() if len(p) > 2 else 0.0
+        if span <= extent:
+            part[members] = done
+            done += 1
+            continue
+        halves = kmeans2(p.astype(np.float64), 2, minit="++", seed=0)[1]
+        if halves.min() == halves.max():  # no cut found (coincident points): one part
+            part[members] = done
+            done += 1
+            continue
+        todo += [members[halves == 0], members[halves == 1]]
+    return part
+
+
 def goal_candidates(
     semantic_map,
     navmap: NavMap,
@@ -170,6 +205,12 @@ def goal_candidates(
     coords = unpack(semantic_map.keys[idx])
     comp = cluster_voxels(coords, link)
     centres = semantic_map.centres()
+    if cls in GROUPED:  # one component per group of touching chairs: split it into chairs
+        parts = np.zeros_like(comp)
+        for c in np.unique(comp):
+            at = comp == c
+            parts[at] = split_grouped(centres[idx[at], :2], GROUPED[cls])
+        comp = np.unique(np.stack([comp, parts], 1), axis=0, return_inverse=True)[1].ravel()
     spec = navmap.spec
     try:
         reachable = navmap.reachable(*robot_xy)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nav.follower import FollowerConfig, follow_path
-from nav.goals import cluster_voxels, goal_candidates
+from nav.goals import GROUPED, cluster_voxels, goal_candidates, split_grouped
 from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig
 from nav.planner import Planner, PlannerConfig
 from perception.semantic_map import SemanticMap
@@ -48,11 +48,12 @@ def test_a_wall_in_view_is_occupied_with_free_floor_before_it_and_unknown_behind
     assert at(-1.0, 0.0) == FREE
 
 
-def _chair_map() -> SemanticMap:
-    """Two chair-shaped boxes of voxels (class chair), 1.5 m apart, on an open floor."""
+def _chair_map(x0s=(0.0, 1.5)) -> SemanticMap:
+    """Chair-shaped boxes of voxels (class chair, 0.45 m square), at x = ``x0s`` (default two,
+    1.5 m apart), on an open floor."""
     m = SemanticMap(stride=1)
     keys = []
-    for x0 in (0.0, 1.5):
+    for x0 in x0s:
         xs, ys, zs = np.meshgrid(
             np.arange(x0, x0 + 0.45, 0.05),
             np.arange(0.0, 0.45, 0.05),
@@ -71,6 +72,33 @@ def _chair_map() -> SemanticMap:
         probs[CHAIR] = 1.0
         m.integrate(depth, np.array([[1.0, 0, 1], [0, 1.0, 1], [0, 0, 1]]), pose, probs)
     return m
+
+
+def test_touching_chairs_are_split_into_one_candidate_each():
+    smap = _chair_map((0.0, 0.45))  # side by side: one component at any link
+    assert len(set(cluster_voxels(np.floor(smap.centres() / 0.05).astype(int)).tolist())) == 1
+    cands = goal_candidates(smap, _open_map(), "chair", robot_xy=(0.7, -2.0))
+    assert len(cands) == 2 and sum(c.size for c in cands) == 2 * 9 * 9 * 18
+    # cut at the seam, to within a voxel column (k-means on a uniform grid ties there)
+    assert np.allclose(sorted(float(c.centre[0]) for c in cands), [0.225, 0.675], atol=0.03)
+    # a class whose objects do not stand in groups is not split
+    assert "table" not in GROUPED
+
+
+def test_split_grouped_cuts_until_each_part_is_one_object_wide():
+    rng = np.random.default_rng(0)
+
+    def blob(x, y):
+        return np.array([x, y]) + rng.uniform(0, 0.45, (200, 2))
+
+    one = blob(0.0, 0.0)
+    assert set(split_grouped(one, 0.8).tolist()) == {0}  # 0.45 m square: 0.64 m across
+    four = np.concatenate([blob(0, 0), blob(1.5, 0), blob(0, 1.0), blob(1.5, 1.0)])  # round a table
+    parts = split_grouped(four, 0.8)
+    assert len(set(parts.tolist())) == 4
+    for k in range(4):  # each blob is one part
+        assert len(set(parts[200 * k : 200 * (k + 1)].tolist())) == 1
+    assert (split_grouped(four, 0.8) == parts).all()  # seeded: a mission repeats
 
 
 def test_two_separate_chairs_give_two_reachable_candidates():
