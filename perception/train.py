@@ -23,6 +23,7 @@ from perception.datasets import PRIVILEGED_FIELD, FrameDataset, check_disjoint
 from perception.losses import semantic_loss, sr_loss
 from perception.metrics import ConfusionMatrix
 from perception.models import CHECKPOINT_FORMAT, TRAINABLE, build
+from perception.models.nets import RGB_MEAN
 from sim.classes import NUM_CLASSES
 from sim.scenes.export import atomic_write_bytes
 
@@ -46,6 +47,11 @@ class TrainArgs:
     never reads ``epochs``, a plateau run that reached its cap resumes under a higher one.
     depth_noise: the share of training frames whose depth gets the sensor's noise model
     (``sim.sensors.apply_depth_noise``), drawn afresh every epoch.
+    rgb_dropout: the share of training frames whose RGB input is replaced by a flat grey
+    (``RGB_MEAN``), drawn afresh every epoch: modality dropout, so that a colour model cannot
+    lean on the 16x12 colour alone and must build its depth pathway too. An SR branch is not
+    scored on those frames (there is nothing to super-resolve); for ``rgbd_hr`` its 120x160
+    input is greyed.
     class_balance: the power of ``class_weights``, the CE term's weight per class (0 = none).
     ss_weight: the weight of the segmentation terms against super-resolution in the joint loss
     of the models with an SR branch (``ours``, ``ulr_only``); the paper's is ``SS_WEIGHT``.
@@ -67,6 +73,7 @@ class TrainArgs:
     threads: int = 2
     patience: int = 0
     depth_noise: float = 0.0
+    rgb_dropout: float = 0.0
     class_balance: float = 0.0
     ss_weight: float = SS_WEIGHT
 
@@ -79,6 +86,8 @@ class TrainArgs:
             raise ValueError("patience must be >= 0, and a plateau needs a validation set (--val)")
         if not 0.0 <= self.depth_noise <= 1.0:
             raise ValueError(f"depth_noise must be in [0, 1], got {self.depth_noise}")
+        if not 0.0 <= self.rgb_dropout <= 1.0:
+            raise ValueError(f"rgb_dropout must be in [0, 1], got {self.rgb_dropout}")
         if not 0.0 <= self.class_balance <= 1.0:
             raise ValueError(f"class_balance must be in [0, 1], got {self.class_balance}")
         if not 0.0 < self.ss_weight < float("inf"):
@@ -132,10 +141,18 @@ def load_arrays(ds: FrameDataset, limit: int = 0) -> dict[str, np.ndarray]:
 
 
 def batch_tensors(
-    arrays: dict, idx: np.ndarray, flip: np.ndarray | None = None, noisy: np.ndarray | None = None, rng=None
+    arrays: dict,
+    idx: np.ndarray,
+    flip: np.ndarray | None = None,
+    noisy: np.ndarray | None = None,
+    rng=None,
+    grey: np.ndarray | None = None,
+    grey_hr: bool = False,
 ) -> dict[str, torch.Tensor]:
     """A batch of frames ``idx``; ``flip`` and ``noisy`` (per frame) flip them and put the
-    sensor's depth noise on them (drawn from ``rng``)."""
+    sensor's depth noise on them (drawn from ``rng``); ``grey`` (per frame) replaces their RGB
+    input by a flat ``RGB_MEAN`` (and the 120x160 image too with ``grey_hr``, where it is an
+    input, not the SR target), recorded in the batch's ``grey`` mask."""
     depth_m = arrays["depth"][idx].astype(np.float32) / 1000.0
     if noisy is not None and noisy.any():
         from sim.sensors import DepthNoiseConfig, apply_depth_noise
@@ -155,7 +172,14 @@ def batch_tensors(
         depth[f], label[f], rgb[f] = depth[f].flip(-1), label[f].flip(-1), rgb[f].flip(-1)
         if hr is not None:
             hr[f] = hr[f].flip(-1)
-    return {"depth": depth, "label": label, "rgb": rgb, "hr": hr}
+    mask = (
+        torch.zeros(len(idx), dtype=torch.bool) if grey is None else torch.from_numpy(np.asarray(grey, bool))
+    )
+    if mask.any():
+        rgb[mask] = RGB_MEAN
+        if grey_hr and hr is not None:
+            hr[mask] = RGB_MEAN
+    return {"depth": depth, "label": label, "rgb": rgb, "hr": hr, "grey": mask}
 
 
 #: training frames whose batch statistics replace BatchNorm's running ones after each epoch
@@ -234,7 +258,9 @@ def losses(
     ss = main + AUX_WEIGHT * aux
     result = {"ss": ss.detach(), "aux": aux.detach()}
     if model.has_sr:
-        sr = sr_loss(out["sr"], batch["hr"])
+        # frames whose colour was dropped have nothing to super-resolve: SR is scored on the rest
+        keep = ~batch["grey"] if "grey" in batch else torch.ones(len(label), dtype=torch.bool)
+        sr = sr_loss(out["sr"][keep], batch["hr"][keep]) if keep.any() else out["sr"].sum() * 0.0
         result["sr"] = sr.detach()
         result["total"] = sr + ss_weight * ss
     else:
@@ -334,6 +360,8 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         flips = (torch.rand(n, generator=gen) < 0.5).numpy()
         noise_rng = np.random.default_rng([args.seed, epoch])  # the same draws on a resume
         noisy = noise_rng.random(n) < args.depth_noise
+        # its own generator, so that the depth-noise draws of runs without it stay as they were
+        grey = np.random.default_rng([args.seed, epoch, 1]).random(n) < args.rgb_dropout
         sums: dict[str, float] = {}
         bar = tqdm(
             range(steps_per_epoch),
@@ -343,7 +371,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         )
         for step in bar:
             idx = order[step * args.batch_size : (step + 1) * args.batch_size]
-            batch = batch_tensors(data, idx, flips[idx], noisy[idx], noise_rng)
+            batch = batch_tensors(data, idx, flips[idx], noisy[idx], noise_rng, grey[idx], feed_hr)
             out_ = model(batch["depth"], batch["rgb"], batch["hr"] if feed_hr else None)
             terms = losses(model, out_, batch, weight, args.ss_weight)
             opt.zero_grad(set_to_none=True)
@@ -364,7 +392,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         }
         # the statistics of this epoch's weights, on frames drawn and augmented as in training
         # whole batches only: with momentum None every batch counts alike, as in training,
-        # which drops the last partial batch too
+        # which drops the last partial batch too; with the colour kept, as at test time
         bn = order[: max(args.batch_size, min(n, BN_FRAMES) // args.batch_size * args.batch_size)]
         recalibrate_batchnorm(
             model, data, bn, args.batch_size, feed_hr, flip=flips[bn], noisy=noisy[bn], rng=noise_rng

@@ -27,6 +27,7 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
             threads=args.threads,
             patience=args.patience,
             depth_noise=args.depth_noise,
+            rgb_dropout=args.rgb_dropout,
             class_balance=args.class_balance,
             ss_weight=args.ss_weight,
         )
@@ -100,6 +101,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         type=unit_interval,
         default=0.0,
         help="share of training frames given the sensor's depth noise, drawn every epoch (0 to 1)",
+    )
+    tr.add_argument(
+        "--rgb-dropout",
+        type=unit_interval,
+        default=0.0,
+        help="share of training frames whose RGB input is a flat grey, drawn every epoch "
+        "(modality dropout; 0 to 1): the colour models must learn the depth pathway too",
     )
     tr.add_argument(
         "--class-balance",

@@ -290,3 +290,48 @@ def test_the_ss_weight_scales_the_semantic_terms_against_sr(tiny_dataset):
     paper, equal = losses(model, out, batch), losses(model, out, batch, ss_weight=1.0)
     assert float(paper["total"]) == pytest.approx(float(paper["sr"] + 0.1 * paper["ss"]), rel=1e-6)
     assert float(equal["total"]) == pytest.approx(float(equal["sr"] + equal["ss"]), rel=1e-6)
+
+
+def test_rgb_dropout_greys_the_colour_input_and_is_not_scored_for_sr(tiny_dataset):
+    from perception.losses import sr_loss
+    from perception.models.nets import RGB_MEAN
+
+    torch.manual_seed(0)
+    data = load_arrays(FrameDataset(tiny_dataset, privileged=True))
+    idx = np.arange(3)
+    plain = batch_tensors(data, idx)
+    grey = batch_tensors(data, idx, grey=np.array([True, False, True]))
+    assert torch.all(grey["rgb"][[0, 2]] == RGB_MEAN) and torch.equal(grey["rgb"][1], plain["rgb"][1])
+    assert torch.equal(grey["hr"], plain["hr"])  # the SR target is not an input: kept
+    assert torch.equal(grey["depth"], plain["depth"]) and grey["grey"].tolist() == [True, False, True]
+    hr_input = batch_tensors(data, idx, grey=np.array([True, False, False]), grey_hr=True)
+    assert torch.all(hr_input["hr"][0] == RGB_MEAN) and torch.equal(hr_input["hr"][1], plain["hr"][1])
+    model = build("ours")
+    with torch.no_grad():
+        out = model(grey["depth"], grey["rgb"], None)
+    # SR is scored on the frame that kept its colour only
+    assert float(losses(model, out, grey)["sr"]) == pytest.approx(
+        float(sr_loss(out["sr"][1:2], grey["hr"][1:2]))
+    )
+    every = batch_tensors(data, idx, grey=np.ones(3, bool))
+    assert float(losses(model, out, every)["sr"]) == 0.0
+    with pytest.raises(ValueError, match="rgb_dropout"):
+        TrainArgs(model="ours", data="d", out="o", rgb_dropout=1.5)
+
+
+def test_upsample_at_is_the_bilinear_resize_at_every_strideth_pixel():
+    import torch.nn.functional as F
+
+    from perception.models.nets import _bilinear_axis, upsample_at
+
+    x = np.random.default_rng(0).random((5, 60, 80), dtype=np.float32)
+    full = F.interpolate(torch.from_numpy(x)[None], size=(480, 640), mode="bilinear", align_corners=False)[0]
+    for stride in (1, 3, 4):
+        got = upsample_at(x, stride)
+        assert got.shape == (5, -(-480 // stride), -(-640 // stride)) and got.dtype == np.float32
+        assert np.allclose(got, full.numpy()[:, ::stride, ::stride], atol=1e-6)
+        # the same floats as the plain two-pass formula (np.take only changes the speed)
+        r0, r1, h0, h1 = _bilinear_axis(60, 480, stride)
+        c0, c1, w0, w1 = _bilinear_axis(80, 640, stride)
+        cols = w0 * x[:, :, c0] + w1 * x[:, :, c1]
+        assert np.array_equal(got, h0[:, None] * cols[:, r0] + h1[:, None] * cols[:, r1])
