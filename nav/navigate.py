@@ -58,9 +58,14 @@ def navigate_to(
         plan = plan_near(navmap, planner, start, goal)
         if not plan.ok and not planner.unknown_is_free:
             plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
+        used = planner
         if not plan.ok and tight_margin is not None:
-            tight = replace(planner, unknown_is_free=True, safety_margin=tight_margin)
-            plan = plan_near(navmap, tight, start, goal)
+            used = replace(planner, unknown_is_free=True, safety_margin=tight_margin)
+            plan = plan_near(navmap, used, start, goal)
+        if plan.ok and used.safety_margin is not None and used.safety_margin < navmap.config.safety_margin:
+            # a plan on a thin margin hugs every obstacle it passes, and the follower, which
+            # cuts corners, bumps into them: keep the thin margin for the gap that needs it only
+            plan.path = centre_path(navmap, plan.path, used.safety_margin, used.unknown_is_free)
         result.plan_ms.append(plan.plan_ms)
         if not plan.ok:
             result.status, result.reason = plan.status, plan.reason
@@ -81,6 +86,58 @@ def navigate_to(
     if trajs:
         result.trajectory = np.concatenate([t.reshape(-1, 3) for t in trajs])
     return result
+
+
+def centre_path(
+    navmap: NavMap, path: np.ndarray, margin: float, unknown_is_free: bool = True, step: float = 0.05
+) -> np.ndarray:
+    """A path planned with the thin safety ``margin``, moved away from the obstacles it passes:
+    resampled every ``step``, each inner point climbs the map's clearance field (bilinear, one
+    cell a move, at most four moves, so a point moves no more than 0.2 m) until it has the
+    map's usual margin or clearance stops growing. The ends stay where they were. The moved
+    path is kept only if every point on it, checked every half ``step``, is still traversable at
+    ``margin``; else the plan is returned as it was. Without it, a plan on the thin margin
+    hugs walls along its whole length, not only in the gap that needed it, and the follower
+    bumped into them (validation 1000-1023: collisions doubled with the thin-margin
+    fallback)."""
+    from scipy import ndimage
+
+    xy = np.asarray(path, float)[:, :2]
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(seg)])
+    if along[-1] <= 2 * step:
+        return path
+    s = np.linspace(0.0, along[-1], int(np.ceil(along[-1] / step)) + 1)
+    pts = np.stack([np.interp(s, along, xy[:, 0]), np.interp(s, along, xy[:, 1])], 1)
+    c = navmap.config
+    clear = navmap.clearance(unknown_is_free)
+    gy, gx = np.gradient(clear)
+    want = c.robot_radius + c.safety_margin
+    spec = navmap.spec
+
+    def sample(field, p):  # bilinear at world points (cell centres at origin + (i + 0.5) res)
+        rc = (p[:, ::-1] - np.asarray(spec.origin)[::-1]) / spec.resolution - 0.5
+        return ndimage.map_coordinates(field, rc.T, order=1, mode="nearest")
+
+    inner = pts[1:-1].copy()
+    for _ in range(4):
+        have = sample(clear, inner)
+        g = np.stack([sample(gx, inner), sample(gy, inner)], 1)
+        norm = np.linalg.norm(g, axis=1)
+        move = (have < want) & (norm > 1e-6)
+        if not move.any():
+            break
+        moved = inner + spec.resolution * g / np.maximum(norm, 1e-6)[:, None]
+        better = move & (sample(clear, moved) > have)
+        inner[better] = moved[better]
+    new = np.vstack([pts[:1], inner, pts[-1:]])
+    # the ends are the plan's (the base may stand in an inflation it brushed): check the rest
+    check = np.vstack([inner, (new[1:-2] + new[2:-1]) / 2])
+    if not navmap.traversable_at(check, unknown_is_free, margin).all():
+        return path
+    heading = np.arctan2(np.diff(new[:, 1]), np.diff(new[:, 0]))
+    yaw = np.concatenate([heading, [float(np.asarray(path)[-1, 2])]])
+    return np.column_stack([new, yaw])
 
 
 def plan_near(navmap: NavMap, config: PlannerConfig, start, goal):

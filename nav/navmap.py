@@ -188,6 +188,15 @@ class NavMap:
             return np.ones(blocked.shape, dtype=bool)
         return ndimage.distance_transform_edt(~blocked) * c.resolution > c.robot_radius + margin
 
+    def clearance(self, unknown_is_free: bool = False) -> np.ndarray:
+        """Per cell, the distance (m) from its centre to the nearest blocked cell's (occupied,
+        and unknown unless ``unknown_is_free``): what ``traversable`` compares with the base's
+        radius plus a margin. Everywhere the map's diagonal where nothing is blocked."""
+        blocked = self._blocked(self._grid, unknown_is_free)
+        if not blocked.any():
+            return np.full(blocked.shape, math.hypot(*blocked.shape) * self.config.resolution)
+        return ndimage.distance_transform_edt(~blocked) * self.config.resolution
+
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a world point; ValueError outside the map."""
         r, c = self.spec.to_cell(np.array([x, y]))

@@ -403,3 +403,35 @@ def test_the_bulk_motion_check_answers_every_segment_as_the_default_validator(mo
         assert ours.checkMotion(s1, s2) == want, (a, b)
         answers.append(want)
     assert 0.2 < np.mean(answers) < 0.9  # both answers, many of them
+
+
+def test_a_thin_margin_path_is_moved_off_the_walls_but_keeps_its_gap():
+    from nav.navigate import centre_path
+
+    m = _open_map()
+    cfg = m.config
+    centres = m.spec.cell_centres()
+    x, y = centres[..., 0], centres[..., 1]
+    wall = np.abs(y - 0.025) < 0.01  # a wall along y = 0.025 (one row of cells)
+    # a second wall at y = 1.025 with a gap of 9 free cells round x = 2.525: 0.5 m between the
+    # blocked cells' centres, closed at the usual inflation (2 x 0.26 m), open at 2 x 0.22 m
+    wall |= (np.abs(y - 1.025) < 0.01) & (np.abs(x - 2.525) > 0.24)
+    m.set_cells(wall, OCCUPIED)
+    thin = 0.04
+    hug = np.array([[1.0, 0.26, 0.0], [2.525, 0.26, 0.0], [2.525, 1.025, 1.57], [2.525, 1.6, 1.57]])
+    assert m.traversable_at(hug[:, :2], True, thin).all()
+    assert not m.traversable_at(np.array([[2.525, 1.025]]), True).all()  # the usual map is closed
+    got = centre_path(m, hug, thin, unknown_is_free=True)
+    assert np.allclose(got[0, :2], hug[0, :2]) and np.allclose(got[-1], hug[-1])
+    assert m.traversable_at(got[1:-1, :2], True, thin).all()
+    clear = m.clearance(True)
+    cells = m.spec.to_cell(got[:, :2])
+    have = clear[cells[:, 0], cells[:, 1]]
+    want = cfg.robot_radius + cfg.safety_margin
+    along_wall = (got[:, 0] > 1.3) & (got[:, 0] < 2.2)
+    assert have[along_wall].min() >= want - 0.01 > 0.26 - 0.025  # off the wall, where there is room
+    k = int(np.argmax(got[:, 1] >= 1.025))  # where it crosses the second wall's line
+    assert abs(got[k, 0] - 2.525) < 0.03  # through the middle of the gap
+    # a path already clear of everything is left as it was
+    far = np.array([[1.0, 0.5, 0.0], [3.0, 0.5, 0.0]])
+    assert np.allclose(centre_path(m, far, thin)[:, :2][[0, -1]], far[:, :2])
