@@ -54,8 +54,8 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: and the oracle's lifted ones; ``refine3d_nolift``, which no default runs, keeps
 #: ``refine3d``'s bar.
 MIN_CONFIDENCE = {
-    "lifted": ConfidenceBar(0.95, 0.8, 300),
-    "fused": ConfidenceBar(0.8, 0.4, 100),
+    "lifted": ConfidenceBar(0.95, 0.8, 200),
+    "fused": ConfidenceBar(0.85, 0.4, 100),
     "refine3d": ConfidenceBar(0.9, 0.55, 200),
     "refine3d_nolift": ConfidenceBar(0.9, 0.55, 200),
 }
@@ -76,10 +76,11 @@ class MissionConfig:
     fallback past a gap that the nav map's usual inflation closes (a doorway, or a gap
     between furniture): when no frontier, goal cell or plan exists on the usual map, the
     explorer, grounding and the go stage try the map inflated by the base's radius plus this
-    only (a plan on it is moved off the walls, ``nav.navigate.centre_path``); None: never.
-    0.04 m by default: on validation 1000-1023 it raised coverage from 96.5% to 99.5-100%,
-    ``ours``' F1 from 0.876 to 0.894 and the oracle's recall from 0.938 to 0.942 (F1 0.940 to
-    0.938), at 1.7x the collisions (README, "Navigation and the closed loop").
+    only (a plan on it is moved off the walls, ``nav.navigate.centre_path``); None (the
+    default): never. 0.04 m raised validation coverage from 96.5% to 99.5-100% and the test
+    table's oracle recall from 91.2% to 96.1%, but made ``bench mission`` 1.7x slower (plans
+    that time out in the thin gaps) and lowered ``ours``' test precision and recall, so it is
+    not the default (README, "Navigation and the closed loop").
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
@@ -99,7 +100,7 @@ class MissionConfig:
     exploration: str = "frontier"
     max_frontiers: int = 40
     max_explore_m: float = 250.0
-    tight_margin: float | None = 0.04
+    tight_margin: float | None = None
     depth_noise: bool = False
     seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
