@@ -181,21 +181,24 @@ class NavMap:
     def _blocked(grid: np.ndarray, unknown_is_free: bool) -> np.ndarray:
         return (grid == OCCUPIED) if unknown_is_free else (grid == OCCUPIED) | (grid == UNKNOWN)
 
-    def _clear(self, blocked: np.ndarray, margin: float) -> np.ndarray:
-        """Cells farther than the base's radius plus ``margin`` from every blocked cell."""
-        c = self.config
-        if not blocked.any():  # no cell to measure from (the transform would measure nothing)
-            return np.ones(blocked.shape, dtype=bool)
-        return ndimage.distance_transform_edt(~blocked) * c.resolution > c.robot_radius + margin
-
-    def clearance(self, unknown_is_free: bool = False) -> np.ndarray:
-        """Per cell, the distance (m) from its centre to the nearest blocked cell's (occupied,
-        and unknown unless ``unknown_is_free``): what ``traversable`` compares with the base's
-        radius plus a margin. Everywhere the map's diagonal where nothing is blocked."""
-        blocked = self._blocked(self._grid, unknown_is_free)
+    def _distance(self, blocked: np.ndarray) -> np.ndarray:
+        """Per cell, the distance (m) from its centre to the nearest blocked cell's; the grid's
+        diagonal everywhere when none is blocked (the transform would measure nothing)."""
         if not blocked.any():
             return np.full(blocked.shape, math.hypot(*blocked.shape) * self.config.resolution)
         return ndimage.distance_transform_edt(~blocked) * self.config.resolution
+
+    def _clear(self, blocked: np.ndarray, margin: float) -> np.ndarray:
+        """Cells farther than the base's radius plus ``margin`` from every blocked cell."""
+        if not blocked.any():  # no cell to measure from: every cell is clear
+            return np.ones(blocked.shape, dtype=bool)
+        return self._distance(blocked) > self.config.robot_radius + margin
+
+    def clearance(self, unknown_is_free: bool = False) -> np.ndarray:
+        """Per cell, the distance (m) to the nearest blocked cell (occupied, and unknown unless
+        ``unknown_is_free``; ``_distance``): what ``traversable`` compares with the base's
+        radius plus a margin."""
+        return self._distance(self._blocked(self._grid, unknown_is_free))
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of a world point; ValueError outside the map."""
