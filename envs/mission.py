@@ -82,6 +82,11 @@ class MissionConfig:
     that time out in the thin gaps) and lowered ``ours``' test precision and recall, so it is
     not the default (README, "Navigation and the closed loop").
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
+    models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
+    ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
+    Confidence bars belong to a model set: a folder's come from its ``min_confidence.json``
+    (``privnav choose-confidence`` on a validation sweep with those models), the shipped set's
+    are ``MIN_CONFIDENCE``.
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
     backend: the 2D model's inference backend (``perception.models.backend``: ``torch`` or
@@ -102,6 +107,7 @@ class MissionConfig:
     max_explore_m: float = 250.0
     tight_margin: float | None = None
     depth_noise: bool = False
+    models: str | None = None
     seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -109,7 +115,13 @@ class MissionConfig:
     def __post_init__(self) -> None:
         from perception.models.backend import BACKENDS
 
-        check_perception(self.perception)
+        check_perception(self.perception, self.models)
+        if self.min_confidence is None:  # a model set without this mapping's bar fails here
+            from perception.evaluate3d import default_mapping
+
+            mapping = self.mapping or default_mapping(self.perception)
+            if mapping not in confidence_bars(self.models):
+                raise ValueError(f"models: {self.models} has no confidence bar for the {mapping} mapping")
         if not self.targets:
             raise ValueError("targets: at least one class to look for")
         for t in self.targets:
@@ -128,19 +140,53 @@ class MissionConfig:
             raise ValueError("max_frontiers must be >= 0 and max_explore_m > 0")
 
 
-def check_perception(name: str) -> None:
-    """``ValueError`` naming the known models unless ``name`` is ``oracle``, a shipped 2D model
-    or a readable 2D checkpoint file (checked before any work: a misspelt model or a damaged
-    file must not wait for a mission to fail)."""
+def check_perception(name: str, models: str | None = None) -> None:
+    """``ValueError`` naming the known models unless ``name`` is ``oracle``, a 2D model of the
+    checkpoint folder ``models`` (default: the shipped ones) or a readable 2D checkpoint file
+    (checked before any work: a misspelt model, a folder without it or a damaged file must not
+    wait for a mission to fail)."""
     from pathlib import Path
 
-    from perception.models import PROTOCOLS, load_checkpoint
+    from perception.evaluate3d import REFINERS, default_mapping
+    from perception.models import PROTOCOLS, load_checkpoint, require_files
 
-    if name == "oracle" or name in PROTOCOLS:
+    if name == "oracle":
+        return
+    if name in PROTOCOLS:
+        if models is not None:
+            refiner = REFINERS.get(default_mapping(name))
+            require_files(Path(models), [f"{PROTOCOLS[name][0]}.pt"] + ([refiner] if refiner else []))
         return
     if not Path(name).is_file():
         raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
     load_checkpoint(Path(name))  # ValueError: what the file is, and that a 2D checkpoint was expected
+
+
+def confidence_bars(models: str | None = None) -> dict[str, ConfidenceBar]:
+    """Per mapping, the confidence bar of the model set in the checkpoint folder ``models``:
+    ``MIN_CONFIDENCE`` for the shipped set (None), else the bars ``privnav choose-confidence``
+    wrote to ``<models>/min_confidence.json``; ``ValueError`` when that file is missing or
+    names no bar, since a model set's bars are chosen on its own validation sweep."""
+    import json
+    from pathlib import Path
+
+    if models is None:
+        return MIN_CONFIDENCE
+    path = Path(models) / "min_confidence.json"
+    if not path.is_file():
+        raise ValueError(
+            f"models: {models} has no min_confidence.json: run its validation sweep and "
+            "`privnav choose-confidence --out` there, or give min_confidence"
+        )
+    try:
+        chosen = {k: v["chosen"] for k, v in json.loads(path.read_text())["mappings"].items()}
+    except (ValueError, KeyError, TypeError):
+        raise ValueError(f"models: {path} is not a choose-confidence result") from None
+    bars = {k: confidence_bar(v) for k, v in chosen.items()}
+    # as for the shipped set: refine3d_nolift, which no default runs, keeps refine3d's bar
+    if "refine3d" in bars:
+        bars.setdefault("refine3d_nolift", bars["refine3d"])
+    return bars
 
 
 @dataclass
@@ -250,7 +296,7 @@ class Robot:
         self.smap = SemanticMap()
         # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
         self.predictor = predictor_for(
-            config.perception, config.backend, 1 if self.fusion else self.smap.stride
+            config.perception, config.backend, 1 if self.fusion else self.smap.stride, config.models
         )
         noise = DepthNoiseConfig() if config.depth_noise else None
         rng = np.random.default_rng([config.seed, 1]) if noise else None
@@ -342,15 +388,16 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     it stands, then drive to the nearest reachable frontier and look around there, until no
     reachable frontier is left or the config's budget (``max_frontiers`` viewpoints,
     ``max_explore_m`` metres) is spent. When no frontier is reachable, it looks once more on the
-    map inflated by ``tight_margin`` only, and drives there with that margin. Uses nothing the
-    robot could not sense."""
+    map inflated by ``tight_margin`` only, and drives there with that margin (``grid`` planner).
+    Uses nothing the robot could not sense."""
     from tqdm import tqdm
 
     from nav.explore import next_frontier
 
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
-    tight = PlannerConfig(**{**explore.__dict__, "safety_margin": c.tight_margin})
+    # the thin map's gaps are a cell or two wide: the grid planner, as ``navigate_to``'s fallback
+    tight = PlannerConfig(**{**explore.__dict__, "safety_margin": c.tight_margin, "planner": "grid"})
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
     robot.look_around()
@@ -419,7 +466,7 @@ def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
 
     c = robot.config
     with robot.clock("refine"):
-        refiner = load_refiners([robot.mapping]).get(robot.mapping)
+        refiner = load_refiners([robot.mapping], c.models).get(robot.mapping)
         labels, probs = voxel_predictions(robot.smap, robot.mapping, refiner)
     p = robot.world.pose
     candidates, dropped = {}, []
@@ -491,7 +538,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
     try:
         exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
         own = config.min_confidence
-        min_confidence = MIN_CONFIDENCE[robot.mapping] if own is None else confidence_bar(own)
+        min_confidence = confidence_bars(config.models)[robot.mapping] if own is None else confidence_bar(own)
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
     finally:
@@ -506,6 +553,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,
+        "models": config.models,
         "collisions": int(robot.collisions),
         "plan_ms_median": float(np.median(robot.plan_ms)) if robot.plan_ms else None,
         "path_length": float(sum(r.driven for r in records)),

@@ -13,6 +13,9 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
     backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
+    style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
+    models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
+    tight_margin: 0.04       # optional: the thin-margin fallback past narrow gaps (default: off)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -66,6 +69,9 @@ class Mission:
     min_confidence: float | None = None
     backend: str = "onnx"  # MissionConfig's
     depth_noise: bool = False
+    style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
+    models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
+    tight_margin: float | None = None  # MissionConfig's: the thin-margin fallback (None: off)
 
     @property
     def key(self) -> str:
@@ -86,6 +92,12 @@ class Mission:
             parts.append(f"backend={self.backend}")
         if self.depth_noise:
             parts.append("depth_noise")
+        if self.style != "classic":
+            parts.append(f"style={self.style}")
+        if self.models is not None:
+            parts.append(f"models={self.models}")
+        if self.tight_margin is not None:
+            parts.append(f"tight_margin={self.tight_margin:g}")
         return "|".join(parts)
 
     @property
@@ -113,6 +125,9 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "min_confidence",
         "backend",
         "depth_noise",
+        "style",
+        "models",
+        "tight_margin",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -147,12 +162,25 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     for p in planners:
         if p not in PLANNERS:
             raise ValueError(f"{path}: planner {p!r} is not one of {PLANNERS}")
+    from sim.scenes.config import STYLES
+
+    style = spec.get("style", Mission.style)
+    if style not in STYLES:
+        raise ValueError(f"{path}: style must be one of {', '.join(STYLES)}, got {style!r}")
+    models = spec.get("models")
+    if models is not None and not (isinstance(models, str) and Path(models).is_dir()):
+        raise ValueError(f"{path}: models must be a checkpoint folder, got {models!r}")
+    tight = spec.get("tight_margin")
+    if tight is not None and not (
+        isinstance(tight, int | float) and not isinstance(tight, bool) and 0.0 <= tight <= 0.5
+    ):
+        raise ValueError(f"{path}: tight_margin must be a number in [0, 0.5] m, got {tight!r}")
     perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
     for name in perception:
         try:
-            check_perception(name)
+            check_perception(name, models)
         except ValueError as e:
             raise ValueError(f"{path}: {e}") from None
     from envs.mission import EXPLORATIONS
@@ -180,7 +208,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     if backend not in BACKENDS:
         raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, plan_seed, min_confidence, backend, n)
+        Mission(s, m, p, targets, exploration, plan_seed, min_confidence, backend, n, style, models, tight)
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
     return str(spec.get("name", path.stem)), missions
@@ -209,11 +237,13 @@ def run_one(mission: Mission) -> dict:
 
     kind, value = mission.scene.split(":", 1)
     if kind == "preset":
-        scene = generate_from_seed(preset(value), 0)
+        from dataclasses import replace
+
+        scene = generate_from_seed(replace(preset(value), style=mission.style), 0)
     else:
         from sim.scenes import scene_for_seed
 
-        scene = scene_for_seed(int(value))
+        scene = scene_for_seed(int(value), mission.style)
     config = MissionConfig(
         perception=mission.perception,
         targets=mission.targets,
@@ -222,6 +252,8 @@ def run_one(mission: Mission) -> dict:
         min_confidence=mission.min_confidence,
         backend=mission.backend,
         depth_noise=mission.depth_noise,
+        models=mission.models,
+        tight_margin=mission.tight_margin,
         planner=PlannerConfig(planner=mission.planner),
     )
     m = run_mission(scene, config, progress=False).metrics

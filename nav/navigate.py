@@ -45,7 +45,9 @@ def navigate_to(
     """Drive to ``goal`` (x, y, yaw). Each attempt plans on the map as it is now (``on_step``
     may keep updating it from the sensors), with unknown cells as the planner config says;
     if no plan exists on known free space, unknown space is tried once before giving up, and
-    then, with ``tight_margin``, the map inflated by the base's radius plus that margin only."""
+    then, with ``tight_margin``, the map inflated by the base's radius plus that margin only,
+    planned by the ``grid`` planner: the gaps that only the thin margin opens are a cell or two
+    wide, where a sampling planner spends its budget (seconds a query) and often times out."""
     planner = planner or PlannerConfig()
     result = NavigationResult("max_replans")
     trajs = []
@@ -60,7 +62,7 @@ def navigate_to(
             plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
         used = planner
         if not plan.ok and tight_margin is not None:
-            used = replace(planner, unknown_is_free=True, safety_margin=tight_margin)
+            used = replace(planner, planner="grid", unknown_is_free=True, safety_margin=tight_margin)
             plan = plan_near(navmap, used, start, goal)
         if plan.ok and used.safety_margin is not None and used.safety_margin < navmap.config.safety_margin:
             # a plan on a thin margin hugs every obstacle it passes, and the follower, which

@@ -25,8 +25,12 @@ import numpy as np
 from nav.navmap import NavMap
 
 #: OMPL's PRM* is not offered: it grows its roadmap in a second thread, so neither an iteration
-#: budget (asked from two threads) nor its paths would repeat for a seed
-PLANNERS = ("rrtconnect", "rrtstar", "bitstar", "informedrrtstar")
+#: budget (asked from two threads) nor its paths would repeat for a seed. ``grid`` is the
+#: shortest 4-connected route through the map's free cells (scikit-image's minimum-cost
+#: path), shortcut by OMPL's path simplifier: complete on the grid, so it passes the one-cell
+#: gaps of a thin-margin map where a sampling planner spends its whole budget (the narrow
+#: passage problem), in milliseconds; SE2 only.
+PLANNERS = ("rrtconnect", "rrtstar", "bitstar", "informedrrtstar", "grid")
 SPACES = ("se2", "dubins", "reedsshepp")
 
 
@@ -64,6 +68,8 @@ class PlannerConfig:
             raise ValueError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
         if self.space not in SPACES:
             raise ValueError(f"space must be one of {SPACES}, got {self.space!r}")
+        if self.planner == "grid" and self.space != "se2":
+            raise ValueError(f"the grid planner plans straight segments: space se2 only, got {self.space!r}")
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int):
             raise TypeError(f"max_iterations must be an int, got {self.max_iterations!r}")
         if self.max_iterations < 1:
@@ -163,11 +169,15 @@ class Planner:
             self._validator = _grid_motion_validator_class()(si, space, self.free, spec)
             si.setMotionValidator(self._validator)
         self._ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        self._ss.setPlanner(self._make_planner(og, si))
+        planner = self._make_planner(og, si)
+        if planner is not None:
+            self._ss.setPlanner(planner)
         self._si = si
 
     def _make_planner(self, og, si):
         name = self.config.planner
+        if name == "grid":
+            return None  # no OMPL planner: ``_grid_route`` searches, OMPL's simplifier shortens
         return {
             "rrtconnect": og.RRTConnect,
             "rrtstar": og.RRTstar,
@@ -209,6 +219,8 @@ class Planner:
         a, b = self.navmap.cell(*start[:2]), self.navmap.cell(*goal[:2])
         if self._components[a] != self._components[b]:
             return done("unreachable", "start and goal lie in different free regions of the map")
+        if self.config.planner == "grid":
+            return done("solved", path=self._grid_route(start, goal))
         from ompl import base as ob
 
         ss = self._ss
@@ -226,10 +238,50 @@ class Planner:
             return done("timeout", f"no exact solution in {budget} iterations ({solved})")
         if self.config.simplify:
             ss.simplifySolution()
-        path = ss.getSolutionPath()
-        corners = _states(path)
-        path.interpolate(max(2, int(math.ceil(path_length(corners) / self.config.waypoint_spacing)) + 1))
-        return done("solved", path=_states(path))
+        return done("solved", path=self._densified(ss.getSolutionPath()))
+
+    def _grid_route(self, start, goal) -> np.ndarray:
+        """The ``grid`` planner's path: the shortest 4-connected route between the start's and
+        the goal's cells (4-connected, so each step between cell centres stays inside two free
+        cells), from the start's exact position to the goal's, every segment valid, then OMPL's
+        simplifier (``simplifyMax``: shortcuts and smoothing, an iteration budget) and the
+        usual densifying. Called only when the components say a route exists."""
+        from ompl import geometric as og
+        from skimage.graph import route_through_array
+
+        cost = np.where(self.free, 1.0, np.inf)  # scikit-image: infinite cost is impassable
+        a, b = self.navmap.cell(*start[:2]), self.navmap.cell(*goal[:2])
+        try:
+            cells, _ = route_through_array(cost, a, b, fully_connected=False, geometric=True)
+        except ValueError:  # joined through a diagonal only: no 4-connected route
+            cells = [a, b] if a == b else None
+        if cells is None:
+            return np.zeros((0, 3))
+        spec = self.navmap.spec
+        rc = np.asarray(cells, dtype=float)
+        xy = np.column_stack(
+            [
+                spec.origin[0] + (rc[:, 1] + 0.5) * spec.resolution,
+                spec.origin[1] + (rc[:, 0] + 0.5) * spec.resolution,
+            ]
+        )
+        xy = np.vstack([start[:2], xy[1:-1], goal[:2]]) if len(xy) > 2 else np.array([start[:2], goal[:2]])
+        heading = np.arctan2(np.diff(xy[:, 1]), np.diff(xy[:, 0]))
+        yaws = np.concatenate([[start[2]], heading[:-1], [goal[2]]]) if len(xy) > 2 else [start[2], goal[2]]
+        if not self._si.isSetup():  # what solve() does first: sets the check resolution
+            self._si.setup()
+        path = og.PathGeometric(self._si)
+        for (x, y), yaw in zip(xy, yaws, strict=True):
+            path.append(self._state(x, y, yaw))
+        if self.config.simplify:
+            og.PathSimplifier(self._si).simplifyMax(path)
+        return self._densified(path)
+
+    def _densified(self, path) -> np.ndarray:
+        """(N, 3) states of an OMPL path interpolated every ``waypoint_spacing`` metres."""
+        n = int(math.ceil(path_length(_states(path)) / self.config.waypoint_spacing)) + 1
+        path.interpolate(max(2, n))
+        return _states(path)
 
 
 @functools.cache

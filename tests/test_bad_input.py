@@ -61,6 +61,9 @@ def files(tmp_path, checkpoint_bytes):
         "plan_seed_exp": "scenes: {presets: [lab]}\nplan_seed: -1\n",
         "key_exp": "scenes: {presets: [lab]}\ntargts: [chair]\n",
         "scenes_list_exp": "scenes: [1, 2]\n",
+        "style_exp": "scenes: {presets: [lab]}\nstyle: gothic\n",
+        "models_exp": "scenes: {presets: [lab]}\nmodels: nowhere/models\n",
+        "tight_exp": "scenes: {presets: [lab]}\ntight_margin: 1\n",
         "summary": json.dumps({"name": "s", "missions": 0, "models": {}}),
         "records": '{"a": 1}\n',
         "ckpt_text": "hello world\n",
@@ -102,6 +105,16 @@ def files(tmp_path, checkpoint_bytes):
     (f["run3d"] / "last.pt").write_bytes(ours)
     (f["old_run"] / "results.jsonl").write_text('{"key": "a finished mission"}\n')
     (f["binary_run"] / "results.jsonl").write_bytes(bytes(range(256)))
+    # model sets (--models): without confidence bars, with a broken bars file, with no bar for
+    # the refined mapping
+    bars = {"mappings": {"fused": {"chosen": {"small": 0.5, "large": None, "large_size": None}}}}
+    for name, text in {"set_nobars": None, "set_badbars": "{", "set_fusedbars": json.dumps(bars)}.items():
+        f[name] = tmp_path / name
+        f[name].mkdir()
+        (f[name] / "ours.pt").write_bytes(ours)
+        (f[name] / "refine3d.pt").write_bytes(refine3d)
+        if text is not None:
+            (f[name] / "min_confidence.json").write_text(text)
     episode = {
         "episode_id": "0",
         "scene_seed": 1,
@@ -270,6 +283,11 @@ CASES = [
     (_nav("--planner", "nope"), "planner must be one of .*got 'nope'"),
     (_nav("--min-confidence", "2"), r"min_confidence must be in \[0, 1\], got 2"),
     (_nav("--exploration", "wander"), "--exploration: invalid choice: 'wander'"),
+    (_nav("--style", "gothic"), "--style: invalid choice: 'gothic'"),
+    (_nav("--models", "{folder}"), "--models: .*folder has no ours.pt, refine3d.pt"),
+    (_nav("--models", "{set_nobars}"), "set_nobars has no min_confidence.json"),
+    (_nav("--models", "{set_badbars}"), "min_confidence.json is not a choose-confidence result"),
+    (_nav("--models", "{set_fusedbars}"), "has no confidence bar for the refine3d mapping"),
     (_nav("--perception", "ourz"), "unknown model 'ourz'"),
     (_nav("--perception", "{ckpt_10k}"), f"truncated or damaged torch file .*; {TWO_D}"),
     (_nav("--perception", "{ckpt_1m}"), f"truncated or damaged torch file .*; {TWO_D}"),
@@ -348,6 +366,9 @@ CASES = [
     (_run_exp("{plan_seed_exp}"), "plan_seed must be a non-negative integer, got -1"),
     (_run_exp("{key_exp}"), r"unknown keys \['targts'\]"),
     (_run_exp("{scenes_list_exp}"), "scenes must be a mapping"),
+    (_run_exp("{style_exp}"), "style must be one of classic, home, shifted, got 'gothic'"),
+    (_run_exp("{models_exp}"), "models must be a checkpoint folder, got 'nowhere/models'"),
+    (_run_exp("{tight_exp}"), r"tight_margin must be a number in \[0, 0.5\] m, got 1"),
     (["run", "{exp}", "--out", "{old_run}"], "already holds 1 missions: pass --resume"),
     (["run", "{exp}", "--out", "{binary_run}", "--resume"], "results.jsonl is a binary file"),
     (["choose-confidence", "{tmp}/none.jsonl"], "no results file"),

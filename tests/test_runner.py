@@ -341,3 +341,52 @@ def test_the_precision_recall_plot_has_ticks_a_legend_and_no_hidden_points():
     cx, cy = float(circle[1]), float(circle[2])
     sx, sy = float(square[1]) + 6, float(square[2]) + 6
     assert abs(cx - sx) >= 10 and abs(cy - sy) < 1
+
+
+def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_its_key(tmp_path, monkeypatch):
+    """``style`` dresses the scenes by seed, ``models`` is the checkpoint folder (and its bars)
+    the mission reads, ``tight_margin`` its fallback; all are in the key, so a resumed run
+    never mixes them."""
+    import envs.mission
+
+    folder = tmp_path / "set"
+    folder.mkdir()
+    for name in ("ours.pt", "refine3d.pt"):
+        (folder / name).write_bytes((ASSETS / "models" / name).read_bytes())
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
+        "tight_margin: 0.04\n"
+    )
+    _, (mission,) = runner.load_experiment(exp)
+    assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.04)
+    assert all(k in mission.key for k in ("style=home", f"models={folder}", "tight_margin=0.04"))
+    plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
+    assert all(k not in plain.key for k in ("style=", "models=", "tight_margin="))  # older keys stay
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_run_mission(scene, config, progress=True):
+        seen.update(style=scene.config.style, models=config.models, tight=config.tight_margin)
+        raise Stop
+
+    monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
+    with pytest.raises(Stop):
+        runner.run_one(mission)
+    assert seen == {"style": "home", "models": str(folder), "tight": 0.04}
+
+
+def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):
+    from envs.mission import MIN_CONFIDENCE, confidence_bars
+    from nav.goals import ConfidenceBar
+
+    assert confidence_bars(None) is MIN_CONFIDENCE
+    bar = {"small": 0.8, "large": 0.5, "large_size": 200}
+    (tmp_path / "min_confidence.json").write_text(
+        json.dumps({"mappings": {"refine3d": {"chosen": bar}, "fused": {"chosen": {"small": 0.6}}}})
+    )
+    bars = confidence_bars(str(tmp_path))
+    assert bars["refine3d"] == ConfidenceBar(0.8, 0.5, 200) == bars["refine3d_nolift"]
+    assert bars["fused"] == ConfidenceBar(0.6) and "lifted" not in bars

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from envs.cli.common import MAPPING_HELP, MAPPINGS, add_backend, at_least, classes, out_dir
+from envs.cli.common import MAPPING_HELP, MAPPINGS, add_backend, add_style, at_least, classes, out_dir
 
 
 def _mission_scene(args: argparse.Namespace):
@@ -14,10 +14,12 @@ def _mission_scene(args: argparse.Namespace):
     if (args.scene_seed is None) == (args.preset is None):
         raise ValueError("give exactly one of --scene-seed S or --preset NAME")
     if args.preset:
-        return generate_from_seed(preset(args.preset), args.seed)
+        from dataclasses import replace
+
+        return generate_from_seed(replace(preset(args.preset), style=args.style), args.seed)
     from sim.scenes import scene_for_seed
 
-    return scene_for_seed(args.scene_seed)
+    return scene_for_seed(args.scene_seed, args.style)
 
 
 def cmd_navigate(args: argparse.Namespace) -> dict:
@@ -36,6 +38,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         seed=args.plan_seed,
         min_confidence=args.min_confidence,
         backend=args.backend,
+        models=args.models,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -90,11 +93,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--preset", help="a scene preset, e.g. lab, with --seed (default: none; give this or --scene-seed)"
     )
     nv.add_argument("--seed", type=at_least(0), default=0, help="scene seed for --preset")
+    add_style(nv)
     nv.add_argument("--targets", default="chair,sofa,table,door", help="comma-separated classes")
     nv.add_argument(
         "--perception",
         default="ours",
         help="ours (the paper's pipeline), a 2D baseline, or oracle (privileged: ground-truth labels)",
+    )
+    nv.add_argument(
+        "--models",
+        help="the checkpoint folder model names read, with its min_confidence.json, e.g. "
+        "assets/models/home for --style home (default: the shipped assets/models)",
     )
     nv.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -435,3 +437,35 @@ def test_a_thin_margin_path_is_moved_off_the_walls_but_keeps_its_gap():
     # a path already clear of everything is left as it was
     far = np.array([[1.0, 0.5, 0.0], [3.0, 0.5, 0.0]])
     assert np.allclose(centre_path(m, far, thin)[:, :2][[0, -1]], far[:, :2])
+
+
+def test_the_grid_planner_passes_a_gap_of_a_cell_or_two_that_sampling_misses():
+    """A wall with a gap a cell or two wide on the thin-margin map: RRTConnect on a small budget
+    answers ``timeout``; the grid planner finds the way, every waypoint free, shortcut to
+    near the straight-line length, and the same again for the same seed."""
+    from nav.planner import seed_ompl
+
+    m = _open_map()
+    c = m.spec.cell_centres()
+    wall = np.abs(c[..., 0]) < 0.05
+    m.set_cells(wall & (np.abs(c[..., 1] - 1.0) > 0.22), OCCUPIED)  # inflated by 0.22 m: one cell left
+    thin = PlannerConfig(safety_margin=0.0, max_iterations=300)
+    free = m.traversable(False, 0.0)
+    assert 0 < free[wall].sum() <= 4  # the gap: at most two cells high in the wall's two columns
+    start, goal = (-1.5, -1.0, 0.0), (1.5, -1.0, 0.0)
+    seed_ompl(3)
+    assert Planner(m, thin).plan(start, goal).status == "timeout"
+    paths = []
+    for _ in range(2):
+        seed_ompl(3)
+        r = Planner(m, replace(thin, planner="grid")).plan(start, goal)
+        assert r.ok, r.reason
+        paths.append(r.path)
+    assert np.array_equal(paths[0], paths[1])
+    path = paths[0]
+    assert np.allclose(path[0, :2], start[:2]) and np.allclose(path[-1, :2], goal[:2])
+    assert all(free[m.cell(x, y)] for x, y, _ in path)
+    # through the gap at y = 1: two sides of the triangle, not a staircase
+    assert path[:, 1].max() > 0.9 and r.length < 1.1 * 2 * np.hypot(1.5, 2.0)
+    with pytest.raises(ValueError, match="se2 only"):
+        PlannerConfig(planner="grid", space="dubins")

@@ -1,0 +1,15 @@
+# The validation sweep of the home-style set (issue 17's assets/models/home, trained on
+# home-style scenes with depth noise): validation scenes 1000-1023 in the `home` style, no
+# confidence bar, then `privnav choose-confidence out/validation_home/results.jsonl --out
+# assets/models/home/min_confidence.json` chooses the set's bars (envs.mission.confidence_bars).
+# ulr_only and rgbd_hr are not in the set yet. The default (frontier) exploration.
+name: validation_home
+scenes: {seeds: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008, 1009, 1010, 1011, 1012, 1013, 1014, 1015, 1016, 1017, 1018, 1019, 1020, 1021, 1022, 1023]}
+targets: [chair, sofa, table, bed, toilet, door]
+perception: [oracle, ours, rgbd_fusion, depth_only]
+planners: [rrtconnect]
+exploration: frontier
+plan_seed: 0
+min_confidence: 0.0
+style: home
+models: assets/models/home
