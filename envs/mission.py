@@ -76,11 +76,11 @@ class MissionConfig:
     fallback past a gap that the nav map's usual inflation closes (a doorway, or a gap
     between furniture): when no frontier, goal cell or plan exists on the usual map, the
     explorer, grounding and the go stage try the map inflated by the base's radius plus this
-    only (a plan on it is moved off the walls, ``nav.navigate.centre_path``); None (the
-    default): never. 0.04 m raised validation coverage from 96.5% to 99.5-100% and the test
-    table's oracle recall from 91.2% to 96.1%, but made ``bench mission`` 1.7x slower (plans
-    that time out in the thin gaps) and lowered ``ours``' test precision and recall, so it is
-    not the default (README, "Navigation and the closed loop").
+    only, planned on the grid (``nav.planner``'s ``grid``: the gaps it opens are a cell or two
+    wide, where sampling times out) and moved off the walls (``nav.navigate.centre_path``);
+    None: never. The default, 0.04 m, was chosen on validation scenes 1000-1023 (README,
+    "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``
+    and the fused baselines, at two to three times the collisions.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
     ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
@@ -105,7 +105,7 @@ class MissionConfig:
     exploration: str = "frontier"
     max_frontiers: int = 40
     max_explore_m: float = 250.0
-    tight_margin: float | None = None
+    tight_margin: float | None = 0.04
     depth_noise: bool = False
     models: str | None = None
     seed: int = 0

@@ -15,7 +15,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
     style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
     models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
-    tight_margin: 0.04       # optional: the thin-margin fallback past narrow gaps (default: off)
+    tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -71,7 +71,7 @@ class Mission:
     depth_noise: bool = False
     style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
-    tight_margin: float | None = None  # MissionConfig's: the thin-margin fallback (None: off)
+    tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
 
     @property
     def key(self) -> str:
@@ -96,6 +96,7 @@ class Mission:
             parts.append(f"style={self.style}")
         if self.models is not None:
             parts.append(f"models={self.models}")
+        # always named when on: results from before it was the default never match
         if self.tight_margin is not None:
             parts.append(f"tight_margin={self.tight_margin:g}")
         return "|".join(parts)
@@ -170,7 +171,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     models = spec.get("models")
     if models is not None and not (isinstance(models, str) and Path(models).is_dir()):
         raise ValueError(f"{path}: models must be a checkpoint folder, got {models!r}")
-    tight = spec.get("tight_margin")
+    tight = spec.get("tight_margin", Mission.tight_margin)  # null: off
     if tight is not None and not (
         isinstance(tight, int | float) and not isinstance(tight, bool) and 0.0 <= tight <= 0.5
     ):

@@ -284,6 +284,8 @@ CASES = [
     (_nav("--min-confidence", "2"), r"min_confidence must be in \[0, 1\], got 2"),
     (_nav("--exploration", "wander"), "--exploration: invalid choice: 'wander'"),
     (_nav("--style", "gothic"), "--style: invalid choice: 'gothic'"),
+    (_nav("--tight-margin", "0.6"), r"--tight-margin: must be in \[0, 0.5\] m or off, got 0.6"),
+    (_nav("--tight-margin", "wide"), "--tight-margin: expected metres in .* or off, got 'wide'"),
     (_nav("--models", "{folder}"), "--models: .*folder has no ours.pt, refine3d.pt"),
     (_nav("--models", "{set_nobars}"), "set_nobars has no min_confidence.json"),
     (_nav("--models", "{set_badbars}"), "min_confidence.json is not a choose-confidence result"),

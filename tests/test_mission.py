@@ -14,7 +14,7 @@ def test_unknown_target_class_is_refused():
         MissionConfig(targets=("chair", "sofaa"))
     with pytest.raises(ValueError, match="tight_margin"):
         MissionConfig(tight_margin=-0.01)
-    assert MissionConfig().tight_margin is None  # the fallback is off by default
+    assert MissionConfig().tight_margin == 0.04  # the fallback is on by default (chosen on validation)
 
 
 def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):

@@ -356,13 +356,18 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     exp = tmp_path / "exp.yaml"
     exp.write_text(
         f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
-        "tight_margin: 0.04\n"
+        "tight_margin: 0.02\n"
     )
     _, (mission,) = runner.load_experiment(exp)
-    assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.04)
-    assert all(k in mission.key for k in ("style=home", f"models={folder}", "tight_margin=0.04"))
+    assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.02)
+    assert all(k in mission.key for k in ("style=home", f"models={folder}", "tight_margin=0.02"))
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
-    assert all(k not in plain.key for k in ("style=", "models=", "tight_margin="))  # older keys stay
+    assert all(k not in plain.key for k in ("style=", "models="))  # older results keep their keys
+    # the fallback is on by default, and named in the key so that no result from before matches
+    assert "tight_margin=0.04" in plain.key
+    exp.write_text("scenes: {seeds: [1]}\nperception: [ours]\ntight_margin: null\n")
+    _, (off,) = runner.load_experiment(exp)
+    assert off.tight_margin is None and "tight_margin" not in off.key
     seen = {}
 
     class Stop(Exception):
@@ -375,7 +380,7 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
     with pytest.raises(Stop):
         runner.run_one(mission)
-    assert seen == {"style": "home", "models": str(folder), "tight": 0.04}
+    assert seen == {"style": "home", "models": str(folder), "tight": 0.02}
 
 
 def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):

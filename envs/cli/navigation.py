@@ -8,6 +8,19 @@ import sys
 from envs.cli.common import MAPPING_HELP, MAPPINGS, add_backend, add_style, at_least, classes, out_dir
 
 
+def _margin_or_off(text: str) -> float | None:
+    """``--tight-margin``: metres in [0, 0.5], or ``off``."""
+    if text == "off":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres in [0, 0.5] or off, got {text!r}") from None
+    if not 0.0 <= value <= 0.5:
+        raise argparse.ArgumentTypeError(f"must be in [0, 0.5] m or off, got {text}")
+    return value
+
+
 def _mission_scene(args: argparse.Namespace):
     from sim.scenes import generate_from_seed, preset
 
@@ -39,6 +52,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         min_confidence=args.min_confidence,
         backend=args.backend,
         models=args.models,
+        tight_margin=args.tight_margin,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -113,6 +127,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         choices=("frontier", "survey"),
         help="frontier: from a sampled start, on the robot's own maps; survey: PRIVILEGED scripted "
         "stand points from the ground-truth rooms",
+    )
+    nv.add_argument(
+        "--tight-margin",
+        type=_margin_or_off,
+        default=0.04,
+        help="past a gap the usual inflation closes: the map inflated by the base's radius plus this "
+        "only (m), planned on the grid; off: never",
     )
     nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
     nv.add_argument(
