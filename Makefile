@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d table3d-home tablenav privacy attacker baseline choose-confidence agents
+.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d table3d-home tablenav tablenav-home privacy attacker baseline choose-confidence choose-confidence-home agents
 
 setup: system $(STAMP)
 
@@ -89,6 +89,7 @@ models-home: setup
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
 	$(MAKE) models3d-home
+	$(MAKE) choose-confidence-home  # the set's confidence bars belong to its checkpoints
 
 # The 3D refinements of the home-style set, on its `ours`, from home-style scenes (as models3d).
 H3DTRAIN := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --style home \
@@ -145,11 +146,24 @@ tablenav: setup
 	cp out/multiroom/summary.json docs/results/multiroom.json
 	cp out/multiroom/summary.md docs/results/multiroom.md
 
+# The same table for the home-style set (assets/models/home, its own bars) on the test
+# apartments dressed in `home`.
+tablenav-home: setup
+	.venv/bin/privnav run assets/experiments/multiroom_home.yaml --out out/multiroom_home --workers 2 --resume
+	cp out/multiroom_home/summary.json docs/results/multiroom_home.json
+	cp out/multiroom_home/summary.md docs/results/multiroom_home.md
+
 # The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1023 run with no bar, each
 # mapping's bar (flat, or by cluster size) chosen by F1 (docs/results/min_confidence.json).
 choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
 	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json
+
+# The home-style set's bars, from its own validation sweep, next to its checkpoints.
+choose-confidence-home: setup
+	.venv/bin/privnav run assets/experiments/validation_home.yaml --out out/validation_home --workers 2 --resume
+	.venv/bin/privnav choose-confidence out/validation_home/results.jsonl --out assets/models/home/min_confidence.json
+	cp out/validation_home/summary.json docs/results/validation_home.json
 
 # The privacy audit (Table III(a)), its resolution sweep (the positive control) and the learned
 # attacker's rows: docs/privacy/privacy.md, privacy.json, report.html, inputs.png and sweep.png,

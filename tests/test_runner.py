@@ -395,3 +395,17 @@ def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):
     bars = confidence_bars(str(tmp_path))
     assert bars["refine3d"] == ConfidenceBar(0.8, 0.5, 200) == bars["refine3d_nolift"]
     assert bars["fused"] == ConfidenceBar(0.6) and "lifted" not in bars
+
+
+def test_the_home_set_ships_its_bars_for_every_mapping_its_models_use():
+    """assets/models/home is a model set a mission can run: every model of its experiments
+    has its checkpoint and its mapping's bar there (``make choose-confidence-home``)."""
+    from envs.mission import MissionConfig, confidence_bars
+
+    home = str(ASSETS / "models" / "home")
+    bars = confidence_bars(home)
+    assert {"lifted", "fused", "refine3d"} <= set(bars)
+    for model in ("oracle", "ours", "depth_only", "rgbd_fusion"):
+        assert MissionConfig(perception=model, models=home).models == home
+    _, missions = runner.load_experiment(ASSETS / "experiments" / "multiroom_home.yaml")
+    assert {(m.style, m.models) for m in missions} == {("home", "assets/models/home")}
