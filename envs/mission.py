@@ -47,15 +47,16 @@ EXPLORATIONS = ("frontier", "survey")
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: per mapping, the mean class probability below which a cluster gives no goal candidate, by
 #: cluster size (``nav.goals.ConfidenceBar``: clusters of at least ``large_size`` voxels are
-#: held to the lower ``large`` bar). Chosen on validation scenes 1000-1023 with the default
-#: (frontier) exploration by ``privnav choose-confidence`` (best F1 of the identity-checked
-#: grounding precision and recall; docs/results/min_confidence.json, from
-#: assets/experiments/validation.yaml) for the baselines' fused maps, the paper's refined ones
-#: and the oracle's lifted ones; ``refine3d_nolift``, which no default runs, keeps
-#: ``refine3d``'s bar.
+#: held to the lower ``large`` bar), for the shipped model set. Chosen on validation scenes
+#: 1000-1023 with the default (frontier) exploration and thin-margin fallback by ``privnav
+#: choose-confidence`` (best F1 of the identity-checked grounding precision and recall;
+#: docs/results/min_confidence.json, from assets/experiments/validation.yaml) for the
+#: baselines' fused maps, the paper's refined ones and the oracle's lifted ones;
+#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
+#: bars come from its own folder (``confidence_bars``).
 MIN_CONFIDENCE = {
-    "lifted": ConfidenceBar(0.95, 0.8, 200),
-    "fused": ConfidenceBar(0.85, 0.4, 100),
+    "lifted": ConfidenceBar(0.95, 0.8, 300),
+    "fused": ConfidenceBar(0.8, 0.4, 100),
     "refine3d": ConfidenceBar(0.9, 0.55, 200),
     "refine3d_nolift": ConfidenceBar(0.9, 0.55, 200),
 }

@@ -409,3 +409,14 @@ def test_the_home_set_ships_its_bars_for_every_mapping_its_models_use():
         assert MissionConfig(perception=model, models=home).models == home
     _, missions = runner.load_experiment(ASSETS / "experiments" / "multiroom_home.yaml")
     assert {(m.style, m.models) for m in missions} == {("home", "assets/models/home")}
+
+
+def test_the_shipped_bars_are_the_ones_chosen_on_validation():
+    """``MIN_CONFIDENCE`` is what ``make choose-confidence`` last wrote: a re-run choice that
+    is not copied into the code fails here."""
+    from envs.mission import MIN_CONFIDENCE
+    from nav.goals import confidence_bar
+
+    chosen = json.loads((ASSETS.parent / "docs" / "results" / "min_confidence.json").read_text())
+    for mapping, result in chosen["mappings"].items():
+        assert MIN_CONFIDENCE[mapping] == confidence_bar(result["chosen"]), mapping
