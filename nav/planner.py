@@ -220,7 +220,10 @@ class Planner:
         if self._components[a] != self._components[b]:
             return done("unreachable", "start and goal lie in different free regions of the map")
         if self.config.planner == "grid":
-            return done("solved", path=self._grid_route(start, goal))
+            route = self._grid_route(start, goal)
+            if not len(route):  # the components join through a diagonal step only
+                return done("unreachable", "no 4-connected route between start and goal")
+            return done("solved", path=route)
         from ompl import base as ob
 
         ss = self._ss
@@ -245,7 +248,8 @@ class Planner:
         the goal's cells (4-connected, so each step between cell centres stays inside two free
         cells), from the start's exact position to the goal's, every segment valid, then OMPL's
         simplifier (``simplifyMax``: shortcuts and smoothing, an iteration budget) and the
-        usual densifying. Called only when the components say a route exists."""
+        usual densifying; empty when the 8-connected components join through a diagonal step
+        only. Called only when the components say a route exists."""
         from ompl import geometric as og
         from skimage.graph import route_through_array
 
@@ -254,8 +258,6 @@ class Planner:
         try:
             cells, _ = route_through_array(cost, a, b, fully_connected=False, geometric=True)
         except ValueError:  # joined through a diagonal only: no 4-connected route
-            cells = [a, b] if a == b else None
-        if cells is None:
             return np.zeros((0, 3))
         spec = self.navmap.spec
         rc = np.asarray(cells, dtype=float)

@@ -469,3 +469,20 @@ def test_the_grid_planner_passes_a_gap_of_a_cell_or_two_that_sampling_misses():
     assert path[:, 1].max() > 0.9 and r.length < 1.1 * 2 * np.hypot(1.5, 2.0)
     with pytest.raises(ValueError, match="se2 only"):
         PlannerConfig(planner="grid", space="dubins")
+
+
+def test_the_grid_planner_answers_unreachable_across_a_diagonal_only_link():
+    """Free regions that touch at a corner only are one 8-connected component, but no
+    4-connected route joins them: a status, never an empty 'solved' path."""
+    from scipy import ndimage
+
+    m = _open_map()
+    p = Planner(m, PlannerConfig(planner="grid"))
+    free = np.zeros(m.spec.shape, bool)
+    free[10:60, 10:60] = True
+    free[60:110, 60:110] = True  # meets the first square at the corner (59, 59)-(60, 60) only
+    p.free, p._components = free, ndimage.label(free, structure=np.ones((3, 3)))[0]
+    xy = m.spec.cell_centres()
+    a, b = xy[30, 30], xy[90, 90]
+    r = p.plan((a[0], a[1], 0.0), (b[0], b[1], 0.0))
+    assert r.status == "unreachable" and "4-connected" in r.reason and len(r.path) == 0
