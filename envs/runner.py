@@ -257,7 +257,12 @@ def run_one(mission: Mission) -> dict:
         tight_margin=mission.tight_margin,
         planner=PlannerConfig(planner=mission.planner),
     )
-    m = run_mission(scene, config, progress=False).metrics
+    try:
+        m = run_mission(scene, config, progress=False).metrics
+    except Exception as e:
+        # a fault inside a mission is not bad input: say which mission, so that it can be
+        # run alone (``privnav navigate``), and let the sweep stop (``--resume`` goes on)
+        raise RuntimeError(f"mission {mission.key} failed: {type(e).__name__}: {e}") from e
     return {
         "key": mission.key,
         "row": mission.row,

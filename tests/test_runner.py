@@ -378,7 +378,7 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
         raise Stop
 
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
-    with pytest.raises(Stop):
+    with pytest.raises(RuntimeError, match="Stop"):
         runner.run_one(mission)
     assert seen == {"style": "home", "models": str(folder), "tight": 0.02}
 
@@ -420,3 +420,16 @@ def test_the_shipped_bars_are_the_ones_chosen_on_validation():
     chosen = json.loads((ASSETS.parent / "docs" / "results" / "min_confidence.json").read_text())
     for mapping, result in chosen["mappings"].items():
         assert MIN_CONFIDENCE[mapping] == confidence_bar(result["chosen"]), mapping
+
+
+def test_a_fault_inside_a_mission_names_the_mission(monkeypatch):
+    """Not reported as bad input: the sweep stops with the mission's key and the cause."""
+    import envs.mission
+
+    def broken(scene, config, progress=True):
+        raise ValueError("path is empty")
+
+    monkeypatch.setattr(envs.mission, "run_mission", broken)
+    mission = runner.Mission("seed:1", "oracle", "rrtconnect", ("chair",), "frontier", 0, 0.0)
+    with pytest.raises(RuntimeError, match=r"mission seed:1\|oracle\|.* failed: ValueError: path is empty"):
+        runner.run_one(mission)
