@@ -35,7 +35,7 @@ import numpy as np
 from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
 from nav.goals import ConfidenceBar, class_id, confidence_bar, goal_candidates
-from nav.navigate import navigate_to
+from nav.navigate import navigate_to, thin_margin_planner
 from nav.navmap import NavMap, NavMapConfig
 from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
@@ -397,8 +397,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
 
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
-    # the thin map's gaps are a cell or two wide: the grid planner, as ``navigate_to``'s fallback
-    tight = PlannerConfig(**{**explore.__dict__, "safety_margin": c.tight_margin, "planner": "grid"})
+    tight = None if c.tight_margin is None else thin_margin_planner(explore, c.tight_margin)
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
     robot.look_around()

@@ -62,7 +62,7 @@ def navigate_to(
             plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
         used = planner
         if not plan.ok and tight_margin is not None:
-            used = replace(planner, planner="grid", unknown_is_free=True, safety_margin=tight_margin)
+            used = thin_margin_planner(planner, tight_margin)
             plan = plan_near(navmap, used, start, goal)
         if plan.ok and used.safety_margin is not None and used.safety_margin < navmap.config.safety_margin:
             # a plan on a thin margin hugs every obstacle it passes, and the follower, which
@@ -140,6 +140,13 @@ def centre_path(
     heading = np.arctan2(np.diff(new[:, 1]), np.diff(new[:, 0]))
     yaw = np.concatenate([heading, [float(np.asarray(path)[-1, 2])]])
     return np.column_stack([new, yaw])
+
+
+def thin_margin_planner(planner: PlannerConfig, margin: float) -> PlannerConfig:
+    """``planner`` on the map inflated by the base's radius plus ``margin`` only, through
+    unknown space, with the ``grid`` planner: the gaps that only a thin margin opens are a cell
+    or two wide, where sampling spends its budget. What every thin-margin fallback plans with."""
+    return replace(planner, planner="grid", unknown_is_free=True, safety_margin=margin)
 
 
 def plan_near(navmap: NavMap, config: PlannerConfig, start, goal):

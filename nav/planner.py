@@ -259,14 +259,8 @@ class Planner:
             cells, _ = route_through_array(cost, a, b, fully_connected=False, geometric=True)
         except ValueError:  # joined through a diagonal only: no 4-connected route
             return np.zeros((0, 3))
-        spec = self.navmap.spec
-        rc = np.asarray(cells, dtype=float)
-        xy = np.column_stack(
-            [
-                spec.origin[0] + (rc[:, 1] + 0.5) * spec.resolution,
-                spec.origin[1] + (rc[:, 0] + 0.5) * spec.resolution,
-            ]
-        )
+        rows, cols = np.asarray(cells).T
+        xy = self.navmap.spec.cell_centres()[rows, cols]
         xy = np.vstack([start[:2], xy[1:-1], goal[:2]]) if len(xy) > 2 else np.array([start[:2], goal[:2]])
         heading = np.arctan2(np.diff(xy[:, 1]), np.diff(xy[:, 0]))
         yaws = np.concatenate([[start[2]], heading[:-1], [goal[2]]]) if len(xy) > 2 else [start[2], goal[2]]
