@@ -320,10 +320,11 @@ class Robot:
         with self.clock("navmap"):
             self.navmap.mark_footprint(p.x, p.y)
         if self._steps % self.config.sense_every == 0:
+            step = self.navmap.pixel_stride
             with self.clock("render"):
-                depth, K, pose = self.sensor.observe_depth()
+                depth, K, pose = self.sensor.observe_depth(stride=step)
             with self.clock("navmap"):
-                self.navmap.integrate(depth, K, pose)
+                self.navmap.integrate(depth, K, pose, stride=step)
 
     def capture(self) -> None:
         """One frame into both maps: segmented by the perception and lifted (and fused, for

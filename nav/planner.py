@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nav.navmap import NavMap
+from nav.navmap import NavMap, capped_distance
 
 #: OMPL's PRM* is not offered: it grows its roadmap in a second thread, so neither an iteration
 #: budget (asked from two threads) nor its paths would repeat for a seed. ``grid`` is the
@@ -304,9 +304,12 @@ def _grid_motion_validator_class():
             # segment whose length plus a cell diagonal is under the clearance of the cell of
             # one of its ends lies in a free cell (its cell centre is nearer to that end's than
             # any blocked one), so the segment is free without looking at its points
-            from scipy import ndimage
-
-            self._clearance = ndimage.distance_transform_edt(self._padded)
+            # (any lower bound keeps the answers exact: the clearance only skips the check of
+            # segments it proves free; measured up to CLEARANCE_CAP_M, the border exactly)
+            inner = capped_distance(~free, int(math.ceil(CLEARANCE_CAP_M / self._res)))
+            r, c = np.arange(self._rows), np.arange(self._cols)
+            border = np.minimum.outer(np.minimum(r, r[::-1]), np.minimum(c, c[::-1]))
+            self._clearance = np.minimum(np.pad(inner, 1), border)
             self._fractions: dict[int, np.ndarray] = {}  # validSegmentCount -> the inner t
 
         def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
@@ -346,6 +349,10 @@ def _grid_motion_validator_class():
 
     return GridMotionValidator
 
+
+#: how far (m) the motion validator's clearance is measured: beyond it, a segment's points are
+#: checked one by one (the same answer, more slowly)
+CLEARANCE_CAP_M = 2.0
 
 #: cells added to a segment's length for its points' cells to lie within the start cell's
 #: clearance: a cell diagonal (sqrt 2), rounded up against floating point

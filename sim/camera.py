@@ -75,6 +75,21 @@ class CameraConfig:
             cy=(self.cy + 0.5) * sy - 0.5,
         )
 
+    def strided(self, step: int) -> CameraConfig:
+        """The camera whose pixel (v, u) is this one's pixel (step v, step u): the same rays, at
+        every ``step``-th row and column (``ceil(size / step)`` of each), rendered at that size."""
+        if isinstance(step, bool) or not isinstance(step, int) or step < 1:
+            raise ValueError(f"step must be an integer >= 1, got {step!r}")
+        return replace(
+            self,
+            width=-(-self.width // step),
+            height=-(-self.height // step),
+            fx=self.fx / step,
+            fy=self.fy / step,
+            cx=self.cx / step,
+            cy=self.cy / step,
+        )
+
 
 def pixel_rays(K: np.ndarray, width: int, height: int) -> np.ndarray:
     """(H, W, 3) camera-frame directions with z = 1 through every pixel centre."""

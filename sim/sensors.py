@@ -183,15 +183,18 @@ class Sensor:
         if self.config.noise is not None and rng is None:
             raise ValueError("rng: depth noise is on, so a numpy Generator must be passed")
         self._rng = rng
+        self._renderer = self._make_renderer(self.config.camera)
+        self._strided: dict[int, object] = {}  # step -> renderer of camera.strided(step)
+        self.K = self.config.camera.K
+
+    def _make_renderer(self, camera):
         if self.config.backend == "mujoco":
             from sim.render.mujoco_renderer import MujocoRenderer
 
-            self._renderer = MujocoRenderer(world, self.config.camera)
-        else:
-            from sim.render.pyrender_renderer import PyrenderRenderer
+            return MujocoRenderer(self.world, camera)
+        from sim.render.pyrender_renderer import PyrenderRenderer
 
-            self._renderer = PyrenderRenderer(world.scene, self.config.camera)
-        self.K = self.config.camera.K
+        return PyrenderRenderer(self.world.scene, camera)
 
     @property
     def renderer(self):
@@ -205,12 +208,29 @@ class Sensor:
         rgb_hr, depth = self._renderer.render(pose)
         return Observation(self._process_depth(depth), integrate_ulr(rgb_hr), pose, self.K.copy())
 
-    def observe_depth(self, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def observe_depth(
+        self, pose: np.ndarray | None = None, stride: int = 1
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(depth, K, pose) only: the same depth as ``observe`` (one render pass, the same noise
         draws), without reading back and integrating the colour image, for consumers of
-        geometry alone (the nav map while driving)."""
+        geometry alone (the nav map while driving).
+
+        stride: only every ``stride``-th row and column of the frame, for a consumer that reads
+        no others (the nav map reads every 4th). Without depth noise they are rendered at that
+        size along the same rays (``CameraConfig.strided``): a sixth of the full render's time,
+        the same depth to the depth buffer's precision (a few mm at most; a pixel on a
+        silhouette can fall on the other side). With noise, the full frame is rendered and
+        noised (its edge dropout needs every neighbour), then subsampled. K stays the full
+        frame's."""
+        if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+            raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
         pose = self.world.camera_pose() if pose is None else _check_pose(pose)
-        return self._process_depth(self._renderer.render_depth(pose)), self.K.copy(), pose
+        if stride == 1 or self.config.noise is not None:
+            depth = self._process_depth(self._renderer.render_depth(pose))
+            return depth[::stride, ::stride].copy() if stride > 1 else depth, self.K.copy(), pose
+        if stride not in self._strided:
+            self._strided[stride] = self._make_renderer(self.config.camera.strided(stride))
+        return self._process_depth(self._strided[stride].render_depth(pose)), self.K.copy(), pose
 
     def _process_depth(self, depth: np.ndarray) -> np.ndarray:
         c = self.config
@@ -232,7 +252,8 @@ class Sensor:
         return PrivilegedGroundTruth(semantic, instance, rgb_hr)
 
     def close(self) -> None:
-        self._renderer.close()
+        for r in (self._renderer, *self._strided.values()):
+            r.close()
 
     def __enter__(self) -> Sensor:
         return self

@@ -9,11 +9,11 @@ import pytest
 
 from nav.follower import FollowerConfig, follow_path
 from nav.goals import GROUPED, cluster_voxels, goal_candidates, split_grouped
-from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig
+from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig, capped_distance
 from nav.planner import Planner, PlannerConfig
 from perception.semantic_map import SemanticMap
 from sim.classes import CLASS_NAMES
-from sim.world import BasePose, RobotConfig, camera_pose
+from sim.world import BasePose, RobotConfig, World, camera_pose
 
 K = np.array([[577.870605, 0.0, 319.5], [0.0, 577.870605, 239.5], [0.0, 0.0, 1.0]])
 CHAIR = CLASS_NAMES.index("chair")
@@ -486,3 +486,73 @@ def test_the_grid_planner_answers_unreachable_across_a_diagonal_only_link():
     a, b = xy[30, 30], xy[90, 90]
     r = p.plan((a[0], a[1], 0.0), (b[0], b[1], 0.0))
     assert r.status == "unreachable" and "4-connected" in r.reason and len(r.path) == 0
+
+
+@pytest.mark.parametrize("density", [0.0, 0.002, 0.05, 0.6, 0.97, 1.0])
+def test_the_capped_distance_is_the_transform_up_to_its_cap_and_a_lower_bound_beyond(density):
+    """Random blocked cells, some grids with a blocked surround (unknown space) or in a small
+    patch (obstacles in open space): exact wherever the distance is at most the cap, never
+    more than the true distance, and past the cap wherever that is."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(int(density * 1000))
+    for trial in range(6):
+        shape = (int(rng.integers(1, 90)), int(rng.integers(1, 90)))
+        blocked = rng.random(shape) < density
+        if trial % 3 == 1:  # a known island in blocked (unknown) space
+            blocked[:] = True
+            blocked[shape[0] // 3 : shape[0] // 2 + 1, shape[1] // 4 : shape[1] // 2 + 1] = rng.random() < 0.5
+        if trial % 3 == 2:  # a few obstacles in open space
+            blocked[:] = False
+            blocked[rng.integers(0, shape[0], 3), rng.integers(0, shape[1], 3)] = density > 0
+        cap = int(rng.integers(1, 12))
+        got = capped_distance(blocked, cap)
+        if blocked.any():
+            true = ndimage.distance_transform_edt(~blocked)
+            near = true <= cap
+            np.testing.assert_array_equal(got[near], true[near])
+            assert (got <= true).all() and (got[~near] > cap).all()
+        else:
+            assert (got == cap + 1).all()
+
+
+def test_traversable_cells_are_those_of_the_whole_maps_transform():
+    """Inflation through the capped transform marks the cells the full transform marks, with
+    unknown space blocked or free, at the default and a thin margin."""
+    from scipy import ndimage
+
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    rng = np.random.default_rng(1)
+    grid = np.full(m.spec.shape, UNKNOWN, np.uint8)
+    grid[40:120, 30:140] = np.where(rng.random((80, 110)) < 0.01, OCCUPIED, FREE)
+    m.set_cells(grid == FREE, FREE)
+    m.set_cells(grid == OCCUPIED, OCCUPIED)
+    for unknown_is_free in (False, True):
+        for margin in (None, 0.04):
+            blocked = (grid == OCCUPIED) | ((grid == UNKNOWN) & (not unknown_is_free))
+            reach = m.config.robot_radius + (m.config.safety_margin if margin is None else margin)
+            want = ndimage.distance_transform_edt(~blocked) * m.config.resolution > reach
+            np.testing.assert_array_equal(m.traversable(unknown_is_free, margin), want)
+
+
+def test_a_strided_frame_marks_the_cells_of_the_full_frame():
+    """``integrate`` reads every 4th pixel: given only those (with their stride), it marks the
+    same cells bit for bit; a stride that does not divide its steps is refused."""
+    from sim.scenes import scene_for_seed
+    from sim.sensors import Sensor
+
+    scene = scene_for_seed(2)
+    world = World(scene)
+    rng = np.random.default_rng(3)
+    full, strided = NavMap((0.0, 0.0)), NavMap((0.0, 0.0))
+    with Sensor(world) as sensor:
+        for k in range(6):
+            x, y = scene.sample_free_position(rng)
+            world.reset(BasePose(x, y, k))
+            depth, K, pose = sensor.observe_depth()
+            full.integrate(depth, K, pose)
+            strided.integrate(depth[::4, ::4], K, pose, stride=4)
+    np.testing.assert_array_equal(full.grid, strided.grid)
+    assert full.pixel_stride == 4
+    with pytest.raises(ValueError, match="stride 3"):
+        full.integrate(depth[::3, ::3], K, pose, stride=3)

@@ -100,6 +100,48 @@ def test_depth_pass_equals_the_shaded_pass_depth():
             np.testing.assert_array_equal(K, sensor.K)
 
 
+def test_a_strided_depth_frame_is_every_stride_th_pixel_of_the_full_one():
+    """Rendered at a quarter of the size along the full frame's rays: the same depth to a few
+    micrometres (the depth buffer's rounding), bar pixels on a silhouette (under 0.1%); with
+    depth noise, exactly the full noisy frame's pixels, from the same draws."""
+    from sim.scenes import scene_for_seed
+
+    scene = scene_for_seed(3)
+    world = World(scene)
+    rng = np.random.default_rng(0)
+    diffs = []
+    with Sensor(world) as sensor:
+        for k in range(8):
+            x, y = scene.sample_free_position(rng)
+            world.reset(BasePose(x, y, 2 * np.pi * k / 8))
+            full, K, pose = sensor.observe_depth()
+            strided, K4, pose4 = sensor.observe_depth(stride=4)
+            assert strided.shape == (120, 160)
+            np.testing.assert_array_equal(K4, K)
+            np.testing.assert_array_equal(pose4, pose)
+            diffs.append(np.abs(strided - full[::4, ::4]).ravel())
+        with pytest.raises(ValueError, match="stride"):
+            sensor.observe_depth(stride=0)
+    d = np.concatenate(diffs)
+    assert np.percentile(d, 99) < 1e-5 and (d > 0.01).mean() < 1e-3
+    noisy = SensorConfig(noise=DepthNoiseConfig())
+    frames = []
+    for stride in (1, 4):
+        with Sensor(world, noisy, rng=np.random.default_rng(5)) as sensor:
+            frames.append(sensor.observe_depth(stride=stride)[0])
+    np.testing.assert_array_equal(frames[1], frames[0][::4, ::4])
+
+
+def test_strided_intrinsics_keep_every_stride_th_ray():
+    c = CameraConfig()
+    s = c.strided(4)
+    assert (s.width, s.height) == (160, 120)
+    full = pixel_rays(c.K, c.width, c.height)
+    np.testing.assert_allclose(pixel_rays(s.K, s.width, s.height), full[::4, ::4])
+    with pytest.raises(ValueError, match="step"):
+        c.strided(0)
+
+
 def test_backends_agree_on_depth(lab_world, lab_scene, lab_poses):
     from sim.render.mujoco_renderer import MujocoRenderer
     from sim.render.pyrender_renderer import PyrenderRenderer
