@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from nav.follower import FollowerConfig, follow_path
+from nav.follower import FollowerConfig, follow_path, turn_to
 from nav.navmap import NavMap
 from nav.planner import Planner, PlannerConfig
 from sim.world import World
@@ -83,11 +83,35 @@ def navigate_to(
             result.status = "reached"
             break
         result.status, result.reason = f.status, f"attempt {attempt + 1}: {f.status}"
-        for _ in range(3):  # back off before replanning
-            world.step(-0.2, 0.0)
+        back_off(world)
     if trajs:
         result.trajectory = np.concatenate([t.reshape(-1, 3) for t in trajs])
     return result
+
+
+#: how far (m) ``back_off`` moves the base away from what it touches: past the inflation of
+#: the bumped cell (radius 0.18 m plus the 0.08 m margin) from a base that touches it
+BACK_OFF_M = 0.1
+
+
+def back_off(world: World, distance: float = BACK_OFF_M, speed: float = 0.2) -> None:
+    """Before a replan: move the base ``distance`` straight away from where it touches the
+    scene (the bump sensor's contact points), turned in place to face or to back along that
+    direction, whichever is the smaller turn; with no contact, straight back. Reversing along
+    the heading alone moved a base that had grazed something beside it a few cm along it, and
+    every replan grazed it again (validation scenes 1000-1023: a third of the oracle's misses
+    were five such collisions in a row)."""
+    contacts = world.contact_points()
+    sign = -1.0
+    if len(contacts):
+        p = world.pose
+        cx, cy = contacts[:, :2].mean(0)
+        away = math.atan2(p.y - cy, p.x - cx)
+        ahead = math.atan2(math.sin(away - p.yaw), math.cos(away - p.yaw))
+        sign = 1.0 if abs(ahead) <= math.pi / 2 else -1.0
+        turn_to(world, away if sign > 0 else away + math.pi)
+    for _ in range(math.ceil(distance / (speed * world.robot.control_dt))):
+        world.step(sign * speed, 0.0)
 
 
 def centre_path(

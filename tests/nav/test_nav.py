@@ -556,3 +556,29 @@ def test_a_strided_frame_marks_the_cells_of_the_full_frame():
     assert full.pixel_stride == 4
     with pytest.raises(ValueError, match="stride 3"):
         full.integrate(depth[::3, ::3], K, pose, stride=3)
+
+
+def test_back_off_moves_the_base_away_from_what_it_grazed(lab_scene):
+    """A base that touches a wall beside it (not ahead) ends a back-off clear of the wall, its
+    centre past the bumped cell's inflation; reversing along its heading would slide it along."""
+    from nav.navigate import BACK_OFF_M, back_off
+
+    world = World(lab_scene)
+    rng = np.random.default_rng(2)
+    for _ in range(100):  # driving on an arc until it touches something well off its heading
+        x, y = lab_scene.sample_free_position(rng)
+        world.reset(BasePose(x, y, float(rng.uniform(-np.pi, np.pi))))
+        if not any(world.step(0.3, 0.6) for _ in range(150)) or not len(world.contact_points()):
+            continue
+        p = world.pose
+        contact = world.contact_points()[:, :2].mean(0)
+        bearing = np.arctan2(contact[1] - p.y, contact[0] - p.x) - p.yaw
+        if abs(np.arctan2(np.sin(bearing), np.cos(bearing))) > np.pi / 4:  # reversing would slide
+            break
+    else:
+        pytest.fail("no start grazes a wall")
+    before = np.hypot(p.x - contact[0], p.y - contact[1])
+    back_off(world)
+    p = world.pose
+    assert len(world.contact_points()) == 0
+    assert np.hypot(p.x - contact[0], p.y - contact[1]) >= before + 0.8 * BACK_OFF_M
