@@ -21,8 +21,8 @@ from sim.world import World
 class FollowerConfig:
     """lookahead: pure-pursuit distance (m). speed: cruise speed (m/s). turn_gain: angular
     command per rad of heading error. goal_tolerance: stop this close to the end (m).
-    stuck_steps, stuck_progress: stuck if the distance to go shrinks by less than this
-    over that many steps. max_steps: give up after this many control steps."""
+    stuck_steps, stuck_progress: stuck if what is left of the path (from its point nearest the
+    base) shrinks by less than this over that many steps. max_steps: give up after this many control steps."""
 
     lookahead: float = 0.35
     speed: float = 0.5
@@ -75,8 +75,14 @@ def follow_path(
         p = world.pose
         here = np.array([p.x, p.y])
         # progress along the path: the nearest path point, never going back
-        s_near = cum[int(np.argmin(np.linalg.norm(path - here, axis=1)))]
-        to_go = float(np.linalg.norm(path[-1] - here))
+        gaps = np.linalg.norm(path - here, axis=1)
+        near = int(np.argmin(gaps))
+        s_near = cum[near]
+        to_go = float(gaps[-1])
+        # what is left to drive, along the path: the straight line to its end did not shrink
+        # on a detour (a path that leaves the goal behind first), and five such "stuck"
+        # attempts ended a query (validation scene 1007)
+        left = total - s_near + float(gaps[near])
         if to_go <= c.goal_tolerance:
             return FollowResult("reached", step, driven, collisions, np.array(traj).reshape(-1, 3))
         target_s = min(s_near + c.lookahead, total)
@@ -94,9 +100,9 @@ def follow_path(
             on_step(world)
         if touched and stop_on_collision:
             return FollowResult("collision", step + 1, driven, collisions, np.array(traj))
-        progress_hist.append(to_go)
+        progress_hist.append(left)
         if len(progress_hist) > c.stuck_steps:
-            if progress_hist[-c.stuck_steps - 1] - to_go < c.stuck_progress:
+            if progress_hist[-c.stuck_steps - 1] - left < c.stuck_progress:
                 return FollowResult("stuck", step + 1, driven, collisions, np.array(traj))
     return FollowResult("max_steps", c.max_steps, driven, collisions, np.array(traj).reshape(-1, 3))
 

@@ -582,3 +582,29 @@ def test_back_off_moves_the_base_away_from_what_it_grazed(lab_scene):
     p = world.pose
     assert len(world.contact_points()) == 0
     assert np.hypot(p.x - contact[0], p.y - contact[1]) >= before + 0.8 * BACK_OFF_M
+
+
+def test_the_follower_drives_a_detour_that_first_leads_away_from_its_end():
+    """A U-shaped path whose end lies behind the start: the straight line to the end grows for
+    the first leg, but what is left of the path shrinks, so the follower is never stuck."""
+    from nav.bench import ground_truth_navmap
+    from sim.scenes import generate_from_seed, preset
+
+    scene = generate_from_seed(preset("lab"), 0)
+    navmap = ground_truth_navmap(scene)
+    legs = np.array([[0.0, 0.0], [1.6, 0.0], [1.6, 0.9], [0.0, 0.9]])
+    rng = np.random.default_rng(0)
+    for _ in range(500):  # a place where the whole U is traversable
+        x, y = scene.sample_free_position(rng)
+        corners = legs + (x, y)
+        pairs = zip(corners[:-1], corners[1:], strict=True)
+        dense = np.concatenate([np.linspace(a, b, 20) for a, b in pairs])
+        if navmap.traversable_at(dense).all():
+            break
+    else:
+        pytest.fail("no room for the U")
+    world = World(scene)
+    world.reset(BasePose(float(x), float(y), 0.0))
+    result = follow_path(world, dense, FollowerConfig())
+    assert result.reached, result.status
+    assert result.distance > 3.0
