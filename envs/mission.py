@@ -55,10 +55,10 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
 #: bars come from its own folder (``confidence_bars``).
 MIN_CONFIDENCE = {
-    "lifted": ConfidenceBar(0.95, 0.8, 300),
-    "fused": ConfidenceBar(0.8, 0.4, 100),
-    "refine3d": ConfidenceBar(0.9, 0.55, 200),
-    "refine3d_nolift": ConfidenceBar(0.9, 0.55, 200),
+    "lifted": ConfidenceBar(0.9, 0.85, 200),
+    "fused": ConfidenceBar(0.75, 0.45, 100),
+    "refine3d": ConfidenceBar(0.95, 0.6, 200),
+    "refine3d_nolift": ConfidenceBar(0.95, 0.6, 200),
 }
 
 
