@@ -225,6 +225,17 @@ def _names(path: Path, spec: dict, key: str, default: list, kind: type = str) ->
     return value
 
 
+class MissionFailed(RuntimeError):
+    """A fault inside one mission (not bad input): its key and the cause."""
+
+    def __init__(self, key: str, cause: str):
+        super().__init__(f"mission {key} failed: {cause}")
+        self.key, self.cause = key, cause
+
+    def __reduce__(self):  # raised in a worker process, re-raised in the parent
+        return MissionFailed, (self.key, self.cause)
+
+
 def run_one(mission: Mission) -> dict:
     """Run one mission and return its results line (metrics without bulky fields)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -261,8 +272,8 @@ def run_one(mission: Mission) -> dict:
         m = run_mission(scene, config, progress=False).metrics
     except Exception as e:
         # a fault inside a mission is not bad input: say which mission, so that it can be
-        # run alone (``privnav navigate``), and let the sweep stop (``--resume`` goes on)
-        raise RuntimeError(f"mission {mission.key} failed: {type(e).__name__}: {e}") from e
+        # run alone (``privnav navigate``); the sweep records it and goes on (``MissionFailed``)
+        raise MissionFailed(mission.key, f"{type(e).__name__}: {e}") from e
     return {
         "key": mission.key,
         "row": mission.row,
@@ -367,15 +378,24 @@ def run_experiment(
         unit="mission",
         disable=not progress,
     )
+    failed: list[dict] = []  # one fault does not stop the sweep: recorded, and run again on --resume
+
+    def finish(get) -> None:
+        try:
+            _append(results_path, get())
+        except MissionFailed as e:
+            failed.append({"key": e.key, "error": e.cause})
+            bar.write(f"privnav: {e}")
+        bar.update()
+
     try:
         if executor == "ray":
-            _run_ray(todo, results_path, bar, ray_address)
+            _run_ray(todo, finish, ray_address)
         elif executor != "local":
             raise ValueError(f"--executor must be local or ray, got {executor!r}")
         elif workers <= 1:
             for m in todo:
-                _append(results_path, run_one(m))
-                bar.update()
+                finish(lambda m=m: run_one(m))
         else:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -383,13 +403,12 @@ def run_experiment(
             with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
                 futures = [pool.submit(run_one, m) for m in todo]
                 for f in as_completed(futures):
-                    _append(results_path, f.result())
-                    bar.update()
+                    finish(f.result)
     finally:  # also on Ctrl-C: the bar ends its line, so the message after it has its own
         bar.close()
     keys = {m.key for m in missions}
     results = [r for r in read_results(results_path) if r["key"] in keys]
-    summary = summarize(name, results, missions[0].targets) | {"experiment_sha256": digest}
+    summary = summarize(name, results, missions[0].targets) | {"experiment_sha256": digest, "failed": failed}
     for scene, classes in summary["absent_classes"].items():
         print(
             f"privnav: {scene} has no {', '.join(classes)}: reported as absent, not scored", file=sys.stderr
@@ -433,7 +452,7 @@ def _read_run_record(path: Path) -> dict | None:
     return record
 
 
-def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) -> None:
+def _run_ray(todo: list[Mission], finish, address: str | None) -> None:
     try:
         import ray
     except ImportError:
@@ -445,8 +464,17 @@ def _run_ray(todo: list[Mission], results_path: Path, bar, address: str | None) 
     pending = [remote.remote(m) for m in todo]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
-        _append(results_path, ray.get(ready[0]))
-        bar.update()
+        finish(lambda ref=ready[0]: _ray_result(ray, ref))
+
+
+def _ray_result(ray, ref) -> dict:
+    """A finished task's result; its ``MissionFailed`` as itself (ray wraps a task's error)."""
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayTaskError as e:
+        if isinstance(e.cause, MissionFailed):
+            raise e.cause from None
+        raise
 
 
 COUNTS = ("gt", "generated", "valid", "covered", "duplicates", "wrong_object", "stop_valid", "stop_covered")
@@ -556,6 +584,10 @@ def summary_markdown(summary: dict) -> str:
             f"{_pct(s.get('coverage'))}%",
         ]
         lines.append("| " + " | ".join(cells) + " |")
+    failed = summary.get("failed") or []
+    if failed:  # never a table that silently leaves missions out
+        lines += ["", f"**{len(failed)} missions failed** and are not in the table (`--resume` runs them):"]
+        lines += [f"- `{f['key']}`: {f['error']}" for f in failed]
     return "\n".join(lines) + "\n"
 
 

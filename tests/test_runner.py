@@ -433,3 +433,38 @@ def test_a_fault_inside_a_mission_names_the_mission(monkeypatch):
     mission = runner.Mission("seed:1", "oracle", "rrtconnect", ("chair",), "frontier", 0, 0.0)
     with pytest.raises(RuntimeError, match=r"mission seed:1\|oracle\|.* failed: ValueError: path is empty"):
         runner.run_one(mission)
+
+
+def test_a_failed_mission_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
+    """One fault does not stop a sweep: the other missions run and are summarised, the failed
+    one is named with its cause in the summary and its markdown, `run` exits 1, and
+    ``--resume`` runs it (and only it) again."""
+    import envs.mission
+    from envs.cli import main
+
+    real = envs.mission.run_mission
+    calls = []
+
+    def flaky(scene, config, progress=True, explorer=None):
+        calls.append((scene.config.num_rooms, config.perception))
+        if config.perception == "depth_only" and not flaky.fixed:
+            raise ValueError("path is empty")
+        return real(scene, config, progress=progress)
+
+    flaky.fixed = False
+    monkeypatch.setattr(envs.mission, "run_mission", flaky)
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("scenes: {presets: [lab]}\ntargets: [chair]\nperception: [oracle, depth_only]\n")
+    out = tmp_path / "run"
+    assert main(["run", str(exp), "--out", str(out)]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["models"]) == ["oracle"]
+    (failure,) = summary["failed"]
+    assert "|depth_only|" in failure["key"] and failure["error"] == "ValueError: path is empty"
+    assert "1 missions failed" in (out / "summary.md").read_text()
+    assert "1 missions failed" in capsys.readouterr().err
+    flaky.fixed, calls[:] = True, []
+    assert main(["run", str(exp), "--out", str(out), "--resume"]) == 0
+    assert [c[1] for c in calls] == ["depth_only"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert sorted(summary["models"]) == ["depth_only", "oracle"] and summary["failed"] == []

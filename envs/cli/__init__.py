@@ -35,7 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; exit 0, 1 (`regress` found a regression), 2 (bad input) or 130 (Ctrl-C)."""
+    """Run one command; exit 0, 1 (`regress` found a regression, or missions of a `run`
+    failed), 2 (bad input) or 130 (Ctrl-C)."""
     from perception.threads import configure_threads
 
     args = build_parser().parse_args(argv)
@@ -53,5 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         print(json.dumps(result, indent=1), file=sys.stderr)
     if args.command == "regress" and not result["ok"]:
+        return 1
+    if args.command == "run" and result["failed"]:
         return 1
     return 0

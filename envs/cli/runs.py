@@ -17,9 +17,16 @@ def cmd_run(args: argparse.Namespace) -> dict:
     out_dir(args.out)
     load_experiment(Path(args.experiment))  # the whole file is checked before any mission
 
-    return run_experiment(
+    summary = run_experiment(
         Path(args.experiment), Path(args.out), args.resume, args.workers, args.executor, args.ray_address
     )
+    if summary["failed"]:
+        print(
+            f'privnav: {len(summary["failed"])} missions failed (summary.json\'s "failed" names '
+            "them and why); the summary holds the others; --resume runs the failed ones again",
+            file=sys.stderr,
+        )
+    return summary
 
 
 def cmd_choose_confidence(args: argparse.Namespace) -> dict:
