@@ -74,7 +74,7 @@ def follow_path(
     for step in range(c.max_steps):
         p = world.pose
         here = np.array([p.x, p.y])
-        # progress along the path: the nearest path point, never going back
+        # progress along the path: its point nearest the base
         gaps = np.linalg.norm(path - here, axis=1)
         near = int(np.argmin(gaps))
         s_near = cum[near]

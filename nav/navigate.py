@@ -99,7 +99,7 @@ def back_off(world: World, distance: float = BACK_OFF_M, speed: float = 0.2) -> 
     scene (the bump sensor's contact points), turned in place to face or to back along that
     direction, whichever is the smaller turn; with no contact, straight back. Reversing along
     the heading alone moved a base that had grazed something beside it a few cm along it, and
-    every replan grazed it again (validation scenes 1000-1023: a third of the oracle's misses
+    every replan grazed it again (validation scenes 1000-1023: 4 of the oracle's 10 misses
     were five such collisions in a row)."""
     contacts = world.contact_points()
     sign = -1.0
