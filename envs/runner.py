@@ -700,6 +700,18 @@ def precision_recall_svg(points: list[tuple[str, float, float]]) -> str:
     )
 
 
+def _failed_html(summary: dict) -> str:
+    """The failed missions, as ``summary_markdown`` lists them: never a report that silently
+    leaves missions out."""
+    failed = summary.get("failed") or []
+    if not failed:
+        return ""
+    items = "".join(
+        f"<li><code>{html.escape(f['key'])}</code>: {html.escape(f['error'])}</li>" for f in failed
+    )
+    return f"<h2>{len(failed)} missions failed (not in the tables; --resume runs them)</h2><ul>{items}</ul>"
+
+
 def experiment_html(summary: dict) -> str:
     """Tables per model and class, and a precision / recall plot (inline SVG)."""
     rows, points = [], []
@@ -731,7 +743,7 @@ table {{ border-collapse: collapse; margin-bottom: 16px; }}</style></head><body>
 <h2>Per model (%)</h2><table><tr><th>perception</th><th>missions</th><th>precision</th>
 <th>stop precision</th><th>chance</th><th>recall</th><th>success</th><th>SPL</th></tr>{"".join(rows)}</table>
 <h2>Per class: valid/generated (covered/gt)</h2><table><tr><th>perception</th>{head}</tr>{cls_rows}</table>
-<h2>Grounding precision and recall</h2>{svg}</body></html>
+<h2>Grounding precision and recall</h2>{svg}{_failed_html(summary)}</body></html>
 """
 
 

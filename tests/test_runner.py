@@ -462,6 +462,7 @@ def test_a_failed_mission_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatc
     (failure,) = summary["failed"]
     assert "|depth_only|" in failure["key"] and failure["error"] == "ValueError: path is empty"
     assert "1 missions failed" in (out / "summary.md").read_text()
+    assert "1 missions failed" in (out / "report.html").read_text()
     assert "1 missions failed" in capsys.readouterr().err
     flaky.fixed, calls[:] = True, []
     assert main(["run", str(exp), "--out", str(out), "--resume"]) == 0
