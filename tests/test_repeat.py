@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from envs.bench import busy_load
 from envs.mission import TIMING_FIELDS
 
@@ -17,6 +19,7 @@ def _mission(out) -> dict:
     return {k: v for k, v in metrics.items() if k not in (*TIMING_FIELDS, "report")}
 
 
+@pytest.mark.slow  # two CLI missions beside two busy processes; bench mission --load checks it too
 def test_a_mission_prints_the_same_json_beside_two_busy_processes(tmp_path):
     quiet = _mission(tmp_path / "quiet")
     with busy_load(2) as procs:

@@ -143,6 +143,7 @@ def test_the_regression_experiment_holds_its_baseline(tmp_path):
         assert summary["models"][model]["per_class"] == b["per_class"], model
 
 
+@pytest.mark.slow  # starting ray takes two minutes on a loaded 2-core machine
 def test_ray_executor_runs_missions_on_a_local_ray(tmp_path):
     ray = pytest.importorskip("ray")
     exp = tmp_path / "exp.yaml"

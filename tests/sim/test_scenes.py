@@ -79,13 +79,22 @@ def test_from_json_rejects_other_formats(apartment_scene):
         Scene.from_json(text)
 
 
-def test_200_random_scenes_validate():
+def _random_scenes_validate(count: int) -> None:
     rng = np.random.default_rng(2024)
-    for k in range(200):
+    for k in range(count):
         config = SceneConfig(num_rooms=int(rng.integers(1, 7)), clutter=int(rng.integers(0, 4)))
         scene = generate_from_seed(config, 1000 + k)
         scene.validate()  # generation validated already; validate again from the layout alone
         assert 1 <= len(scene.rooms) <= 6
+
+
+def test_40_random_scenes_validate():
+    _random_scenes_validate(40)
+
+
+@pytest.mark.slow  # two minutes on a loaded machine: the 40 above run in make test
+def test_200_random_scenes_validate():
+    _random_scenes_validate(200)
 
 
 def test_classes_cover_the_taxonomy():
