@@ -83,6 +83,11 @@ class MissionConfig:
     "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``
     and the fused baselines, at two to three times the collisions.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
+    depth_filter: noisy depth goes through the driver's edge-preserving filter
+    (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
+    driver does; off, the raw noisy frames are read. Ideal depth has no noise to remove and is
+    read as rendered. On validation scenes 1000-1023 the filter took the oracle's noisy row
+    from 91.3% / 95.7% grounding precision / recall to ... (README, "Depth noise").
     models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
     ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
     Confidence bars belong to a model set: a folder's come from its ``min_confidence.json``
@@ -108,6 +113,7 @@ class MissionConfig:
     max_explore_m: float = 250.0
     tight_margin: float | None = 0.04
     depth_noise: bool = False
+    depth_filter: bool = True
     models: str | None = None
     seed: int = 0
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -281,7 +287,7 @@ class Robot:
     def __init__(self, scene, config: MissionConfig, start: BasePose):
         from perception.evaluate3d import default_mapping, predictor_for, reads_fusion
         from perception.semantic_map import SemanticMap
-        from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
+        from sim.sensors import DepthFilterConfig, DepthNoiseConfig, Sensor, SensorConfig
 
         self.config = config
         self.clock = StageClock()
@@ -301,7 +307,8 @@ class Robot:
         )
         noise = DepthNoiseConfig() if config.depth_noise else None
         rng = np.random.default_rng([config.seed, 1]) if noise else None
-        self.sensor = Sensor(self.world, SensorConfig(noise=noise), rng)
+        smooth = DepthFilterConfig() if noise and config.depth_filter else None
+        self.sensor = Sensor(self.world, SensorConfig(noise=noise, depth_filter=smooth), rng)
         self.frames: list = []
         self.trajectory: list[tuple[float, float, float]] = []
         self.plan_ms: list[float] = []
@@ -554,6 +561,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,
+        "depth_filter": config.depth_noise and config.depth_filter,
         "models": config.models,
         "collisions": int(robot.collisions),
         "plan_ms_median": float(np.median(robot.plan_ms)) if robot.plan_ms else None,

@@ -10,6 +10,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     planners: [rrtconnect]
     exploration: frontier    # the default (the robot's own maps); survey is PRIVILEGED
     depth_noise: [false, true]  # optional: a row per model with the sensor's depth noise on
+    depth_filter: false      # optional: read noisy depth raw, not through the driver's filter
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
     backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
@@ -69,6 +70,7 @@ class Mission:
     min_confidence: float | None = None
     backend: str = "onnx"  # MissionConfig's
     depth_noise: bool = False
+    depth_filter: bool = True  # MissionConfig's: noisy depth through the driver's filter
     style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
@@ -90,8 +92,8 @@ class Mission:
         # keys stay those of results written before backends and noise rows existed
         if self.backend != "torch":
             parts.append(f"backend={self.backend}")
-        if self.depth_noise:
-            parts.append("depth_noise")
+        if self.depth_noise:  # "depth_noise" alone: raw noisy depth, as before the filter
+            parts.append("depth_noise|depth_filter" if self.depth_filter else "depth_noise")
         if self.style != "classic":
             parts.append(f"style={self.style}")
         if self.models is not None:
@@ -104,7 +106,9 @@ class Mission:
     @property
     def row(self) -> str:
         """The table row the mission counts in: its model, and whether depth noise was on."""
-        return f"{self.perception} + depth noise" if self.depth_noise else self.perception
+        if not self.depth_noise:
+            return self.perception
+        return f"{self.perception} + depth noise" + ("" if self.depth_filter else ", unfiltered")
 
 
 def load_experiment(path: Path) -> tuple[str, list[Mission]]:
@@ -126,6 +130,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "min_confidence",
         "backend",
         "depth_noise",
+        "depth_filter",
         "style",
         "models",
         "tight_margin",
@@ -208,8 +213,25 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     backend = spec.get("backend", Mission.backend)
     if backend not in BACKENDS:
         raise ValueError(f"{path}: backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    depth_filter = spec.get("depth_filter", Mission.depth_filter)
+    if not isinstance(depth_filter, bool):
+        raise ValueError(f"{path}: depth_filter must be true or false, got {depth_filter!r}")
     missions = [
-        Mission(s, m, p, targets, exploration, plan_seed, min_confidence, backend, n, style, models, tight)
+        Mission(
+            s,
+            m,
+            p,
+            targets,
+            exploration,
+            plan_seed,
+            min_confidence,
+            backend,
+            depth_noise=n,
+            depth_filter=depth_filter,
+            style=style,
+            models=models,
+            tight_margin=tight,
+        )
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
     return str(spec.get("name", path.stem)), missions
@@ -264,6 +286,7 @@ def run_one(mission: Mission) -> dict:
         min_confidence=mission.min_confidence,
         backend=mission.backend,
         depth_noise=mission.depth_noise,
+        depth_filter=mission.depth_filter,
         models=mission.models,
         tight_margin=mission.tight_margin,
         planner=PlannerConfig(planner=mission.planner),
@@ -292,6 +315,7 @@ def run_one(mission: Mission) -> dict:
             "absent_classes",
             "exploration",
             "depth_noise",
+            "depth_filter",
             "coverage",
             "explore_path_m",
             "dropped",

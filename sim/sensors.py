@@ -58,12 +58,45 @@ class DepthNoiseConfig:
 
 
 @dataclass(frozen=True)
+class DepthFilterConfig:
+    """An edge-preserving spatial filter on disparity, run on each depth frame after the noise:
+    the post-processing a structured-light driver applies (RealSense's spatial filter works in
+    the disparity domain; KinectFusion bilateral-filters raw depth before anything reads it).
+    In disparity the sensor's error is about the same everywhere (its quantum is a fixed
+    fraction of a pixel, its axial noise grows as z^2 in depth), so one range sigma fits every
+    distance: axial noise and quantisation steps average out along a surface, while a jump of
+    several sigma (a depth edge) is kept. Invalid pixels (0) stay invalid and weigh nothing.
+
+    diameter: the pixel neighbourhood. sigma_disparity: the range sigma (disparity pixels).
+    sigma_space: the spatial sigma (pixels). baseline, focal: as ``DepthNoiseConfig``'s, to
+    convert depth to disparity.
+    """
+
+    diameter: int = 7
+    sigma_disparity: float = 0.3
+    sigma_space: float = 3.0
+    baseline: float = 0.075
+    focal: float = 577.870605
+
+    def __post_init__(self) -> None:
+        require(
+            isinstance(self.diameter, int) and self.diameter >= 3 and self.diameter % 2 == 1,
+            "diameter",
+            f"must be an odd integer >= 3, got {self.diameter!r}",
+        )
+        for name in ("sigma_disparity", "sigma_space", "baseline", "focal"):
+            v = getattr(self, name)
+            require(v > 0, name, f"must be > 0, got {v}")
+
+
+@dataclass(frozen=True)
 class SensorConfig:
     """The robot's camera.
 
     camera: intrinsics of the depth image (the RGB shares its optics).
     min_depth, max_depth: valid depth range; readings outside it are 0 (invalid).
     noise: depth noise model, or None for ideal depth.
+    depth_filter: the driver's filter on each depth frame after the noise, or None.
     backend: renderer, "mujoco" (the physics model) or "pyrender" (the trimesh scene).
     """
 
@@ -71,6 +104,7 @@ class SensorConfig:
     min_depth: float = 0.1
     max_depth: float = 10.0
     noise: DepthNoiseConfig | None = None
+    depth_filter: DepthFilterConfig | None = None
     backend: str = "mujoco"
 
     def __post_init__(self) -> None:
@@ -169,6 +203,21 @@ def apply_depth_noise(depth: np.ndarray, noise: DepthNoiseConfig, rng: np.random
     return out.astype(np.float32)
 
 
+def filter_depth(depth: np.ndarray, config: DepthFilterConfig) -> np.ndarray:
+    """``DepthFilterConfig``'s bilateral filter of a metric depth image (0 stays 0). OpenCV's
+    bilateral filter: an invalid neighbour's disparity (0) is so far from a valid pixel's (at
+    least 7 px within 6 m) that its weight underflows to 0."""
+    import cv2
+
+    valid = depth > 0
+    fb = np.float32(config.focal * config.baseline)
+    disparity = np.where(valid, fb / np.maximum(depth, np.float32(1e-6)), np.float32(0.0))
+    smooth = cv2.bilateralFilter(
+        disparity.astype(np.float32), config.diameter, config.sigma_disparity, config.sigma_space
+    )
+    return np.where(valid, fb / np.maximum(smooth, np.float32(1e-6)), np.float32(0.0)).astype(np.float32)
+
+
 class Sensor:
     """The robot's depth + 16x12 RGB camera on a World (or anywhere in its scene)."""
 
@@ -220,12 +269,12 @@ class Sensor:
         size along the same rays (``CameraConfig.strided``): a sixth of the full render's time,
         the same depth to the depth buffer's precision (a few mm at most; a pixel on a
         silhouette can fall on the other side). With noise, the full frame is rendered and
-        noised (its edge dropout needs every neighbour), then subsampled. K stays the full
+        noised (its edge dropout needs every neighbour) and filtered, then subsampled. K stays the full
         frame's."""
         if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
             raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
         pose = self.world.camera_pose() if pose is None else _check_pose(pose)
-        if stride == 1 or self.config.noise is not None:
+        if stride == 1 or self.config.noise is not None or self.config.depth_filter is not None:
             depth = self._process_depth(self._renderer.render_depth(pose))
             return depth[::stride, ::stride].copy() if stride > 1 else depth, self.K.copy(), pose
         if stride not in self._strided:
@@ -236,6 +285,8 @@ class Sensor:
         c = self.config
         if c.noise is not None:
             depth = apply_depth_noise(depth, c.noise, self._rng)
+        if c.depth_filter is not None:
+            depth = filter_depth(depth, c.depth_filter)
         depth[(depth < c.min_depth) | (depth > c.max_depth)] = 0.0
         return depth
 

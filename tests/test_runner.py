@@ -98,6 +98,31 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     assert all(m.exploration == "frontier" for m in missions)  # the default: no ground truth
     quiet = [m for m in missions if not m.depth_noise]
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
+    noisy = [m for m in missions if m.depth_noise]
+    assert all(m.key.endswith("depth_noise|depth_filter|tight_margin=0.04") for m in noisy)
+    exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [true]\ndepth_filter: false\n")
+    (raw,) = runner.load_experiment(exp)[1]
+    # raw noisy depth keeps the key results had before the filter existed
+    assert raw.row == "ours + depth noise, unfiltered" and "depth_filter" not in raw.key
+    import envs.mission
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_run_mission(scene, config, progress=True):
+        seen.update(noise=config.depth_noise, smooth=config.depth_filter)
+        raise Stop
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(envs.mission, "run_mission", fake_run_mission)
+        with pytest.raises(RuntimeError, match="Stop"):
+            runner.run_one(raw)
+    assert seen == {"noise": True, "smooth": False}
+    exp.write_text("scenes: {seeds: [1]}\ndepth_filter: maybe\n")
+    with pytest.raises(ValueError, match="depth_filter must be true or false"):
+        runner.load_experiment(exp)
     exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [maybe]\n")
     with pytest.raises(ValueError, match="depth_noise must be true, false"):
         runner.load_experiment(exp)

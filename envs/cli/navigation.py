@@ -48,6 +48,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         targets=targets,
         exploration=args.exploration,
         depth_noise=args.depth_noise,
+        depth_filter=args.depth_filter,
         seed=args.plan_seed,
         min_confidence=args.min_confidence,
         backend=args.backend,
@@ -136,6 +137,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "only (m), planned on the grid; off: never",
     )
     nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
+    nv.add_argument(
+        "--no-depth-filter",
+        dest="depth_filter",
+        action="store_false",
+        help="with --depth-noise: read the raw noisy depth, not through the driver's edge-preserving filter",
+    )
     nv.add_argument(
         "--plan-seed",
         type=at_least(0),

@@ -14,11 +14,13 @@ import pytest
 from sim.camera import CameraConfig, backproject, pixel_rays
 from sim.sensors import (
     ULR_SHAPE,
+    DepthFilterConfig,
     DepthNoiseConfig,
     Observation,
     Sensor,
     SensorConfig,
     apply_depth_noise,
+    filter_depth,
     integrate_ulr,
 )
 from sim.world import BasePose, World
@@ -130,6 +132,43 @@ def test_a_strided_depth_frame_is_every_stride_th_pixel_of_the_full_one():
         with Sensor(world, noisy, rng=np.random.default_rng(5)) as sensor:
             frames.append(sensor.observe_depth(stride=stride)[0])
     np.testing.assert_array_equal(frames[1], frames[0][::4, ::4])
+
+
+def test_the_depth_filter_averages_noise_out_and_keeps_edges_and_holes():
+    """On a noisy wall at 3 m beside one at 2 m: the error falls at least 3x and stays
+    unbiased, the 1 m step stays a step, and invalid pixels stay invalid; ideal depth on
+    those planes is unchanged."""
+    z = np.full((480, 640), 3.0, np.float32)
+    z[:, 320:] = 2.0
+    z[:12] = 0.0  # a hole: nothing measured there
+    noisy = apply_depth_noise(z, DepthNoiseConfig(), np.random.default_rng(0))
+    out = filter_depth(noisy, DepthFilterConfig())
+    assert out.dtype == np.float32 and out.shape == z.shape
+    np.testing.assert_array_equal(out == 0, noisy == 0)
+    inside = (noisy > 0) & (np.abs(np.arange(640) - 320) > 8)[None, :]
+    raw, smooth = np.abs(noisy - z)[inside], np.abs(out - z)[inside]
+    assert smooth.std() < raw.std() / 3 and abs(float((out - z)[inside].mean())) < 1e-3
+    left, right = out[100:400, 312:320], out[100:400, 320:328]
+    assert np.all(left[left > 0] > 2.9) and np.all(right[right > 0] < 2.1)
+    np.testing.assert_allclose(filter_depth(z, DepthFilterConfig())[12:], z[12:], rtol=1e-5)
+    with pytest.raises(ValueError, match="diameter"):
+        DepthFilterConfig(diameter=4)
+
+
+def test_the_sensor_filters_noisy_depth_after_the_noise_from_the_same_draws(lab_world, lab_poses):
+    pose = lab_poses[0]
+    frames = {}
+    for name, smooth in (("raw", None), ("filtered", DepthFilterConfig())):
+        config = SensorConfig(noise=DepthNoiseConfig(), depth_filter=smooth)
+        with Sensor(lab_world, config, rng=np.random.default_rng(3)) as sensor:
+            frames[name] = sensor.observe(pose).depth
+            frames[name + "_strided"] = sensor.observe_depth(pose, stride=4)[0]
+    c = SensorConfig()
+    expected = filter_depth(frames["raw"], DepthFilterConfig())
+    expected[(expected < c.min_depth) | (expected > c.max_depth)] = 0.0
+    np.testing.assert_allclose(frames["filtered"], expected, atol=1e-6)
+    assert not np.array_equal(frames["filtered"], frames["raw"])
+    assert frames["filtered_strided"].shape == (120, 160)
 
 
 def test_strided_intrinsics_keep_every_stride_th_ray():
