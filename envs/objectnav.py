@@ -89,6 +89,7 @@ class ObjectNavEnv(gym.Env):
         targets: tuple[str, ...] = DEFAULT_TARGETS,
         continuous: bool = False,
         depth_noise: bool = False,
+        depth_filter: bool = True,
         normalize_depth: bool = False,
         max_steps: int = 500,
         render_mode: str | None = None,
@@ -135,6 +136,7 @@ class ObjectNavEnv(gym.Env):
         for name, flag in (
             ("continuous", continuous),
             ("depth_noise", depth_noise),
+            ("depth_filter", depth_filter),
             ("normalize_depth", normalize_depth),
         ):
             if not isinstance(flag, bool | np.bool_):
@@ -146,6 +148,7 @@ class ObjectNavEnv(gym.Env):
         self._scene_uses = 0
         self.targets, self.continuous = tuple(targets), continuous
         self.depth_noise, self.normalize_depth = depth_noise, normalize_depth
+        self.depth_filter = depth_filter
         self.max_steps, self.render_mode = max_steps, render_mode
         self._episodes = None
         if episodes is not None:
@@ -202,7 +205,7 @@ class ObjectNavEnv(gym.Env):
     def _load_scene(self, key, scene) -> None:
         """Build the world, sensor and ground-truth grids of a scene (kept while it stays)."""
         from envs.scoring import SceneGoals
-        from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
+        from sim.sensors import DepthFilterConfig, DepthNoiseConfig, Sensor, SensorConfig
         from sim.world import World
 
         if self._loaded_seed == key:
@@ -210,7 +213,9 @@ class ObjectNavEnv(gym.Env):
         self.close()
         self.scene = scene
         self._world = World(scene)
-        config = SensorConfig(camera=self._camera, noise=DepthNoiseConfig() if self.depth_noise else None)
+        noise = DepthNoiseConfig() if self.depth_noise else None
+        smooth = DepthFilterConfig() if noise and self.depth_filter else None  # as missions read depth
+        config = SensorConfig(camera=self._camera, noise=noise, depth_filter=smooth)
         self._noise_rng = np.random.default_rng(0)
         self._sensor = Sensor(self._world, config, rng=self._noise_rng)
         self._goals = SceneGoals(scene)

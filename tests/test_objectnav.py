@@ -47,6 +47,23 @@ def _rollout(seed: int, steps: int = 50):
     return out
 
 
+def test_noisy_depth_goes_through_the_drivers_filter_unless_turned_off():
+    from sim.sensors import DepthFilterConfig, filter_depth
+
+    frames = {}
+    for smooth in (True, False):
+        env = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_noise=True, depth_filter=smooth)
+        frames[smooth] = np.squeeze(env.reset(seed=4)[0]["depth"])
+        assert (env.unwrapped._sensor.config.depth_filter is not None) == smooth
+        env.close()
+    # the same noise draws, then the filter: what the robot's missions read
+    expected = filter_depth(frames[False], DepthFilterConfig())
+    both = (frames[True] > 0) & (expected > 0)
+    assert both.mean() > 0.5
+    np.testing.assert_allclose(frames[True][both], expected[both], atol=1e-5)
+    assert not np.array_equal(frames[True], frames[False])
+
+
 def test_same_seed_same_rollout_and_a_new_seed_a_new_episode():
     a, b = _rollout(7), _rollout(7)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
