@@ -111,3 +111,29 @@ def test_a_user_explorer_replaces_the_stage(monkeypatch):
     m = run_mission(scene, config, progress=False, explorer=look_once).metrics
     assert m["exploration"] == "look_once" and m["frames"] == 4 and m["explore_path_m"] == 0.0
     assert 0 < m["coverage"] < 0.95
+
+
+@pytest.mark.parametrize(
+    ("noise", "smooth", "filtered"), [(True, True, True), (True, False, False), (False, True, False)]
+)
+def test_noisy_depth_reaches_the_maps_through_the_drivers_filter(noise, smooth, filtered):
+    """With depth noise on, every frame the robot reads (captures and the nav map's frames while
+    driving) has been through the driver's filter, unless the mission turns it off; ideal depth
+    is read as rendered."""
+    from envs.mission import Exploration, MissionConfig, run_mission
+    from sim.scenes import generate_from_seed, preset
+
+    seen = {}
+
+    def look_once(robot, progress):
+        seen["filter"] = robot.sensor.config.depth_filter
+        robot.look_around()
+        p = robot.world.pose
+        return Exploration("look_once", [(p.x, p.y)], 0.0, "done")
+
+    scene = generate_from_seed(preset("lab"), 0)
+    config = MissionConfig(
+        perception="oracle", targets=("chair",), headings=2, depth_noise=noise, depth_filter=smooth
+    )
+    m = run_mission(scene, config, progress=False, explorer=look_once).metrics
+    assert (seen["filter"] is not None) == filtered and m["depth_filter"] == filtered

@@ -1,0 +1,13 @@
+# As validation_home_noise.yaml, with the raw noisy depth (depth_filter: false): the home-style
+# set's `ours` on validation scenes 1000-1023 dressed in `home`, before the driver's filter.
+name: validation_home_noise_raw
+scenes: {seeds: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008, 1009, 1010, 1011, 1012, 1013, 1014, 1015, 1016, 1017, 1018, 1019, 1020, 1021, 1022, 1023]}
+targets: [chair, sofa, table, bed, toilet, door]
+perception: [ours]
+planners: [rrtconnect]
+exploration: frontier
+depth_noise: [true]
+depth_filter: false
+plan_seed: 0
+style: home
+models: assets/models/home
