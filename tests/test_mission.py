@@ -117,9 +117,9 @@ def test_a_user_explorer_replaces_the_stage(monkeypatch):
     ("noise", "smooth", "filtered"), [(True, True, True), (True, False, False), (False, True, False)]
 )
 def test_noisy_depth_reaches_the_maps_through_the_drivers_filter(noise, smooth, filtered):
-    """With depth noise on, every frame the robot reads (captures and the nav map's frames while
-    driving) has been through the driver's filter, unless the mission turns it off; ideal depth
-    is read as rendered."""
+    """With depth noise on, the robot's sensor runs the driver's filter (on every frame it
+    gives: tests/sim/test_sensors.py), unless the mission turns it off; ideal depth is read as
+    rendered."""
     from envs.mission import Exploration, MissionConfig, run_mission
     from sim.scenes import generate_from_seed, preset
 
