@@ -67,9 +67,16 @@ class DepthFilterConfig:
     distance: axial noise and quantisation steps average out along a surface, while a jump of
     several sigma (a depth edge) is kept. Invalid pixels (0) stay invalid and weigh nothing.
 
+    Then holes are filled, as the drivers' hole-filling filters do: a pixel the sensor could
+    not measure (the edge dropout leaves holes a pixel or two wide along every depth edge)
+    takes the nearest depth among its measured 8-neighbours (RealSense's "nearest from around":
+    where a hole lies between an object and what is behind it, the object's side, so no
+    obstacle is thinned), repeated ``max_hole_px`` times, so holes up to that many pixels from
+    a measured one are filled; wider gaps (nothing in range) stay invalid.
+
     diameter: the pixel neighbourhood. sigma_disparity: the range sigma (disparity pixels).
     sigma_space: the spatial sigma (pixels). baseline, focal: as ``DepthNoiseConfig``'s, to
-    convert depth to disparity.
+    convert depth to disparity. max_hole_px: the widest hole filled (0: none).
     """
 
     diameter: int = 7
@@ -77,6 +84,7 @@ class DepthFilterConfig:
     sigma_space: float = 3.0
     baseline: float = 0.075
     focal: float = 577.870605
+    max_hole_px: int = 3
 
     def __post_init__(self) -> None:
         require(
@@ -87,6 +95,11 @@ class DepthFilterConfig:
         for name in ("sigma_disparity", "sigma_space", "baseline", "focal"):
             v = getattr(self, name)
             require(v > 0, name, f"must be > 0, got {v}")
+        require(
+            isinstance(self.max_hole_px, int) and self.max_hole_px >= 0,
+            "max_hole_px",
+            f"must be an integer >= 0, got {self.max_hole_px!r}",
+        )
 
 
 @dataclass(frozen=True)
@@ -204,9 +217,11 @@ def apply_depth_noise(depth: np.ndarray, noise: DepthNoiseConfig, rng: np.random
 
 
 def filter_depth(depth: np.ndarray, config: DepthFilterConfig) -> np.ndarray:
-    """``DepthFilterConfig``'s bilateral filter of a metric depth image (0 stays 0). OpenCV's
-    bilateral filter: an invalid neighbour's disparity (0) is so far from a valid pixel's (at
-    least 7 px within 6 m) that its weight underflows to 0."""
+    """``DepthFilterConfig``'s bilateral filter of a metric depth image, then its hole filling
+    (a wider gap stays 0). OpenCV's bilateral filter: an invalid neighbour's disparity (0) is
+    so far from a valid pixel's (at least 4 px within 10 m) that its weight underflows to 0.
+    Holes by erosion (a 3x3 minimum) of the depth with holes at infinity: a pass costs under a
+    millisecond, where a distance transform with indices took 40 ms a frame."""
     import cv2
 
     valid = depth > 0
@@ -215,7 +230,19 @@ def filter_depth(depth: np.ndarray, config: DepthFilterConfig) -> np.ndarray:
     smooth = cv2.bilateralFilter(
         disparity.astype(np.float32), config.diameter, config.sigma_disparity, config.sigma_space
     )
-    return np.where(valid, fb / np.maximum(smooth, np.float32(1e-6)), np.float32(0.0)).astype(np.float32)
+    out = np.where(valid, fb / np.maximum(smooth, np.float32(1e-6)), np.float32(0.0)).astype(np.float32)
+    if config.max_hole_px and valid.any() and not valid.all():
+        filled = np.where(valid, out, np.float32(np.inf))
+        kernel = np.ones((3, 3), np.uint8)
+        for _ in range(config.max_hole_px):
+            hole = np.isinf(filled)
+            if not hole.any():
+                break
+            # off the image: its edge pixel again (the default border is FLT_MAX, a depth)
+            nearest = cv2.erode(filled, kernel, borderType=cv2.BORDER_REPLICATE)
+            filled[hole] = nearest[hole]
+        out = np.where(np.isinf(filled), np.float32(0.0), filled)
+    return out
 
 
 class Sensor:

@@ -134,25 +134,37 @@ def test_a_strided_depth_frame_is_every_stride_th_pixel_of_the_full_one():
     np.testing.assert_array_equal(frames[1], frames[0][::4, ::4])
 
 
-def test_the_depth_filter_averages_noise_out_and_keeps_edges_and_holes():
-    """On a noisy wall at 3 m beside one at 2 m: the error falls at least 3x and stays
-    unbiased, the 1 m step stays a step, and invalid pixels stay invalid; ideal depth on
-    those planes is unchanged."""
+def test_the_depth_filter_averages_noise_out_keeps_edges_and_fills_small_holes():
+    """On a noisy wall at 3 m beside one at 2 m, under a 12-row gap with nothing measured: the
+    error falls at least 3x and stays unbiased, the 1 m step stays a step, the edge dropout's
+    holes are filled from the nearer side, and only the gap's rows within 3 pixels of a
+    measured one are filled; ideal depth on those planes is unchanged."""
     z = np.full((480, 640), 3.0, np.float32)
     z[:, 320:] = 2.0
-    z[:12] = 0.0  # a hole: nothing measured there
+    z[:12] = 0.0  # a gap: nothing measured there
     noisy = apply_depth_noise(z, DepthNoiseConfig(), np.random.default_rng(0))
     out = filter_depth(noisy, DepthFilterConfig())
     assert out.dtype == np.float32 and out.shape == z.shape
-    np.testing.assert_array_equal(out == 0, noisy == 0)
+    holes = (noisy == 0) & (z > 0)
+    assert holes[:, 318:322].mean() > 0.2  # the dropout left holes along the step
+    # row 12 lost pixels to the dropout too, so the gap's row 9 is 3 or 4 pixels from a measured one
+    assert np.all(out[12:] > 0) and np.all(out[:9] == 0) and np.all(out[10:12] > 0)
+    assert 0.2 < (out[9] > 0).mean() < 1.0
+    beside_near = holes[13:, 319] & (noisy[13:, 320] > 0)  # a hole with the 2 m wall beside it
+    assert beside_near.sum() > 20 and np.all(out[13:, 319][beside_near] < 2.1)
+    assert np.all(np.minimum(np.abs(out[12:][holes[12:]] - 2), np.abs(out[12:][holes[12:]] - 3)) < 0.1)
     inside = (noisy > 0) & (np.abs(np.arange(640) - 320) > 8)[None, :]
     raw, smooth = np.abs(noisy - z)[inside], np.abs(out - z)[inside]
     assert smooth.std() < raw.std() / 3 and abs(float((out - z)[inside].mean())) < 1e-3
-    left, right = out[100:400, 312:320], out[100:400, 320:328]
-    assert np.all(left[left > 0] > 2.9) and np.all(right[right > 0] < 2.1)
+    left, right = out[100:400, 312:318], out[100:400, 322:328]
+    assert np.all(left > 2.9) and np.all(right < 2.1)
     np.testing.assert_allclose(filter_depth(z, DepthFilterConfig())[12:], z[12:], rtol=1e-5)
+    unfilled = filter_depth(noisy, DepthFilterConfig(max_hole_px=0))
+    np.testing.assert_array_equal(unfilled == 0, noisy == 0)
     with pytest.raises(ValueError, match="diameter"):
         DepthFilterConfig(diameter=4)
+    with pytest.raises(ValueError, match="max_hole_px"):
+        DepthFilterConfig(max_hole_px=-1)
 
 
 def test_the_sensor_filters_noisy_depth_after_the_noise_from_the_same_draws(lab_world, lab_poses):
