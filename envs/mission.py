@@ -86,8 +86,9 @@ class MissionConfig:
     depth_filter: noisy depth goes through the driver's edge-preserving filter
     (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
     driver does; off, the raw noisy frames are read. Ideal depth has no noise to remove and is
-    read as rendered. On validation scenes 1000-1023 the filter took the oracle's noisy row
-    from 91.3% / 95.7% grounding precision / recall to ... (README, "Depth noise").
+    read as rendered. Chosen on validation scenes 1000-1023 (``docs/results/validation_noise.json``):
+    the oracle's noisy row went from 91.3% / 95.7% grounding precision / recall read raw to
+    94.8% / 96.2%, and ``ours``' noisy row reached 86.8% / 85.6% (README, "Depth noise").
     models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
     ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
     Confidence bars belong to a model set: a folder's come from its ``min_confidence.json``
