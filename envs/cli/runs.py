@@ -1,4 +1,4 @@
-"""`privnav run|choose-confidence|regress` and `bench mission`: experiment sweeps and regression."""
+"""`privnav run|choose-confidence|misses|regress` and `bench mission`: experiment sweeps and regression."""
 
 from __future__ import annotations
 
@@ -49,6 +49,13 @@ def cmd_choose_confidence(args: argparse.Namespace) -> dict:
     if args.out:
         atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
     return result
+
+
+def cmd_misses(args: argparse.Namespace) -> dict:
+    """`privnav misses`: why a sweep's row missed each instance it missed."""
+    from envs.misses import row_misses
+
+    return row_misses(Path(args.out), args.row)
 
 
 def cmd_regress(args: argparse.Namespace) -> dict:
@@ -121,6 +128,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     cc.add_argument("--out", help="also write the choice to this JSON file (default: write nothing)")
     cc.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     cc.set_defaults(func=cmd_choose_confidence)
+    ms = sub.add_parser(
+        "misses",
+        help="why a sweep's row missed each instance it missed (scoring only: reads the answer key)",
+    )
+    ms.add_argument("out", help="the folder `privnav run --out` wrote (results.jsonl, run.json)")
+    ms.add_argument("--row", required=True, help='a table row, e.g. "ours" or "ours + depth noise"')
+    ms.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    ms.set_defaults(func=cmd_misses)
     rg = sub.add_parser("regress", help="exit 1 when a metric fell below the baseline beyond its tolerance")
     rg.add_argument(
         "--baseline", required=True, help="the reference summary.json, e.g. assets/baselines/small.json"
