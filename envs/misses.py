@@ -98,8 +98,13 @@ def row_misses(out: Path, row: str) -> dict:
         raise FileNotFoundError(
             f"no sweep at {out}: expected the folder of `privnav run --out` (results.jsonl, run.json)"
         )
-    current = set(json.loads(run.read_text())["missions"])
-    records = [r for r in read_results(results) if isinstance(r, dict) and r.get("key") in current]
+    try:
+        current = set(json.loads(run.read_text())["missions"])
+        records = [r for r in read_results(results) if isinstance(r, dict) and r.get("key") in current]
+    except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError):
+        raise ValueError(
+            f"{out} is not a sweep `privnav run` wrote: unreadable results.jsonl or run.json"
+        ) from None
     if not records or not all("per_class" in r for r in records):
         raise ValueError(f"{results} holds no mission records of the experiment in {run}")
     rows = sorted({r["row"] for r in records})

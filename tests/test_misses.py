@@ -84,3 +84,6 @@ def test_a_sweeps_row_counts_only_its_experiments_missions_and_bad_input_is_one_
     assert err.count("\n") == 0 and "its rows: ours" in err
     assert main(["misses", str(tmp_path / "nowhere"), "--row", "ours"]) == 2
     assert "no sweep at" in capsys.readouterr().err
+    (tmp_path / "run.json").write_bytes(bytes(range(256)))
+    assert main(["misses", str(tmp_path), "--row", "ours"]) == 2
+    assert "is not a sweep" in capsys.readouterr().err
