@@ -19,7 +19,6 @@ candidates and its dropped clusters, each with the instance its voxels are made 
 from __future__ import annotations
 
 import collections
-from dataclasses import replace
 from pathlib import Path
 
 from nav.goals import confidence_bar
@@ -35,15 +34,12 @@ MISS_REASONS = (
 )
 
 
-def mission_scene(record: dict):
-    """The scene a results record ran in (``seed:N`` or ``preset:NAME``, in its style)."""
-    from sim.scenes import generate_from_seed, preset, scene_for_seed
+def record_scene(record: dict):
+    """The scene a results record ran in (its style is named in its key, as ``Mission.key``)."""
+    from envs.runner import mission_scene
 
     style = next((p.split("=", 1)[1] for p in record["key"].split("|") if p.startswith("style=")), "classic")
-    kind, value = record["scene"].split(":", 1)
-    if kind == "preset":
-        return generate_from_seed(replace(preset(value), style=style), 0)
-    return scene_for_seed(int(value), style)
+    return mission_scene(record["scene"], style)
 
 
 def instance_misses(record: dict, scene) -> list[dict]:
@@ -113,7 +109,7 @@ def row_misses(out: Path, row: str) -> dict:
     missions = [r for r in records if r["row"] == row]
     missed = []
     for record in missions:
-        missed += instance_misses(record, mission_scene(record))
+        missed += instance_misses(record, record_scene(record))
     counts = collections.Counter(m["reason"] for m in missed)
     return {
         "row": row,

@@ -258,6 +258,18 @@ class MissionFailed(RuntimeError):
         return MissionFailed, (self.key, self.cause)
 
 
+def mission_scene(scene: str, style: str = "classic"):
+    """The scene a mission's ``scene`` names (``seed:N`` or ``preset:NAME``), in ``style``."""
+    from dataclasses import replace
+
+    from sim.scenes import generate_from_seed, preset, scene_for_seed
+
+    kind, value = scene.split(":", 1)
+    if kind == "preset":
+        return generate_from_seed(replace(preset(value), style=style), 0)
+    return scene_for_seed(int(value), style)
+
+
 def run_one(mission: Mission) -> dict:
     """Run one mission and return its results line (metrics without bulky fields)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -267,17 +279,8 @@ def run_one(mission: Mission) -> dict:
     configure_threads()  # a worker process: one torch thread (perception.threads)
     from envs.mission import MissionConfig, run_mission
     from nav.planner import PlannerConfig
-    from sim.scenes import generate_from_seed, preset
 
-    kind, value = mission.scene.split(":", 1)
-    if kind == "preset":
-        from dataclasses import replace
-
-        scene = generate_from_seed(replace(preset(value), style=mission.style), 0)
-    else:
-        from sim.scenes import scene_for_seed
-
-        scene = scene_for_seed(int(value), mission.style)
+    scene = mission_scene(mission.scene, mission.style)
     config = MissionConfig(
         perception=mission.perception,
         targets=mission.targets,
