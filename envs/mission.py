@@ -35,13 +35,18 @@ import numpy as np
 from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
 from nav.goals import ConfidenceBar, class_id, confidence_bar, goal_candidates
-from nav.navigate import navigate_to, thin_margin_planner
+from nav.navigate import navigate_to, retrace, thin_margin_planner
 from nav.navmap import NavMap, NavMapConfig
 from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
 DEFAULT_TARGETS = ("chair", "sofa", "table", "door")
 EXPLORATIONS = ("frontier", "survey")
+#: the second look's frames at a cluster: facing it, and turned this far (rad) to either side
+SECOND_LOOK_YAWS = (0.0, -0.5, 0.5)
+#: a cluster whose approach goal is this close (m) to a place already looked from is not
+#: visited again: chairs round one table share a look
+SECOND_LOOK_MERGE_M = 0.75
 #: the only fields of a mission's metrics that may differ between two runs of the same mission
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
@@ -82,6 +87,9 @@ class MissionConfig:
     None: never. The default, 0.04 m, was chosen on validation scenes 1000-1023 (README,
     "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``
     and the fused baselines, at two to three times the collisions.
+    second_look: before grounding, look again from close by at every cluster of a queried
+    class that the bar would drop for low confidence but that is at least this confident
+    (``look_again``); None: never.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     depth_filter: noisy depth goes through the driver's edge-preserving filter
     (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
@@ -113,6 +121,7 @@ class MissionConfig:
     max_frontiers: int = 40
     max_explore_m: float = 250.0
     tight_margin: float | None = 0.04
+    second_look: float | None = None
     depth_noise: bool = False
     depth_filter: bool = True
     models: str | None = None
@@ -144,6 +153,8 @@ class MissionConfig:
             raise ValueError(f"exploration must be 'frontier' or 'survey', got {self.exploration!r}")
         if self.tight_margin is not None and not 0.0 <= self.tight_margin <= 0.5:
             raise ValueError(f"tight_margin must be in [0, 0.5] m or None, got {self.tight_margin}")
+        if self.second_look is not None and not 0.0 <= self.second_look <= 1.0:
+            raise ValueError(f"second_look must be in [0, 1] or None, got {self.second_look}")
         if self.max_frontiers < 0 or not self.max_explore_m > 0:
             raise ValueError("max_frontiers must be >= 0 and max_explore_m > 0")
 
@@ -382,6 +393,15 @@ class Robot:
         self.sensor.close()
 
 
+def _boxed_in(navmap: NavMap, pose: BasePose, tight_margin: float | None) -> bool:
+    """Whether no traversable cell lies near the base, at the map's margin or the thin one."""
+    margins = [None] if tight_margin is None else [None, tight_margin]
+    return all(
+        navmap.nearest_traversable(pose.x, pose.y, unknown_is_free=True, safety_margin=m) is None
+        for m in margins
+    )
+
+
 @dataclass
 class Exploration:
     """What an explorer did: ``mode``, the viewpoints it looked around at, the path it drove
@@ -399,6 +419,8 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     reachable frontier is left or the config's budget (``max_frontiers`` viewpoints,
     ``max_explore_m`` metres) is spent. When no frontier is reachable, it looks once more on the
     map inflated by ``tight_margin`` only, and drives there with that margin (``grid`` planner).
+    When it stands where no plan can start even so (it drove into a pocket that the map closed
+    round it), it first drives back along its own trajectory (``nav.navigate.retrace``).
     Uses nothing the robot could not sense."""
     from tqdm import tqdm
 
@@ -409,6 +431,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     tight = None if c.tight_margin is None else thin_margin_planner(explore, c.tight_margin)
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
+    retraced = False
     robot.look_around()
     bar = tqdm(total=c.max_frontiers, desc="exploring (frontiers)", unit="goal", disable=not progress)
     while True:
@@ -424,10 +447,31 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
         if goal is None and c.tight_margin is not None:
             goal = next_frontier(robot.navmap, (p.x, p.y), viewpoints, safety_margin=c.tight_margin)
             planner = tight
+        if goal is None and not retraced and _boxed_in(robot.navmap, p, c.tight_margin):
+            # no plan starts where it stands: go back the way it came in, then look again
+            back = None
+            for margin in [None] if c.tight_margin is None else [None, c.tight_margin]:
+                with robot.clock("follow"):
+                    back = retrace(
+                        robot.world,
+                        robot.navmap,
+                        robot.trajectory,
+                        c.follower,
+                        robot.sense_while_driving,
+                        margin,
+                    )
+                if back is not None:
+                    break
+            if back is not None:
+                path += back.distance
+                robot.collisions += back.collisions
+                retraced = True
+                continue
         if goal is None:
             break
         viewpoints.append(goal)
         path += robot.go((*goal, p.yaw), planner).driven
+        retraced = False
         robot.look_around()
         bar.update()
     bar.close()
@@ -497,6 +541,56 @@ def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
     return Grounding(candidates, dropped, labels)
 
 
+def look_again(robot: Robot, min_confidence: ConfidenceBar, progress: bool = False) -> int:
+    """Active perception before grounding: every cluster of a queried class that the bar would
+    drop for low confidence, but whose confidence is at least ``config.second_look``, is looked
+    at again from its approach goal (``goal_candidates``' stopping cell, facing it), in
+    ``SECOND_LOOK_YAWS`` frames; nearest first, and a cluster whose goal lies within
+    ``SECOND_LOOK_MERGE_M`` of a goal already looked from is not visited again. A close view
+    adds voxels and evidence, so a real object's cluster grows and its confidence firms up,
+    and a wrong one's does not. Returns how many places it looked from."""
+    from tqdm import tqdm
+
+    c = robot.config
+    if c.second_look is None:
+        return 0
+    from perception.evaluate3d import load_refiners, voxel_predictions
+
+    with robot.clock("refine"):
+        refiner = load_refiners([robot.mapping], c.models).get(robot.mapping)
+        labels, probs = voxel_predictions(robot.smap, robot.mapping, refiner)
+    p = robot.world.pose
+    unsure = []
+    for cls in c.targets:
+        found = goal_candidates(
+            robot.smap,
+            robot.navmap,
+            cls,
+            (p.x, p.y),
+            labels,
+            probs,
+            min_confidence=c.second_look,
+            tight_margin=c.tight_margin,
+        )
+        unsure += [g for g in found if g.confidence < min_confidence(g.size)]
+    looked: list[tuple[float, float]] = []
+    bar = tqdm(total=len(unsure), desc="second looks", unit="cluster", disable=not progress)
+    while unsure:
+        p = robot.world.pose
+        cand = unsure.pop(int(np.argmin([math.hypot(g.goal[0] - p.x, g.goal[1] - p.y) for g in unsure])))
+        bar.update()
+        if any(math.hypot(cand.goal[0] - x, cand.goal[1] - y) <= SECOND_LOOK_MERGE_M for x, y in looked):
+            continue
+        looked.append(cand.goal[:2])
+        robot.go(cand.goal, c.planner)
+        for dyaw in SECOND_LOOK_YAWS:
+            with robot.clock("follow"):
+                turn_to(robot.world, cand.goal[2] + dyaw)
+            robot.capture()
+    bar.close()
+    return len(looked)
+
+
 def go(robot: Robot, grounding: Grounding, progress: bool = False):
     """Drive to every candidate's goal, class by class, and record where the robot stopped.
     Returns (records, queries): queries maps each class to (index of its first record or
@@ -534,7 +628,8 @@ def go(robot: Robot, grounding: Grounding, progress: bool = False):
 
 
 def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=None) -> MissionResult:
-    """Run one mission in ``scene`` and score it: explore -> ground -> go -> score. explorer:
+    """Run one mission in ``scene`` and score it: explore -> look again -> ground -> go ->
+    score. explorer:
     a function (robot, progress) -> ``Exploration`` to use instead of ``config.exploration``'s
     (``EXPLORERS``); it may drive and capture through the ``Robot`` it is given."""
     from envs.scoring import SceneGoals
@@ -548,6 +643,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
         own = config.min_confidence
         min_confidence = confidence_bars(config.models)[robot.mapping] if own is None else confidence_bar(own)
+        second_looks = look_again(robot, min_confidence, progress)
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
     finally:
@@ -559,6 +655,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "explore_ended": exploration.ended,
         "explore_path_m": round(exploration.path_m, 3),
         "viewpoints": len(exploration.viewpoints),
+        "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,

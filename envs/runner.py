@@ -17,6 +17,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
     models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
     tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
+    second_look: 0.5         # optional: look again at unsure clusters at least this confident (MissionConfig)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -74,6 +75,7 @@ class Mission:
     style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
+    second_look: float | None = None  # MissionConfig's: the floor of the second look (None: off)
 
     @property
     def key(self) -> str:
@@ -101,6 +103,8 @@ class Mission:
         # always named when on: results from before it was the default never match
         if self.tight_margin is not None:
             parts.append(f"tight_margin={self.tight_margin:g}")
+        if self.second_look is not None:
+            parts.append(f"second_look={self.second_look:g}")
         return "|".join(parts)
 
     @property
@@ -134,6 +138,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "style",
         "models",
         "tight_margin",
+        "second_look",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -181,6 +186,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         isinstance(tight, int | float) and not isinstance(tight, bool) and 0.0 <= tight <= 0.5
     ):
         raise ValueError(f"{path}: tight_margin must be a number in [0, 0.5] m, got {tight!r}")
+    second_look = spec.get("second_look", Mission.second_look)  # null: off
+    if second_look is not None and not (
+        isinstance(second_look, int | float)
+        and not isinstance(second_look, bool)
+        and 0.0 <= second_look <= 1.0
+    ):
+        raise ValueError(f"{path}: second_look must be a number in [0, 1] or null, got {second_look!r}")
     perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
@@ -231,6 +243,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
             style=style,
             models=models,
             tight_margin=tight,
+            second_look=second_look,
         )
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
@@ -292,6 +305,7 @@ def run_one(mission: Mission) -> dict:
         depth_filter=mission.depth_filter,
         models=mission.models,
         tight_margin=mission.tight_margin,
+        second_look=mission.second_look,
         planner=PlannerConfig(planner=mission.planner),
     )
     try:

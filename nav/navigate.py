@@ -114,6 +114,38 @@ def back_off(world: World, distance: float = BACK_OFF_M, speed: float = 0.2) -> 
         world.step(sign * speed, 0.0)
 
 
+def retrace(
+    world: World,
+    navmap: NavMap,
+    trajectory: np.ndarray,
+    follower: FollowerConfig | None = None,
+    on_step: Callable[[World], None] | None = None,
+    safety_margin: float | None = None,
+    step: float = 0.05,
+):
+    """Drive back along the base's own ``trajectory`` (N, 2+) world xy, newest last, to the
+    latest point of it that is traversable on ``navmap`` (unknown as free, at the map's margin
+    or ``safety_margin``). For a base that drove into a pocket narrower than its inflated
+    footprint (the map closed round it as it went): no plan starts there, and the nearest
+    traversable cell may lie farther than ``plan_near`` looks, but the way it came in fits it.
+    Returns the ``FollowResult``, or None when no point of the trajectory is traversable
+    (validation-range scene 9902 ended its exploration so with a quarter of the floor unseen)."""
+    xy = np.asarray(trajectory, dtype=np.float64).reshape(len(trajectory), -1)[:, :2]
+    if len(xy) == 0:
+        return None
+    ok = np.flatnonzero(navmap.traversable_at(xy, unknown_is_free=True, safety_margin=safety_margin))
+    if len(ok) == 0:
+        return None
+    back = xy[ok[-1] :][::-1]
+    # the control steps are a few mm apart: keep one point every ``step`` and the end
+    gaps = np.linalg.norm(np.diff(back, axis=0), axis=1)
+    keep = np.flatnonzero(np.diff(np.floor(np.concatenate([[0.0], np.cumsum(gaps)]) / step), prepend=-1) > 0)
+    path = back[np.union1d(keep, [len(back) - 1])]
+    if len(path) < 2:
+        path = np.vstack([[world.pose.x, world.pose.y], path])
+    return follow_path(world, path, follower, on_step, stop_on_collision=True)
+
+
 def centre_path(
     navmap: NavMap, path: np.ndarray, margin: float, unknown_is_free: bool = True, step: float = 0.05
 ) -> np.ndarray:

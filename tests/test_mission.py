@@ -15,6 +15,8 @@ def test_unknown_target_class_is_refused():
     with pytest.raises(ValueError, match="tight_margin"):
         MissionConfig(tight_margin=-0.01)
     assert MissionConfig().tight_margin == 0.04  # the fallback is on by default (chosen on validation)
+    with pytest.raises(ValueError, match="second_look"):
+        MissionConfig(second_look=1.5)
 
 
 def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
@@ -137,3 +139,40 @@ def test_noisy_depth_reaches_the_maps_through_the_drivers_filter(noise, smooth, 
     )
     m = run_mission(scene, config, progress=False, explorer=look_once).metrics
     assert (seen["filter"] is not None) == filtered and m["depth_filter"] == filtered
+
+
+def test_the_second_look_visits_each_unsure_cluster_once_and_adds_its_frames(lab_scene):
+    """``look_again`` drives to every cluster the bar would drop but that clears the
+    second-look floor, and captures ``SECOND_LOOK_YAWS`` frames there. A bar that drops
+    nothing, or the look turned off, adds nothing."""
+    from envs.mission import (
+        SECOND_LOOK_YAWS,
+        MissionConfig,
+        Robot,
+        look_again,
+        start_pose,
+    )
+    from nav.goals import ConfidenceBar
+
+    def robot(second_look):
+        config = MissionConfig(
+            perception="ours", targets=("chair", "table"), headings=6, second_look=second_look
+        )
+        r = Robot(lab_scene, config, start_pose(lab_scene, config))
+        r.look_around()
+        return r
+
+    r = robot(0.0)
+    try:
+        assert look_again(r, ConfidenceBar(0.0)) == 0  # nothing is unsure
+        assert len(r.frames) == 6
+        looks = look_again(r, ConfidenceBar(1.0))  # every cluster is unsure
+        assert looks >= 1
+        assert len(r.frames) == 6 + looks * len(SECOND_LOOK_YAWS)
+    finally:
+        r.close()
+    r = robot(None)
+    try:
+        assert look_again(r, ConfidenceBar(1.0)) == 0 and len(r.frames) == 6
+    finally:
+        r.close()

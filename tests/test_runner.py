@@ -382,13 +382,15 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     exp = tmp_path / "exp.yaml"
     exp.write_text(
         f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
-        "tight_margin: 0.02\n"
+        "tight_margin: 0.02\nsecond_look: 0.6\n"
     )
     _, (mission,) = runner.load_experiment(exp)
     assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.02)
-    assert all(k in mission.key for k in ("style=home", f"models={folder}", "tight_margin=0.02"))
+    assert mission.second_look == 0.6
+    keys = ("style=home", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
+    assert all(k in mission.key for k in keys)
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
-    assert all(k not in plain.key for k in ("style=", "models="))  # older results keep their keys
+    assert all(k not in plain.key for k in ("style=", "models=", "second_look"))  # older keys stay
     # the fallback is on by default, and named in the key so that no result from before matches
     assert "tight_margin=0.04" in plain.key
     exp.write_text("scenes: {seeds: [1]}\nperception: [ours]\ntight_margin: null\n")
@@ -400,13 +402,15 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
         pass
 
     def fake_run_mission(scene, config, progress=True):
-        seen.update(style=scene.config.style, models=config.models, tight=config.tight_margin)
+        seen.update(
+            style=scene.config.style, models=config.models, tight=config.tight_margin, look=config.second_look
+        )
         raise Stop
 
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
     with pytest.raises(RuntimeError, match="Stop"):
         runner.run_one(mission)
-    assert seen == {"style": "home", "models": str(folder), "tight": 0.02}
+    assert seen == {"style": "home", "models": str(folder), "tight": 0.02, "look": 0.6}
 
 
 def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):

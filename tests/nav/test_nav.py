@@ -608,3 +608,53 @@ def test_the_follower_drives_a_detour_that_first_leads_away_from_its_end():
     result = follow_path(world, dense, FollowerConfig())
     assert result.reached, result.status
     assert result.distance > 3.0
+
+
+def test_a_base_boxed_in_by_its_map_drives_back_the_way_it_came(lab_scene):
+    """The map closed round the base as it drove (a pocket narrower than its inflated
+    footprint): no cell near it is traversable, and ``retrace`` drives back along its own
+    trajectory to the latest point of it that is, where plans start again. With no such
+    point it answers None and does not move."""
+    from nav.navigate import retrace
+
+    world = World(lab_scene)
+    rng = np.random.default_rng(0)
+    for _ in range(100):  # a straight run of 1 m without touching anything
+        x, y = lab_scene.sample_free_position(rng)
+        world.reset(BasePose(x, y, float(rng.uniform(-np.pi, np.pi))))
+        trajectory = []
+        for _ in range(int(1.0 / (0.25 * world.robot.control_dt))):
+            if world.step(0.25, 0.0):
+                break
+            p = world.pose
+            trajectory.append((p.x, p.y, p.yaw))
+        else:
+            break
+    else:
+        pytest.fail("no start has 1 m of free run")
+    trajectory = np.array(trajectory)
+    end = world.pose
+    navmap = _open_map(extent=8.0)
+    centres = navmap.spec.cell_centres()
+    # a pocket 0.3 m wide round the last 0.6 m driven, closed ahead: the base's inflation
+    # (0.26 m) closes it, and its open end is farther than ``nearest_traversable`` looks
+    heading = np.array([np.cos(end.yaw), np.sin(end.yaw)])
+    rel = centres - np.array([end.x, end.y])
+    along = rel @ heading
+    across = rel @ np.array([-heading[1], heading[0]])
+    box = (along > -0.6) & (along < 0.9) & (np.abs(across) < 0.7)
+    navmap.set_cells(box & ((np.abs(across) >= 0.15) | (along >= 0.3)), OCCUPIED)
+    assert navmap.nearest_traversable(end.x, end.y, unknown_is_free=True) is None
+
+    result = retrace(world, navmap, trajectory)
+    assert result is not None and result.reached, result
+    assert result.collisions == 0
+    p = world.pose
+    assert navmap.nearest_traversable(p.x, p.y, unknown_is_free=True) is not None
+    latest = trajectory[np.flatnonzero(navmap.traversable_at(trajectory[:, :2], unknown_is_free=True))[-1]]
+    assert np.hypot(p.x - latest[0], p.y - latest[1]) <= FollowerConfig().goal_tolerance + 0.05
+
+    navmap.set_cells(np.ones(navmap.spec.shape, bool), OCCUPIED)  # nowhere to go back to
+    before = world.pose
+    assert retrace(world, navmap, trajectory) is None
+    assert (world.pose.x, world.pose.y) == (before.x, before.y)
