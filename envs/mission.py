@@ -88,8 +88,11 @@ class MissionConfig:
     "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``
     and the fused baselines, at two to three times the collisions.
     second_look: before grounding, look again from close by at every cluster of a queried
-    class that the bar would drop for low confidence but that is at least this confident
-    (``look_again``); None: never.
+    class that the model set's bar would drop for low confidence but that is at least this
+    confident (``look_again``); None: never. Chosen on validation scenes 1000-1023
+    (``docs/results/validation_second_look.json``): ``ours`` went from 93.6% / 84.6% grounding
+    precision / recall to 92.8% / 86.5%, and with depth noise from 86.8% / 85.6% to 88.4% / 88.0%
+    (F1 0.889 to 0.896, and 0.862 to 0.882).
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     depth_filter: noisy depth goes through the driver's edge-preserving filter
     (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
@@ -121,7 +124,7 @@ class MissionConfig:
     max_frontiers: int = 40
     max_explore_m: float = 250.0
     tight_margin: float | None = 0.04
-    second_look: float | None = None
+    second_look: float | None = 0.5
     depth_noise: bool = False
     depth_filter: bool = True
     models: str | None = None
@@ -326,6 +329,7 @@ class Robot:
         self.plan_ms: list[float] = []
         self.collisions = 0
         self._steps = 0
+        self._predictions = None  # (frames captured, (labels, probs)) of voxel_predictions
 
     def sense_while_driving(self, w: World) -> None:
         """Each control step: the footprint and any bump go on the nav map; every
@@ -363,6 +367,17 @@ class Robot:
         with self.clock("navmap"):
             self.navmap.integrate(obs.depth, obs.K, obs.pose)
         self.frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
+
+    def voxel_predictions(self) -> tuple[np.ndarray, np.ndarray]:
+        """The map's voxel labels and class probabilities under the mission's mapping (the 3D
+        refinement for ``ours``), computed again only when a frame was captured since."""
+        from perception.evaluate3d import load_refiners, voxel_predictions
+
+        if self._predictions is None or self._predictions[0] != len(self.frames):
+            with self.clock("refine"):
+                refiner = load_refiners([self.mapping], self.config.models).get(self.mapping)
+                self._predictions = (len(self.frames), voxel_predictions(self.smap, self.mapping, refiner))
+        return self._predictions[1]
 
     def go(self, goal: tuple[float, float, float], planner: PlannerConfig):
         """Plan and drive to ``goal`` (x, y, yaw), sensing on the way (``nav.navigate``)."""
@@ -515,12 +530,8 @@ class Grounding:
 def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
     """The map's voxel labels under the mission's mapping (the 3D refinement for ``ours``),
     then each queried class's clusters as goal candidates from where the robot is now."""
-    from perception.evaluate3d import load_refiners, voxel_predictions
-
     c = robot.config
-    with robot.clock("refine"):
-        refiner = load_refiners([robot.mapping], c.models).get(robot.mapping)
-        labels, probs = voxel_predictions(robot.smap, robot.mapping, refiner)
+    labels, probs = robot.voxel_predictions()
     p = robot.world.pose
     candidates, dropped = {}, []
     for cls in c.targets:
@@ -541,24 +552,20 @@ def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
     return Grounding(candidates, dropped, labels)
 
 
-def look_again(robot: Robot, min_confidence: ConfidenceBar, progress: bool = False) -> int:
-    """Active perception before grounding: every cluster of a queried class that the bar would
-    drop for low confidence, but whose confidence is at least ``config.second_look``, is looked
-    at again from its approach goal (``goal_candidates``' stopping cell, facing it), in
-    ``SECOND_LOOK_YAWS`` frames; nearest first, and a cluster whose goal lies within
-    ``SECOND_LOOK_MERGE_M`` of a goal already looked from is not visited again. A close view
-    adds voxels and evidence, so a real object's cluster grows and its confidence firms up,
-    and a wrong one's does not. Returns how many places it looked from."""
+def look_again(robot: Robot, unsure_below: ConfidenceBar, progress: bool = False) -> int:
+    """Active perception before grounding: every cluster of a queried class less confident than
+    ``unsure_below`` (for its size), but at least ``config.second_look``, is looked at again from
+    its approach goal (``goal_candidates``' stopping cell, facing it), in ``SECOND_LOOK_YAWS``
+    frames; nearest first, and a cluster whose goal lies within ``SECOND_LOOK_MERGE_M`` of a goal
+    already looked from is not visited again. A close view adds voxels and evidence, so a real
+    object's cluster grows and its confidence firms up, and a wrong one's does not. Returns how
+    many places it looked from."""
     from tqdm import tqdm
 
     c = robot.config
     if c.second_look is None:
         return 0
-    from perception.evaluate3d import load_refiners, voxel_predictions
-
-    with robot.clock("refine"):
-        refiner = load_refiners([robot.mapping], c.models).get(robot.mapping)
-        labels, probs = voxel_predictions(robot.smap, robot.mapping, refiner)
+    labels, probs = robot.voxel_predictions()
     p = robot.world.pose
     unsure = []
     for cls in c.targets:
@@ -572,7 +579,7 @@ def look_again(robot: Robot, min_confidence: ConfidenceBar, progress: bool = Fal
             min_confidence=c.second_look,
             tight_margin=c.tight_margin,
         )
-        unsure += [g for g in found if g.confidence < min_confidence(g.size)]
+        unsure += [g for g in found if g.confidence < unsure_below(g.size)]
     looked: list[tuple[float, float]] = []
     bar = tqdm(total=len(unsure), desc="second looks", unit="cluster", disable=not progress)
     while unsure:
@@ -642,8 +649,12 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
     try:
         exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
         own = config.min_confidence
-        min_confidence = confidence_bars(config.models)[robot.mapping] if own is None else confidence_bar(own)
-        second_looks = look_again(robot, min_confidence, progress)
+        shipped = confidence_bars(config.models)[robot.mapping]
+        min_confidence = shipped if own is None else confidence_bar(own)
+        # the clusters looked at again are those the model set's own bar would drop, whatever
+        # bar this mission grounds with: a sweep with no bar (``privnav choose-confidence``)
+        # then sees the maps a default mission sees
+        second_looks = look_again(robot, shipped, progress)
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
     finally:

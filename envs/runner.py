@@ -17,7 +17,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
     models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
     tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
-    second_look: 0.5         # optional: look again at unsure clusters at least this confident (MissionConfig)
+    second_look: null        # optional: the second look's floor (default 0.5; null: off)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -75,7 +75,7 @@ class Mission:
     style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
-    second_look: float | None = None  # MissionConfig's: the floor of the second look (None: off)
+    second_look: float | None = 0.5  # MissionConfig's: the floor of the second look (None: off)
 
     @property
     def key(self) -> str:
@@ -335,6 +335,7 @@ def run_one(mission: Mission) -> dict:
             "depth_filter",
             "coverage",
             "explore_path_m",
+            "second_looks",
             "dropped",
             "min_confidence",
             "collisions",

@@ -287,6 +287,8 @@ CASES = [
     (_nav("--style", "gothic"), "--style: invalid choice: 'gothic'"),
     (_nav("--tight-margin", "0.6"), r"--tight-margin: must be in \[0, 0.5\] m or off, got 0.6"),
     (_nav("--tight-margin", "wide"), "--tight-margin: expected metres in .* or off, got 'wide'"),
+    (_nav("--second-look", "2"), r"--second-look: must be in \[0, 1\] or off, got 2"),
+    (_nav("--second-look", "often"), "--second-look: expected a confidence in .* or off, got 'often'"),
     (_nav("--models", "{folder}"), "--models: .*folder has no ours.pt, refine3d.pt"),
     (_nav("--models", "{set_nobars}"), "set_nobars has no min_confidence.json"),
     (_nav("--models", "{set_badbars}"), "min_confidence.json is not a choose-confidence result"),

@@ -21,6 +21,19 @@ def _margin_or_off(text: str) -> float | None:
     return value
 
 
+def _floor_or_off(text: str) -> float | None:
+    """``--second-look``: a confidence in [0, 1], or ``off``."""
+    if text == "off":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a confidence in [0, 1] or off, got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1] or off, got {text}")
+    return value
+
+
 def _mission_scene(args: argparse.Namespace):
     from sim.scenes import generate_from_seed, preset
 
@@ -54,6 +67,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         backend=args.backend,
         models=args.models,
         tight_margin=args.tight_margin,
+        second_look=args.second_look,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -135,6 +149,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=0.04,
         help="past a gap the usual inflation closes: the map inflated by the base's radius plus this "
         "only (m), planned on the grid; off: never",
+    )
+    nv.add_argument(
+        "--second-look",
+        type=_floor_or_off,
+        default=0.5,
+        help="before grounding, look again from close by at each cluster the bar would drop that is "
+        "at least this confident; off: never",
     )
     nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
     nv.add_argument(
