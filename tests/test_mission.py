@@ -176,3 +176,21 @@ def test_the_second_look_visits_each_unsure_cluster_once_and_adds_its_frames(lab
         assert look_again(r, ConfidenceBar(1.0)) == 0 and len(r.frames) == 6
     finally:
         r.close()
+
+
+def test_voxel_predictions_are_computed_again_only_after_a_capture(lab_scene):
+    """The look-again and ground stages both read the map's voxel labels: the second read
+    reuses the first unless a frame was captured in between."""
+    from envs.mission import MissionConfig, Robot, start_pose
+
+    config = MissionConfig(perception="oracle", targets=("chair",), headings=2)
+    robot = Robot(lab_scene, config, start_pose(lab_scene, config))
+    try:
+        robot.look_around()
+        first = robot.voxel_predictions()
+        assert robot.voxel_predictions() is first
+        robot.capture()
+        again = robot.voxel_predictions()
+        assert again is not first and len(again[0]) == len(robot.smap)
+    finally:
+        robot.close()
