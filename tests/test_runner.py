@@ -99,7 +99,7 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     quiet = [m for m in missions if not m.depth_noise]
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
-    assert all(m.key.endswith("depth_noise|depth_filter|tight_margin=0.04") for m in noisy)
+    assert all(m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5") for m in noisy)
     exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [true]\ndepth_filter: false\n")
     (raw,) = runner.load_experiment(exp)[1]
     # raw noisy depth keeps the key results had before the filter existed
@@ -390,12 +390,14 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     keys = ("style=home", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
     assert all(k in mission.key for k in keys)
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
-    assert all(k not in plain.key for k in ("style=", "models=", "second_look"))  # older keys stay
-    # the fallback is on by default, and named in the key so that no result from before matches
-    assert "tight_margin=0.04" in plain.key
-    exp.write_text("scenes: {seeds: [1]}\nperception: [ours]\ntight_margin: null\n")
+    assert all(k not in plain.key for k in ("style=", "models="))  # older results keep their keys
+    # the fallback and the second look are on by default, and named in the key so that no
+    # result from before either matches
+    assert "tight_margin=0.04" in plain.key and "second_look=0.5" in plain.key
+    exp.write_text("scenes: {seeds: [1]}\nperception: [ours]\ntight_margin: null\nsecond_look: null\n")
     _, (off,) = runner.load_experiment(exp)
     assert off.tight_margin is None and "tight_margin" not in off.key
+    assert off.second_look is None and "second_look" not in off.key
     seen = {}
 
     class Stop(Exception):
