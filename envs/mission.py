@@ -527,29 +527,34 @@ class Grounding:
     labels: np.ndarray
 
 
+def _clusters(robot: Robot, cls: str, min_confidence, with_dropped: bool = False) -> list:
+    """``goal_candidates`` of ``cls`` on the robot's maps as they are, from where it stands."""
+    labels, probs = robot.voxel_predictions()
+    p = robot.world.pose
+    return goal_candidates(
+        robot.smap,
+        robot.navmap,
+        cls,
+        (p.x, p.y),
+        labels,
+        probs,
+        min_confidence=min_confidence,
+        with_dropped=with_dropped,
+        tight_margin=robot.config.tight_margin,
+    )
+
+
 def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
     """The map's voxel labels under the mission's mapping (the 3D refinement for ``ours``),
     then each queried class's clusters as goal candidates from where the robot is now."""
     c = robot.config
-    labels, probs = robot.voxel_predictions()
-    p = robot.world.pose
     candidates, dropped = {}, []
     for cls in c.targets:
-        found = goal_candidates(
-            robot.smap,
-            robot.navmap,
-            cls,
-            (p.x, p.y),
-            labels,
-            probs,
-            min_confidence=min_confidence,
-            with_dropped=True,
-            tight_margin=c.tight_margin,
-        )
+        found = _clusters(robot, cls, min_confidence, with_dropped=True)
         kept = [g for g in found if g.dropped is None]
         candidates[cls] = kept[: c.max_candidates]
         dropped += [g for g in found if g.dropped is not None]
-    return Grounding(candidates, dropped, labels)
+    return Grounding(candidates, dropped, robot.voxel_predictions()[0])
 
 
 def look_again(robot: Robot, unsure_below: ConfidenceBar, progress: bool = False) -> int:
@@ -565,20 +570,9 @@ def look_again(robot: Robot, unsure_below: ConfidenceBar, progress: bool = False
     c = robot.config
     if c.second_look is None:
         return 0
-    labels, probs = robot.voxel_predictions()
-    p = robot.world.pose
     unsure = []
     for cls in c.targets:
-        found = goal_candidates(
-            robot.smap,
-            robot.navmap,
-            cls,
-            (p.x, p.y),
-            labels,
-            probs,
-            min_confidence=c.second_look,
-            tight_margin=c.tight_margin,
-        )
+        found = _clusters(robot, cls, c.second_look)
         unsure += [g for g in found if g.confidence < unsure_below(g.size)]
     looked: list[tuple[float, float]] = []
     bar = tqdm(total=len(unsure), desc="second looks", unit="cluster", disable=not progress)

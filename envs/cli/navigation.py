@@ -8,30 +8,23 @@ import sys
 from envs.cli.common import MAPPING_HELP, MAPPINGS, add_backend, add_style, at_least, classes, out_dir
 
 
-def _margin_or_off(text: str) -> float | None:
-    """``--tight-margin``: metres in [0, 0.5], or ``off``."""
-    if text == "off":
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres in [0, 0.5] or off, got {text!r}") from None
-    if not 0.0 <= value <= 0.5:
-        raise argparse.ArgumentTypeError(f"must be in [0, 0.5] m or off, got {text}")
-    return value
+def _or_off(what: str, high: float, unit: str = ""):
+    """An argparse type: a number in [0, ``high``], or ``off`` (None)."""
 
+    def parse(text: str) -> float | None:
+        if text == "off":
+            return None
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {what} in [0, {high:g}] or off, got {text!r}"
+            ) from None
+        if not 0.0 <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in [0, {high:g}]{unit} or off, got {text}")
+        return value
 
-def _floor_or_off(text: str) -> float | None:
-    """``--second-look``: a confidence in [0, 1], or ``off``."""
-    if text == "off":
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a confidence in [0, 1] or off, got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1] or off, got {text}")
-    return value
+    return parse
 
 
 def _mission_scene(args: argparse.Namespace):
@@ -145,14 +138,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     nv.add_argument(
         "--tight-margin",
-        type=_margin_or_off,
+        type=_or_off("metres", 0.5, " m"),
         default=0.04,
         help="past a gap the usual inflation closes: the map inflated by the base's radius plus this "
         "only (m), planned on the grid; off: never",
     )
     nv.add_argument(
         "--second-look",
-        type=_floor_or_off,
+        type=_or_off("a confidence", 1.0),
         default=0.5,
         help="before grounding, look again from close by at each cluster the bar would drop that is "
         "at least this confident; off: never",
