@@ -420,12 +420,14 @@ def _boxed_in(navmap: NavMap, pose: BasePose, tight_margin: float | None) -> boo
 @dataclass
 class Exploration:
     """What an explorer did: ``mode``, the viewpoints it looked around at, the path it drove
-    (m) and why it ended (``no_frontier``, ``max_frontiers``, ``max_explore_m`` or ``survey``)."""
+    (m), why it ended (``no_frontier``, ``max_frontiers``, ``max_explore_m`` or ``survey``) and
+    how often it drove back out of a pocket its map had closed round it (``retraces``)."""
 
     mode: str
     viewpoints: list[tuple[float, float]]
     path_m: float
     ended: str
+    retraces: int = 0
 
 
 def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
@@ -446,7 +448,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     tight = None if c.tight_margin is None else thin_margin_planner(explore, c.tight_margin)
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
-    retraced = False
+    retraced, retraces = False, 0
     robot.look_around()
     bar = tqdm(total=c.max_frontiers, desc="exploring (frontiers)", unit="goal", disable=not progress)
     while True:
@@ -481,6 +483,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
                 path += back.distance
                 robot.collisions += back.collisions
                 retraced = True
+                retraces += 1
                 continue
         if goal is None:
             break
@@ -490,7 +493,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
         robot.look_around()
         bar.update()
     bar.close()
-    return Exploration("frontier", viewpoints, path, ended)
+    return Exploration("frontier", viewpoints, path, ended, retraces)
 
 
 def explore_survey(robot: Robot, progress: bool = False) -> Exploration:
@@ -660,6 +663,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "explore_ended": exploration.ended,
         "explore_path_m": round(exploration.path_m, 3),
         "viewpoints": len(exploration.viewpoints),
+        "retraces": exploration.retraces,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],

@@ -336,6 +336,7 @@ def run_one(mission: Mission) -> dict:
             "coverage",
             "explore_path_m",
             "second_looks",
+            "retraces",
             "dropped",
             "min_confidence",
             "collisions",

@@ -194,3 +194,35 @@ def test_voxel_predictions_are_computed_again_only_after_a_capture(lab_scene):
         assert again is not first and len(again[0]) == len(robot.smap)
     finally:
         robot.close()
+
+
+def test_a_boxed_in_explorer_drives_back_once_then_searches_again(lab_scene, monkeypatch):
+    """When no frontier is found and no plan can start where the base stands, the explorer
+    drives back along its trajectory (``nav.navigate.retrace``), counts it in ``retraces`` and
+    its path, and searches again; boxed in again before it has driven anywhere, it stops."""
+    import nav.explore
+    from envs import mission
+    from nav.follower import FollowResult
+
+    config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2)
+    robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
+    calls = {"retrace": 0, "search": 0}
+
+    def no_frontier(*args, **kwargs):
+        calls["search"] += 1
+        return None
+
+    def back(*args, **kwargs):
+        calls["retrace"] += 1
+        return FollowResult("reached", 10, 0.5, 0)
+
+    monkeypatch.setattr(nav.explore, "next_frontier", no_frontier)
+    monkeypatch.setattr(mission, "_boxed_in", lambda *args: True)
+    monkeypatch.setattr(mission, "retrace", back)
+    try:
+        exploration = mission.explore_frontiers(robot)
+    finally:
+        robot.close()
+    assert calls["retrace"] == 1 and exploration.retraces == 1
+    assert exploration.path_m == 0.5 and exploration.ended == "no_frontier"
+    assert calls["search"] == 4  # the usual and the thin margin, before and after driving back
