@@ -408,9 +408,8 @@ class Robot:
         self.sensor.close()
 
 
-def _boxed_in(navmap: NavMap, pose: BasePose, tight_margin: float | None) -> bool:
-    """Whether no traversable cell lies near the base, at the map's margin or the thin one."""
-    margins = [None] if tight_margin is None else [None, tight_margin]
+def _boxed_in(navmap: NavMap, pose: BasePose, margins: list) -> bool:
+    """Whether no traversable cell lies near the base at any of ``margins`` (None: the map's)."""
     return all(
         navmap.nearest_traversable(pose.x, pose.y, unknown_is_free=True, safety_margin=m) is None
         for m in margins
@@ -446,6 +445,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
     tight = None if c.tight_margin is None else thin_margin_planner(explore, c.tight_margin)
+    margins = [None] if c.tight_margin is None else [None, c.tight_margin]  # the map's, the thin one
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
     retraced, retraces = False, 0
@@ -464,10 +464,10 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
         if goal is None and c.tight_margin is not None:
             goal = next_frontier(robot.navmap, (p.x, p.y), viewpoints, safety_margin=c.tight_margin)
             planner = tight
-        if goal is None and not retraced and _boxed_in(robot.navmap, p, c.tight_margin):
+        if goal is None and not retraced and _boxed_in(robot.navmap, p, margins):
             # no plan starts where it stands: go back the way it came in, then look again
             back = None
-            for margin in [None] if c.tight_margin is None else [None, c.tight_margin]:
+            for margin in margins:
                 with robot.clock("follow"):
                     back = retrace(
                         robot.world,
