@@ -328,6 +328,7 @@ class Robot:
         self.trajectory: list[tuple[float, float, float]] = []
         self.plan_ms: list[float] = []
         self.collisions = 0
+        self.retraces = 0  # drives back along the way it came, when no plan reached a goal
         self._steps = 0
         self._predictions = None  # (frames captured, (labels, probs)) of voxel_predictions
 
@@ -390,9 +391,11 @@ class Robot:
                 self.config.follower,
                 self.sense_while_driving,
                 tight_margin=self.config.tight_margin,
+                came_by=self.trajectory,
             )
         self.plan_ms += nav.plan_ms
         self.collisions += nav.collisions
+        self.retraces += nav.retraces
         return nav
 
     def look_around(self) -> None:
@@ -663,7 +666,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "explore_ended": exploration.ended,
         "explore_path_m": round(exploration.path_m, 3),
         "viewpoints": len(exploration.viewpoints),
-        "retraces": exploration.retraces,
+        "retraces": exploration.retraces + robot.retraces,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],

@@ -17,7 +17,8 @@ from sim.world import World
 @dataclass
 class NavigationResult:
     """status: ``reached``, or the last failure (a planner status, ``stuck``, ``collision``,
-    ``max_steps``, ``max_replans``). plans: every planned path; plan_ms: their planning times."""
+    ``max_steps``, ``max_replans``). plans: every planned path; plan_ms: their planning times;
+    retraces: how often the base drove back along the way it came (``navigate_to``'s ``came_by``)."""
 
     status: str
     driven: float = 0.0
@@ -26,10 +27,16 @@ class NavigationResult:
     plan_ms: list[float] = field(default_factory=list)
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     reason: str = ""
+    retraces: int = 0
 
     @property
     def reached(self) -> bool:
         return self.status == "reached"
+
+
+#: the longest way back (m) ``navigate_to`` drives along the base's trajectory: out of a pocket
+#: through the gap it has just passed, not the whole mission's way round to a goal seen long ago
+RETRACE_MAX_M = 3.0
 
 
 def navigate_to(
@@ -41,13 +48,21 @@ def navigate_to(
     on_step: Callable[[World], None] | None = None,
     max_replans: int = 4,
     tight_margin: float | None = None,
+    came_by: np.ndarray | list | None = None,
 ) -> NavigationResult:
     """Drive to ``goal`` (x, y, yaw). Each attempt plans on the map as it is now (``on_step``
     may keep updating it from the sensors), with unknown cells as the planner config says;
     if no plan exists on known free space, unknown space is tried once before giving up, and
     then, with ``tight_margin``, the map inflated by the base's radius plus that margin only,
     planned by the ``grid`` planner: the gaps that only the thin margin opens are a cell or two
-    wide, where a sampling planner spends its budget (seconds a query) and often times out."""
+    wide, where a sampling planner spends its budget (seconds a query) and often times out.
+    With ``came_by`` (the base's trajectory, (N, 2+) world xy, newest last; read when it is
+    needed, so a list that ``on_step`` extends is up to date), when no plan
+    exists even so, the base drives back along it once to its latest point in the goal's free
+    region, if that is at most ``RETRACE_MAX_M`` back (``retrace``), grazing allowed, and plans
+    again from there: its own bumps in a
+    doorway it passed can close that doorway on the map (fresh scene 10007, the oracle: 15 of
+    16 goals unreachable from the bathroom it had driven into)."""
     planner = planner or PlannerConfig()
     result = NavigationResult("max_replans")
     trajs = []
@@ -69,6 +84,28 @@ def navigate_to(
             # cuts corners, bumps into them: keep the thin margin for the gap that needs it only
             plan.path = centre_path(navmap, plan.path, used.safety_margin, used.unknown_is_free)
         result.plan_ms.append(plan.plan_ms)
+        if not plan.ok and came_by is not None and not result.retraces:
+            # 4-connected: two regions that touch at a corner only are apart for the grid planner
+            region = navmap.reachable(
+                goal[0], goal[1], unknown_is_free=True, safety_margin=used.safety_margin, four_connected=True
+            )
+            back = retrace(
+                world,
+                navmap,
+                came_by,
+                follower,
+                on_step,
+                used.safety_margin,
+                within=region,
+                graze=True,
+                max_m=RETRACE_MAX_M,
+            )
+            if back is not None:
+                result.retraces += 1
+                result.driven += back.distance
+                result.collisions += back.collisions
+                trajs.append(back.trajectory)
+                continue
         if not plan.ok:
             result.status, result.reason = plan.status, plan.reason
             break
@@ -122,28 +159,43 @@ def retrace(
     on_step: Callable[[World], None] | None = None,
     safety_margin: float | None = None,
     step: float = 0.05,
+    within: np.ndarray | None = None,
+    graze: bool = False,
+    max_m: float | None = None,
 ):
     """Drive back along the base's own ``trajectory`` (N, 2+) world xy, newest last, to the
     latest point of it that is traversable on ``navmap`` (unknown as free, at the map's margin
-    or ``safety_margin``). For a base that drove into a pocket narrower than its inflated
+    or ``safety_margin``) and, if given, inside ``within`` (a boolean mask of the grid's cells).
+    For a base that drove into a pocket narrower than its inflated
     footprint (the map closed round it as it went): no plan starts there, and the nearest
     traversable cell may lie farther than ``plan_near`` looks, but the way it came in fits it.
-    Returns the ``FollowResult``, or None when no point of the trajectory is traversable
-    (validation-range scene 9902 ended its exploration so with a quarter of the floor unseen)."""
+    A bump ends the drive back unless ``graze`` (the follower cuts corners of the way in, and
+    the doorway that closed the map is where it grazes). Returns the ``FollowResult``, or None
+    when no such point exists, it is where the base stands, or the way back to it is longer
+    than ``max_m`` (validation-range scene 9902 ended its exploration so with a quarter of the
+    floor unseen)."""
     xy = np.asarray(trajectory, dtype=np.float64).reshape(len(trajectory), -1)[:, :2]
     if len(xy) == 0:
         return None
-    ok = np.flatnonzero(navmap.traversable_at(xy, unknown_is_free=True, safety_margin=safety_margin))
-    if len(ok) == 0:
+    ok = navmap.traversable_at(xy, unknown_is_free=True, safety_margin=safety_margin)
+    if within is not None:
+        cells = navmap.spec.to_cell(xy)
+        on = navmap.spec.contains(cells)
+        ok &= on
+        ok[on] &= within[cells[on, 0], cells[on, 1]]
+    ok = np.flatnonzero(ok)
+    if len(ok) == 0 or ok[-1] == len(xy) - 1:
         return None
     back = xy[ok[-1] :][::-1]
     # the control steps are a few mm apart: keep one point every ``step`` and the end
     gaps = np.linalg.norm(np.diff(back, axis=0), axis=1)
+    if max_m is not None and gaps.sum() > max_m:
+        return None
     keep = np.flatnonzero(np.diff(np.floor(np.concatenate([[0.0], np.cumsum(gaps)]) / step), prepend=-1) > 0)
     path = back[np.union1d(keep, [len(back) - 1])]
     if len(path) < 2:
         path = np.vstack([[world.pose.x, world.pose.y], path])
-    return follow_path(world, path, follower, on_step, stop_on_collision=True)
+    return follow_path(world, path, follower, on_step, stop_on_collision=not graze)
 
 
 def centre_path(

@@ -320,15 +320,21 @@ class NavMap:
         return (float(cx), float(cy))
 
     def reachable(
-        self, x: float, y: float, unknown_is_free: bool = False, safety_margin: float | None = None
+        self,
+        x: float,
+        y: float,
+        unknown_is_free: bool = False,
+        safety_margin: float | None = None,
+        four_connected: bool = False,
     ) -> np.ndarray:
         """Traversable cells connected to (x, y), or to the nearest traversable cell if (x, y)
-        is inside an obstacle's inflation (8-connectivity); empty if none is near."""
+        is inside an obstacle's inflation (8-connectivity, or 4 as the ``grid`` planner's routes
+        with ``four_connected``); empty if none is near."""
         free = self.traversable(unknown_is_free, safety_margin)
         near = self.nearest_traversable(x, y, unknown_is_free=unknown_is_free, safety_margin=safety_margin)
         if near is None:
             return np.zeros_like(free)
-        labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+        labels, _ = ndimage.label(free, structure=None if four_connected else np.ones((3, 3)))
         r, c = self.cell(*near)
         return labels == labels[r, c]
 

@@ -42,6 +42,7 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
         assert (out / name).stat().st_size > 0
     html = (out / "report.html").read_text()
     assert "Table IV" in html and "data:image/png;base64," in html
+    assert f"{metrics['retraces']} drives back" in html and f"{metrics['second_looks']} second" in html
 
 
 def test_cli_refuses_bad_mission_and_3d_input(capsys):

@@ -610,6 +610,24 @@ def test_the_follower_drives_a_detour_that_first_leads_away_from_its_end():
     assert result.distance > 3.0
 
 
+def _straight_run(scene, world: World, metres: float = 1.0) -> np.ndarray:
+    """Put the base where it can drive ``metres`` straight without touching anything, drive
+    it there, and return its trajectory (N, 3)."""
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        x, y = scene.sample_free_position(rng)
+        world.reset(BasePose(x, y, float(rng.uniform(-np.pi, np.pi))))
+        trajectory = []
+        for _ in range(int(metres / (0.25 * world.robot.control_dt))):
+            if world.step(0.25, 0.0):
+                break
+            p = world.pose
+            trajectory.append((p.x, p.y, p.yaw))
+        else:
+            return np.array(trajectory)
+    pytest.fail(f"no start has {metres} m of free run")
+
+
 def test_a_base_boxed_in_by_its_map_drives_back_the_way_it_came(lab_scene):
     """The map closed round the base as it drove (a pocket narrower than its inflated
     footprint): no cell near it is traversable, and ``retrace`` drives back along its own
@@ -618,21 +636,7 @@ def test_a_base_boxed_in_by_its_map_drives_back_the_way_it_came(lab_scene):
     from nav.navigate import retrace
 
     world = World(lab_scene)
-    rng = np.random.default_rng(0)
-    for _ in range(100):  # a straight run of 1 m without touching anything
-        x, y = lab_scene.sample_free_position(rng)
-        world.reset(BasePose(x, y, float(rng.uniform(-np.pi, np.pi))))
-        trajectory = []
-        for _ in range(int(1.0 / (0.25 * world.robot.control_dt))):
-            if world.step(0.25, 0.0):
-                break
-            p = world.pose
-            trajectory.append((p.x, p.y, p.yaw))
-        else:
-            break
-    else:
-        pytest.fail("no start has 1 m of free run")
-    trajectory = np.array(trajectory)
+    trajectory = _straight_run(lab_scene, world)
     end = world.pose
     navmap = _open_map(extent=8.0)
     centres = navmap.spec.cell_centres()
@@ -658,3 +662,40 @@ def test_a_base_boxed_in_by_its_map_drives_back_the_way_it_came(lab_scene):
     before = world.pose
     assert retrace(world, navmap, trajectory) is None
     assert (world.pose.x, world.pose.y) == (before.x, before.y)
+
+
+def test_navigation_cut_off_by_its_own_map_drives_back_the_way_it_came(lab_scene, monkeypatch):
+    """The map closed a gap the base has just passed (its bumps in a doorway): no plan leads
+    from where it stands to the goal. Given the trajectory, ``navigate_to`` drives back along
+    it to its latest point in the goal's free region, grazing allowed, and reaches the goal
+    from there; without the trajectory, or when that point is farther back than it may
+    retrace, it gives up where it stands."""
+    from nav import navigate
+    from nav.navigate import navigate_to
+
+    world = World(lab_scene)
+    trajectory = _straight_run(lab_scene, world, 1.5)
+    end = world.pose
+    heading = np.array([np.cos(end.yaw), np.sin(end.yaw)])
+    goal = (*trajectory[0, :2], float(end.yaw))  # where the run began
+
+    def cut_map() -> NavMap:
+        # a wall across the whole map 0.4 m behind the base: the goal lies beyond it
+        navmap = _open_map(extent=8.0)
+        along = (navmap.spec.cell_centres() - np.array([end.x, end.y])) @ heading
+        navmap.set_cells(np.abs(along + 0.4) < 0.03, OCCUPIED)
+        return navmap
+
+    planner = PlannerConfig(planner="grid", unknown_is_free=True)
+    stay = navigate_to(world, cut_map(), goal, planner)
+    assert stay.status == "unreachable" and stay.retraces == 0
+    assert (world.pose.x, world.pose.y) == (end.x, end.y)
+    navmap = cut_map()
+    back = navigate_to(world, navmap, goal, planner, came_by=list(map(tuple, trajectory)))
+    assert back.reached and back.retraces == 1, back
+    p = world.pose
+    assert np.hypot(p.x - goal[0], p.y - goal[1]) <= FollowerConfig().goal_tolerance
+
+    world.reset(end)  # now the way back is farther than the base may retrace
+    monkeypatch.setattr(navigate, "RETRACE_MAX_M", 0.3)
+    assert navigate_to(world, cut_map(), goal, planner, came_by=trajectory).retraces == 0
