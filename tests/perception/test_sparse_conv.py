@@ -100,3 +100,17 @@ def test_down_and_up_match_dense_strided_convs():
     wt = up.weight.detach().view(2, 2, 2, 4, 3).permute(3, 4, 0, 1, 2)  # (cin, cout, kx, ky, kz)
     ref_up = F.conv_transpose3d(coarse, wt, stride=2)[0]
     torch.testing.assert_close(up(y.detach(), links), ref_up[:, coords[:, 0], coords[:, 1], coords[:, 2]].T)
+
+
+def test_the_coarse_level_is_np_uniques_rows_in_its_order():
+    """``Downsample`` groups packed keys; the coarse voxels and each fine voxel's parent are
+    ``np.unique(coords // 2, axis=0)``'s, in the same order, negative coordinates included."""
+    from perception.sparse_conv import Downsample
+
+    rng = np.random.default_rng(5)
+    coords = np.unique(rng.integers(-40, 40, size=(3000, 3)), axis=0)
+    rng.shuffle(coords)
+    links = Downsample(coords)
+    ref, parent = np.unique(np.floor_divide(coords, 2), axis=0, return_inverse=True)
+    np.testing.assert_array_equal(links.coords, ref)
+    np.testing.assert_array_equal(links.parent.numpy(), parent.reshape(-1))
