@@ -36,7 +36,7 @@ from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
 from nav.goals import ConfidenceBar, class_id, confidence_bar, goal_candidates
 from nav.navigate import navigate_to, retrace, thin_margin_planner
-from nav.navmap import NavMap, NavMapConfig
+from nav.navmap import KNOWN_MARGIN, NavMap, NavMapConfig
 from nav.planner import PlannerConfig, seed_ompl
 from sim.world import BasePose, World
 
@@ -83,8 +83,10 @@ class MissionConfig:
     between furniture): when no frontier, goal cell or plan exists on the usual map, the
     explorer, grounding and the go stage try the map inflated by the base's radius plus this
     only, planned on the grid (``nav.planner``'s ``grid``: the gaps it opens are a cell or two
-    wide, where sampling times out) and moved off the walls (``nav.navigate.centre_path``);
-    None: never. The default, 0.04 m, was chosen on validation scenes 1000-1023 (README,
+    wide, where sampling times out) and moved off the walls (``nav.navigate.centre_path``),
+    and after it the known floor inflated by the radius alone (``nav.navmap.fallback_margins``;
+    the explorer then crosses to known floor beyond such a gap, ``nav.explore.across_gap``);
+    None: neither. The default, 0.04 m, was chosen on validation scenes 1000-1023 (README,
     "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``
     and the fused baselines, at two to three times the collisions.
     second_look: before grounding, look again from close by at every cluster of a queried
@@ -423,13 +425,15 @@ def _boxed_in(navmap: NavMap, pose: BasePose, margins: list) -> bool:
 class Exploration:
     """What an explorer did: ``mode``, the viewpoints it looked around at, the path it drove
     (m), why it ended (``no_frontier``, ``max_frontiers``, ``max_explore_m`` or ``survey``) and
-    how often it drove back out of a pocket its map had closed round it (``retraces``)."""
+    how often it drove back out of a pocket its map had closed round it (``retraces``) and
+    across a gap that only the known margin opens (``gap_crossings``)."""
 
     mode: str
     viewpoints: list[tuple[float, float]]
     path_m: float
     ended: str
     retraces: int = 0
+    gap_crossings: int = 0
 
 
 def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
@@ -439,11 +443,12 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     ``max_explore_m`` metres) is spent. When no frontier is reachable, it looks once more on the
     map inflated by ``tight_margin`` only, and drives there with that margin (``grid`` planner).
     When it stands where no plan can start even so (it drove into a pocket that the map closed
-    round it), it first drives back along its own trajectory (``nav.navigate.retrace``).
-    Uses nothing the robot could not sense."""
+    round it), it first drives back along its own trajectory (``nav.navigate.retrace``). Last,
+    it crosses a gap that only the known margin opens to known floor it has not stood on, next
+    to frontiers (``nav.explore.across_gap``). Uses nothing the robot could not sense."""
     from tqdm import tqdm
 
-    from nav.explore import next_frontier
+    from nav.explore import across_gap, next_frontier
 
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
@@ -451,7 +456,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     margins = [None] if c.tight_margin is None else [None, c.tight_margin]  # the map's, the thin one
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
-    retraced, retraces = False, 0
+    retraced, retraces, crossings = False, 0, 0
     robot.look_around()
     bar = tqdm(total=c.max_frontiers, desc="exploring (frontiers)", unit="goal", disable=not progress)
     while True:
@@ -488,6 +493,11 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
                 retraced = True
                 retraces += 1
                 continue
+        if goal is None and c.tight_margin is not None:
+            # the last resort: known floor beyond a gap the thin map closes, at the known margin
+            goal = across_gap(robot.navmap, (p.x, p.y), c.tight_margin, viewpoints)
+            planner = thin_margin_planner(explore, KNOWN_MARGIN, unknown_is_free=False)
+            crossings += goal is not None
         if goal is None:
             break
         viewpoints.append(goal)
@@ -496,7 +506,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
         robot.look_around()
         bar.update()
     bar.close()
-    return Exploration("frontier", viewpoints, path, ended, retraces)
+    return Exploration("frontier", viewpoints, path, ended, retraces, crossings)
 
 
 def explore_survey(robot: Robot, progress: bool = False) -> Exploration:
@@ -667,6 +677,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "explore_path_m": round(exploration.path_m, 3),
         "viewpoints": len(exploration.viewpoints),
         "retraces": exploration.retraces + robot.retraces,
+        "gap_crossings": exploration.gap_crossings,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],

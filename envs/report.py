@@ -378,8 +378,9 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 viewpoints, {m.get("explore_path_m")} m driven, ended by
 <code>{html.escape(str(m.get("explore_ended")))}</code>;
 coverage of the reachable floor {_pct(m.get("coverage"))} (scored, never used);
-{m.get("retraces", 0)} drives back along its own way (retraces), {m.get("second_looks", 0)} second
-looks at unsure clusters before grounding.
+{m.get("retraces", 0)} drives back along its own way (retraces),
+{m.get("gap_crossings", 0)} crossings of a gap only the known margin opens,
+{m.get("second_looks", 0)} second looks at unsure clusters before grounding.
 {_dropped_line(m.get("dropped", []))}</p>
 <h2>Per class (valid / generated, as in the paper's Table IV)</h2>
 <p>valid: the candidate's cluster is made of an instance of the class, its stop is one of that

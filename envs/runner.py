@@ -337,6 +337,7 @@ def run_one(mission: Mission) -> dict:
             "explore_path_m",
             "second_looks",
             "retraces",
+            "gap_crossings",
             "dropped",
             "min_confidence",
             "collisions",

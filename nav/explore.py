@@ -41,16 +41,20 @@ def next_frontier(
     margin: int = 10,
     look_radius: float = 2.5,
     safety_margin: float | None = None,
+    unknown_is_free: bool = True,
 ) -> tuple[float, float] | None:
     """World xy of the next frontier goal, or None when every reachable frontier is explored.
     Frontier cells within ``visited_radius`` of an earlier goal are skipped: looking from there
     did not uncover them (floor hidden under furniture, or too close to a level camera).
-    ``safety_margin``: reachability on the map inflated by this margin instead of its own."""
+    ``safety_margin``: reachability on the map inflated by this margin instead of its own;
+    ``unknown_is_free``: whether the base may reach a frontier across unknown space."""
     regions = frontier_regions(navmap, min_cells)
     if not regions:
         return None
-    free = navmap.traversable(unknown_is_free=True, safety_margin=safety_margin)
-    start = navmap.nearest_traversable(*robot_xy, unknown_is_free=True, safety_margin=safety_margin)
+    free = navmap.traversable(unknown_is_free=unknown_is_free, safety_margin=safety_margin)
+    start = navmap.nearest_traversable(
+        *robot_xy, unknown_is_free=unknown_is_free, safety_margin=safety_margin
+    )
     if start is None:
         return None
     # geodesics on the known part of the map only (plus a margin): the rest is unknown anyway
@@ -103,4 +107,64 @@ def next_frontier(
     if best is None or not np.isfinite(best_d):
         return None
     x, y = centres[best[0], best[1]]
+    return float(x), float(y)
+
+
+def across_gap(
+    navmap: NavMap,
+    robot_xy: tuple[float, float],
+    tight_margin: float,
+    visited: list[tuple[float, float]] = (),
+    min_cells: int = 40,
+    frontier_radius: float = 1.0,
+) -> tuple[float, float] | None:
+    """World xy of the next place to explore across a gap that even ``tight_margin`` closes, or
+    None: the nearest cell, through known free space at ``nav.navmap.KNOWN_MARGIN``, of known
+    floor that the base cannot reach at ``tight_margin`` but could go on exploring from (it is
+    traversable there), in a region of at least ``min_cells`` such cells that lies within
+    ``frontier_radius`` of a frontier and holds none of the ``visited`` places. Occupied cells
+    are whole cells, so the map can make a gap look up to a cell narrower than it is; the
+    frontiers beyond such a gap are reached by no other search (their cells border unknown
+    space, which blocks at this margin, so ``next_frontier`` cannot ask for them)."""
+    from nav.navmap import KNOWN_MARGIN
+
+    start = navmap.nearest_traversable(*robot_xy, unknown_is_free=False, safety_margin=KNOWN_MARGIN)
+    if start is None:
+        return None
+    # 4-connected: the grid planner that crosses the gap steps between edge-sharing cells
+    known = navmap.reachable(*start, unknown_is_free=False, safety_margin=KNOWN_MARGIN, four_connected=True)
+    thin = navmap.reachable(*robot_xy, unknown_is_free=True, safety_margin=tight_margin)
+    far = known & ~thin & navmap.traversable(unknown_is_free=False, safety_margin=tight_margin)
+    regions = frontier_regions(navmap)
+    if not far.any() or not regions:
+        return None
+    frontier = np.zeros(far.shape, bool)
+    for cells in regions:
+        frontier[cells[:, 0], cells[:, 1]] = True
+    spec = navmap.spec
+    near = ndimage.distance_transform_edt(~frontier) * spec.resolution <= frontier_radius
+    labels, n = ndimage.label(far, structure=np.ones((3, 3)))
+    been = spec.to_cell(np.asarray(visited, dtype=np.float64).reshape(-1, 2))
+    been = {int(labels[r, c]) for r, c in been if spec.contains(np.array([r, c])) and labels[r, c]}
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    ahead = np.bincount(labels[near].ravel(), minlength=n + 1)
+    keep = [k for k in range(1, n + 1) if sizes[k] >= min_cells and ahead[k] and k not in been]
+    if not keep:
+        return None
+    targets = np.isin(labels, keep)
+    # the geodesic on the window of the known region only
+    rows, cols = np.nonzero(known)
+    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+    sub = GridSpec(
+        (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution),
+        spec.resolution,
+        (r1 - r0, c1 - c0),
+    )
+    sr, sc = navmap.cell(*start)
+    dist = geodesic(known[r0:r1, c0:c1], sub, (sr - r0, sc - c0))[0]
+    dist = np.where(targets[r0:r1, c0:c1], dist, np.inf)
+    if not np.isfinite(dist).any():
+        return None
+    r, c = np.unravel_index(int(np.argmin(dist)), dist.shape)
+    x, y = spec.cell_centres()[r + r0, c + c0]
     return float(x), float(y)

@@ -25,7 +25,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from nav.navmap import NavMap
+from nav.navmap import NavMap, fallback_margins
 from perception.sparse_conv import SparseIndex
 from sim.classes import CLASS_NAMES
 
@@ -185,7 +185,8 @@ def goal_candidates(
     with_dropped: also return those clusters, after the candidates, each with its ``dropped``
     reason (and no goal).
     tight_margin: when no goal is reachable on the map's own inflation, one reachable on the
-    map inflated by the base's radius plus this only (None: never).
+    map inflated by the base's radius plus this only, then on known free space inflated by the
+    radius alone (``nav.navmap.fallback_margins``; None: never).
     """
     k = class_id(cls)
     if approach <= 0:
@@ -219,7 +220,7 @@ def goal_candidates(
         reachable_unknown = navmap.reachable(*robot_xy, unknown_is_free=True)
     except ValueError:
         reachable = reachable_unknown = np.zeros(spec.shape, bool)
-    tight = None
+    fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed
     cell_xy = spec.cell_centres()
     out, dropped = [], []
     for c in np.unique(comp):
@@ -243,10 +244,15 @@ def goal_candidates(
                 ok = reachable & (dist <= approach + FARTHER)
             if not ok.any():
                 ok = reachable_unknown & (dist <= approach + FARTHER)
-            if not ok.any() and tight_margin is not None:  # behind a gap the margin closes
-                if tight is None:
-                    tight = navmap.reachable(*robot_xy, unknown_is_free=True, safety_margin=tight_margin)
-                ok = tight & (dist <= approach + FARTHER)
+            for rung in fallback_margins(tight_margin):  # behind a gap the margin closes
+                if ok.any():
+                    break
+                if rung not in fallbacks:
+                    margin, unknown = rung
+                    fallbacks[rung] = navmap.reachable(
+                        *robot_xy, unknown_is_free=unknown, safety_margin=margin
+                    )
+                ok = fallbacks[rung] & (dist <= approach + FARTHER)
             if ok.any():
                 r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
                 score = np.where(ok, dist + 0.05 * r_xy, np.inf)

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from nav.follower import FollowerConfig, follow_path, turn_to
-from nav.navmap import NavMap
+from nav.navmap import NavMap, fallback_margins
 from nav.planner import Planner, PlannerConfig
 from sim.world import World
 
@@ -54,7 +54,8 @@ def navigate_to(
     may keep updating it from the sensors), with unknown cells as the planner config says;
     if no plan exists on known free space, unknown space is tried once before giving up, and
     then, with ``tight_margin``, the map inflated by the base's radius plus that margin only,
-    planned by the ``grid`` planner: the gaps that only the thin margin opens are a cell or two
+    and last the known free space inflated by the radius alone (``nav.navmap.fallback_margins``),
+    planned by the ``grid`` planner: the gaps that only the thin margins open are a cell or two
     wide, where a sampling planner spends its budget (seconds a query) and often times out.
     With ``came_by`` (the base's trajectory, (N, 2+) world xy, newest last; read when it is
     needed, so a list that ``on_step`` extends is up to date), when no plan
@@ -76,8 +77,10 @@ def navigate_to(
         if not plan.ok and not planner.unknown_is_free:
             plan = plan_near(navmap, replace(planner, unknown_is_free=True), start, goal)
         used = planner
-        if not plan.ok and tight_margin is not None:
-            used = thin_margin_planner(planner, tight_margin)
+        for margin, unknown in fallback_margins(tight_margin):
+            if plan.ok:
+                break
+            used = thin_margin_planner(planner, margin, unknown)
             plan = plan_near(navmap, used, start, goal)
         if plan.ok and used.safety_margin is not None and used.safety_margin < navmap.config.safety_margin:
             # a plan on a thin margin hugs every obstacle it passes, and the follower, which
@@ -85,9 +88,11 @@ def navigate_to(
             plan.path = centre_path(navmap, plan.path, used.safety_margin, used.unknown_is_free)
         result.plan_ms.append(plan.plan_ms)
         if not plan.ok and came_by is not None and not result.retraces:
+            # the goal's region on the thin map (through unknown space, as exploration planned);
             # 4-connected: two regions that touch at a corner only are apart for the grid planner
+            margin = planner.safety_margin if tight_margin is None else tight_margin
             region = navmap.reachable(
-                goal[0], goal[1], unknown_is_free=True, safety_margin=used.safety_margin, four_connected=True
+                goal[0], goal[1], unknown_is_free=True, safety_margin=margin, four_connected=True
             )
             back = retrace(
                 world,
@@ -95,7 +100,7 @@ def navigate_to(
                 came_by,
                 follower,
                 on_step,
-                used.safety_margin,
+                margin,
                 within=region,
                 graze=True,
                 max_m=RETRACE_MAX_M,
@@ -250,11 +255,12 @@ def centre_path(
     return np.column_stack([new, yaw])
 
 
-def thin_margin_planner(planner: PlannerConfig, margin: float) -> PlannerConfig:
+def thin_margin_planner(planner: PlannerConfig, margin: float, unknown_is_free: bool = True) -> PlannerConfig:
     """``planner`` on the map inflated by the base's radius plus ``margin`` only, through
-    unknown space, with the ``grid`` planner: the gaps that only a thin margin opens are a cell
-    or two wide, where sampling spends its budget. What every thin-margin fallback plans with."""
-    return replace(planner, planner="grid", unknown_is_free=True, safety_margin=margin)
+    unknown space unless told otherwise, with the ``grid`` planner: the gaps that only a thin
+    margin opens are a cell or two wide, where sampling spends its budget. What every
+    thin-margin fallback (``nav.navmap.fallback_margins``) plans with."""
+    return replace(planner, planner="grid", unknown_is_free=unknown_is_free, safety_margin=margin)
 
 
 def plan_near(navmap: NavMap, config: PlannerConfig, start, goal):

@@ -91,6 +91,25 @@ class NavMapConfig:
             raise ValueError("robot_radius and max_range must be positive")
 
 
+#: the last fallback margin, on known free space only. Occupied cells are whole 5 cm cells
+#: measured centre to centre, so a gap can look up to a cell narrower than it is: a 0.50 m gap
+#: between a cabinet and a chair (fresh scene 10205) had no cell centre clear by the thin
+#: margin, and a quarter of the floor was never seen. Unknown space stays blocked at this
+#: margin (through it, gaps in half-seen walls open). Chosen on validation 1000-1023 against 0
+#: (README): at 0, clearances of 0.18 m (3 and 2 cells off) pass too, and the oracle drove
+#: into gaps the base could not leave. Cell-centre distances on the 5 cm grid are 0.05 sqrt(n),
+#: so this admits 0.20 m and up, as the 0.02 that validation ran (0.18 + 0.02 < 0.2 in
+#: floating point) did, without depending on the rounding.
+KNOWN_MARGIN = 0.015
+
+
+def fallback_margins(tight_margin: float | None) -> list[tuple[float, bool]]:
+    """The fallbacks past a gap that the map's own inflation closes, in the order tried:
+    (safety margin, unknown_is_free): ``tight_margin`` through unknown space, then
+    ``KNOWN_MARGIN`` on known free space; none when ``tight_margin`` is None (off)."""
+    return [] if tight_margin is None else [(tight_margin, True), (KNOWN_MARGIN, False)]
+
+
 class NavMap:
     """A square occupancy grid centred on ``centre`` (world xy); ``grid[row, col]`` with rows
     along +y, as ``sim.scenes.navigability.GridSpec``."""

@@ -42,7 +42,12 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
         assert (out / name).stat().st_size > 0
     html = (out / "report.html").read_text()
     assert "Table IV" in html and "data:image/png;base64," in html
-    assert f"{metrics['retraces']} drives back" in html and f"{metrics['second_looks']} second" in html
+    for field, words in (
+        ("retraces", "drives back"),
+        ("gap_crossings", "crossings"),
+        ("second_looks", "second"),
+    ):
+        assert f"{metrics[field]} {words}" in html
 
 
 def test_cli_refuses_bad_mission_and_3d_input(capsys):
@@ -218,6 +223,7 @@ def test_a_boxed_in_explorer_drives_back_once_then_searches_again(lab_scene, mon
         return FollowResult("reached", 10, 0.5, 0)
 
     monkeypatch.setattr(nav.explore, "next_frontier", no_frontier)
+    monkeypatch.setattr(nav.explore, "across_gap", lambda *args: None)
     monkeypatch.setattr(mission, "_boxed_in", lambda *args: True)
     monkeypatch.setattr(mission, "retrace", back)
     try:
@@ -227,3 +233,33 @@ def test_a_boxed_in_explorer_drives_back_once_then_searches_again(lab_scene, mon
     assert calls["retrace"] == 1 and exploration.retraces == 1
     assert exploration.path_m == 0.5 and exploration.ended == "no_frontier"
     assert calls["search"] == 4  # the usual and the thin margin, before and after driving back
+
+
+def test_the_explorer_crosses_a_gap_only_the_known_margin_opens_last(lab_scene, monkeypatch):
+    """With no frontier at either margin and the base not boxed in, the explorer asks
+    ``across_gap`` last, drives there on known floor at the known margin (the grid planner),
+    looks around, counts it in ``gap_crossings``, and searches again."""
+    import nav.explore
+    from envs import mission
+    from nav.navigate import NavigationResult
+    from nav.navmap import KNOWN_MARGIN
+
+    config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2)
+    robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
+    gaps, drives, looks = [(1.0, 2.0)], [], []
+    monkeypatch.setattr(nav.explore, "next_frontier", lambda *args, **kwargs: None)
+    monkeypatch.setattr(nav.explore, "across_gap", lambda *args: gaps.pop() if gaps else None)
+    monkeypatch.setattr(mission, "_boxed_in", lambda *args: False)
+    monkeypatch.setattr(
+        robot, "go", lambda goal, planner: drives.append((goal, planner)) or NavigationResult("reached", 2.5)
+    )
+    monkeypatch.setattr(robot, "look_around", lambda: looks.append(1))
+    try:
+        exploration = mission.explore_frontiers(robot)
+    finally:
+        robot.close()
+    assert exploration.gap_crossings == 1 and exploration.path_m == 2.5 and len(looks) == 2
+    ((goal, planner),) = drives
+    assert goal[:2] == (1.0, 2.0) and exploration.viewpoints[-1] == (1.0, 2.0)
+    assert (planner.planner, planner.safety_margin, planner.unknown_is_free) == ("grid", KNOWN_MARGIN, False)
+    assert exploration.ended == "no_frontier"

@@ -326,6 +326,60 @@ def test_goals_behind_a_gap_the_inflation_closes_need_the_tight_margin():
     assert len(tight) == 2 and all(g.goal[0] > -1.2 for g in tight)
 
 
+def test_goals_behind_a_gap_even_the_tight_margin_closes_are_reached_on_known_floor():
+    """A 0.4 m gap between whole occupied cells: no cell centre in it is clear by the base's
+    radius plus 0.04 m, all of it is known free, so the last rung (the radius alone, known
+    floor only) gives the goals; with the fallbacks off there are none."""
+    from nav.navmap import KNOWN_MARGIN
+
+    smap, m = _chair_map(), _open_map()
+    c = m.spec.cell_centres()
+    # cells -1.25..-1.2 wide wall, a gap of 8 cells (0.4 m) from y = 0.0 to 0.4
+    m.set_cells((np.abs(c[..., 0] + 1.2) < 0.05) & ((c[..., 1] < 0.0) | (c[..., 1] > 0.4)), OCCUPIED)
+    beyond = m.cell(0.0, 0.2)
+    assert not m.reachable(-2.0, 0.2, unknown_is_free=True, safety_margin=0.04)[beyond]
+    assert m.reachable(-2.0, 0.2, safety_margin=KNOWN_MARGIN)[beyond]
+    off = goal_candidates(smap, m, "chair", (-2.0, 0.2), with_dropped=True)
+    assert [g.dropped for g in off] == ["no_reachable_goal"] * 2
+    known = goal_candidates(smap, m, "chair", (-2.0, 0.2), tight_margin=0.04)
+    assert len(known) == 2 and all(g.goal[0] > -1.2 for g in known)
+
+
+def _walled_rooms(gap: float) -> NavMap:
+    """Two known rooms, x in [-2, 0) and [0.1, 1.5), |y| < 1.5, walled all round but for a gap
+    of ``gap`` (a multiple of the 5 cm cell) in the wall between them and the east room's far
+    side, which is open to unknown space (a frontier)."""
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    c = m.spec.cell_centres()
+    x, y = c[..., 0], c[..., 1]
+    m.set_cells((x > -2.1) & (x < 1.5) & (np.abs(y) < 1.6), OCCUPIED)
+    m.set_cells((((x > -2.0) & (x < 0.0)) | ((x > 0.1) & (x < 1.5))) & (np.abs(y) < 1.5), FREE)
+    m.set_cells((x > 0.0) & (x < 0.1) & (np.abs(y - 0.025) < gap / 2), FREE)
+    return m
+
+
+def test_exploration_crosses_a_gap_only_the_known_margin_opens():
+    """The frontier lies in a room behind a 0.4 m gap that even the thin margin closes, and the
+    robot has looked around beside the gap (from where the wall hid the room): ``next_frontier``
+    finds nothing at either margin, ``across_gap`` gives known floor beyond the gap; not once
+    the robot has stood there, nor when the room beyond has no frontier."""
+    from nav.explore import across_gap, next_frontier
+
+    m = _walled_rooms(0.4)
+    robot, looked = (-1.0, 0.0), [(-1.0, 0.0), (-0.3, 0.0)]
+    assert next_frontier(m, robot, looked) is None
+    assert next_frontier(m, robot, looked, safety_margin=0.04) is None
+    goal = across_gap(m, robot, 0.04, looked)
+    assert goal is not None and goal[0] > 0.1
+    assert m.traversable(safety_margin=0.04)[m.cell(*goal)]  # exploration goes on from there
+    assert across_gap(m, robot, 0.04, [*looked, (1.0, 1.0)]) is None  # been there
+    closed = _walled_rooms(0.4)
+    c = closed.spec.cell_centres()
+    closed.set_cells((c[..., 0] > 1.45) & (c[..., 0] < 1.6) & (np.abs(c[..., 1]) < 1.6), OCCUPIED)
+    assert across_gap(closed, robot, 0.04, looked) is None  # nothing left to see beyond
+    assert across_gap(_walled_rooms(0.2), robot, 0.04, looked) is None  # too narrow for the base
+
+
 def test_the_search_stops_on_an_iteration_budget_not_the_clock():
     """A doorway the sampler finds slowly: a tiny iteration budget answers ``timeout``, the
     default finds the way; the same seed plans the same path again."""
@@ -699,3 +753,38 @@ def test_navigation_cut_off_by_its_own_map_drives_back_the_way_it_came(lab_scene
     world.reset(end)  # now the way back is farther than the base may retrace
     monkeypatch.setattr(navigate, "RETRACE_MAX_M", 0.3)
     assert navigate_to(world, cut_map(), goal, planner, came_by=trajectory).retraces == 0
+
+
+def test_navigation_passes_a_gap_only_the_known_margin_opens(lab_scene):
+    """A wall across the way back with a 0.4 m gap between whole occupied cells: no plan at the
+    usual or the thin margin, the last rung (known floor, the base's radius alone) plans
+    through it, and the base drives there; with the fallbacks off it does not."""
+    from nav.navigate import navigate_to, plan_near, thin_margin_planner
+    from nav.navmap import KNOWN_MARGIN
+
+    world = World(lab_scene)
+    trajectory = _straight_run(lab_scene, world, 1.5)
+    end = world.pose
+    goal = (*trajectory[0, :2], float(end.yaw))
+    axis = 0 if abs(np.cos(end.yaw)) >= abs(np.sin(end.yaw)) else 1  # the wall across it
+    res = 0.05
+    wall = round((trajectory[0, axis] + trajectory[-1, axis]) / 2 / res) * res  # on a cell edge
+    crossing = trajectory[np.argmin(np.abs(trajectory[:, axis] - wall)), 1 - axis]
+    g0 = np.floor(crossing / res) * res - 0.2  # 8 cells from a cell edge: centres 0.2 m off the wall cells
+    navmap = _open_map(extent=8.0)
+    c = navmap.spec.cell_centres()
+    along, across = c[..., axis], c[..., 1 - axis]
+    navmap.set_cells((np.abs(along - wall) < res) & ((across < g0) | (across > g0 + 0.4)), OCCUPIED)
+    start = (end.x, end.y, end.yaw)
+    planner = PlannerConfig(planner="grid", unknown_is_free=True)
+    assert not plan_near(navmap, thin_margin_planner(planner, 0.04), start, goal).ok
+    assert plan_near(
+        navmap, thin_margin_planner(planner, KNOWN_MARGIN, unknown_is_free=False), start, goal
+    ).ok
+
+    off = navigate_to(world, navmap, goal, planner)
+    assert off.status == "unreachable" and (world.pose.x, world.pose.y) == (end.x, end.y)
+    on = navigate_to(world, navmap, goal, planner, tight_margin=0.04)
+    assert on.reached, on
+    p = world.pose
+    assert np.hypot(p.x - goal[0], p.y - goal[1]) <= FollowerConfig().goal_tolerance
