@@ -84,7 +84,7 @@ class MissionConfig:
     explorer, grounding and the go stage try the map inflated by the base's radius plus this
     only, planned on the grid (``nav.planner``'s ``grid``: the gaps it opens are a cell or two
     wide, where sampling times out) and moved off the walls (``nav.navigate.centre_path``),
-    and after it the known floor inflated by the radius alone (``nav.navmap.fallback_margins``;
+    and after it the known floor inflated by the radius plus ``KNOWN_MARGIN`` (``fallback_margins``;
     the explorer then crosses to known floor beyond such a gap, ``nav.explore.across_gap``);
     None: neither. The default, 0.04 m, was chosen on validation scenes 1000-1023 (README,
     "Navigation and the closed loop"): coverage 96.5% to 100%, and a better F1 for ``ours``

@@ -186,7 +186,7 @@ def goal_candidates(
     reason (and no goal).
     tight_margin: when no goal is reachable on the map's own inflation, one reachable on the
     map inflated by the base's radius plus this only, then on known free space inflated by the
-    radius alone (``nav.navmap.fallback_margins``; None: never).
+    radius plus ``KNOWN_MARGIN`` (``nav.navmap.fallback_margins``; None: never).
     """
     k = class_id(cls)
     if approach <= 0:

@@ -54,7 +54,8 @@ def navigate_to(
     may keep updating it from the sensors), with unknown cells as the planner config says;
     if no plan exists on known free space, unknown space is tried once before giving up, and
     then, with ``tight_margin``, the map inflated by the base's radius plus that margin only,
-    and last the known free space inflated by the radius alone (``nav.navmap.fallback_margins``),
+    and last the known free space inflated by the radius plus ``KNOWN_MARGIN``
+    (``nav.navmap.fallback_margins``),
     planned by the ``grid`` planner: the gaps that only the thin margins open are a cell or two
     wide, where a sampling planner spends its budget (seconds a query) and often times out.
     With ``came_by`` (the base's trajectory, (N, 2+) world xy, newest last; read when it is

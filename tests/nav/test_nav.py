@@ -328,7 +328,7 @@ def test_goals_behind_a_gap_the_inflation_closes_need_the_tight_margin():
 
 def test_goals_behind_a_gap_even_the_tight_margin_closes_are_reached_on_known_floor():
     """A 0.4 m gap between whole occupied cells: no cell centre in it is clear by the base's
-    radius plus 0.04 m, all of it is known free, so the last rung (the radius alone, known
+    radius plus 0.04 m, all of it is known free, so the last rung (the known margin, known
     floor only) gives the goals; with the fallbacks off there are none."""
     from nav.navmap import KNOWN_MARGIN
 
@@ -757,7 +757,7 @@ def test_navigation_cut_off_by_its_own_map_drives_back_the_way_it_came(lab_scene
 
 def test_navigation_passes_a_gap_only_the_known_margin_opens(lab_scene):
     """A wall across the way back with a 0.4 m gap between whole occupied cells: no plan at the
-    usual or the thin margin, the last rung (known floor, the base's radius alone) plans
+    usual or the thin margin, the last rung (known floor at the known margin) plans
     through it, and the base drives there; with the fallbacks off it does not."""
     from nav.navigate import navigate_to, plan_near, thin_margin_planner
     from nav.navmap import KNOWN_MARGIN
