@@ -30,6 +30,9 @@ from sim.scenes.export import atomic_write_bytes
 FORMAT_VERSION = 1
 PRIVILEGED_FIELD = "privileged_rgb"
 PUBLIC_FIELDS = ("depth_mm", "rgb_ulr", "label", "pose", "K")
+#: what ``perception.evaluate.evaluate`` gives a colour model as its colour input (the modality
+#: ablation): each frame's own, a flat grey, another frame's
+COLOUR_INPUTS = ("own", "grey", "other")
 #: (height, width) of the privileged RGB target: the resolution the SR branch reconstructs
 SR_SHAPE = (120, 160)
 

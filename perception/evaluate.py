@@ -15,14 +15,21 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from perception.datasets import PRIVILEGED_FIELD, FrameDataset
+from perception.datasets import COLOUR_INPUTS, PRIVILEGED_FIELD, FrameDataset
 from perception.metrics import ConfusionMatrix, confusion_png
 from perception.models import ASSET_DIR, resolve
+from perception.models.nets import RGB_MEAN
 from perception.models.oracle import oracle_predict
 from perception.threads import configure_threads
 from sim.classes import IGNORE, colorize
 from sim.scenes.export import atomic_write_bytes
 from sim.viz import class_legend, contact_sheet, depth_to_rgb, enlarge, stack, with_depth_colorbar, write_png
+
+
+def _colour_input(frames: list[dict], field: str, colour: str) -> torch.Tensor:
+    """(B, 3, H, W) colour input in [0, 1] from ``frames``' ``field``, or the flat grey."""
+    x = torch.from_numpy(np.stack([f[field] for f in frames])).permute(0, 3, 1, 2).float() / 255
+    return torch.full_like(x, RGB_MEAN) if colour == "grey" else x
 
 
 def _batches(ds: FrameDataset, n: int, size: int):
@@ -41,12 +48,23 @@ def evaluate(
     examples: int = 6,
     backend: str = "torch",
     models_dir: Path | None = None,
+    colour: str = "own",
 ) -> dict:
     """Evaluate a model (protocol name, checkpoint path or ``oracle``) on a dataset directory,
     on an inference backend (``perception.models.backend``); protocol names read their
-    checkpoints from ``models_dir`` (default: the shipped ones)."""
+    checkpoints from ``models_dir`` (default: the shipped ones).
+
+    colour: the modality ablation, what a colour model is given in place of each frame's own
+    colour input (``COLOUR_INPUTS``): ``own``; ``grey``, the flat ``RGB_MEAN`` that
+    ``train2d --rgb-dropout`` trains on; ``other``, the colour of the frame half the evaluated
+    set away (another scene's, as frames are stored scene by scene). How far a model falls
+    without its colour says how much it leans on that cue rather than on depth; a model that
+    reads no colour scores the same under all three. For ``rgbd_hr`` its 120x160 input is
+    replaced alike."""
     from perception.models.backend import with_backend
 
+    if colour not in COLOUR_INPUTS:
+        raise ValueError(f"colour must be one of {', '.join(COLOUR_INPUTS)}, got {colour!r}")
     configure_threads()
     if model_name == "oracle":
         model, meta, feed_hr, private = None, {}, False, True
@@ -57,6 +75,8 @@ def evaluate(
     # private models read a dataset without touching its privileged field
     ds = FrameDataset(Path(data), privileged=feed_hr)
     n = len(ds) if max_frames <= 0 else min(max_frames, len(ds))
+    if colour == "other" and n < 2:
+        raise ValueError("--colour other needs at least two frames to swap colour between")
     cm = ConfusionMatrix()
     shown: list[np.ndarray] = []
     captions: list[str] = []
@@ -71,15 +91,11 @@ def evaluate(
             pred = np.stack([oracle_predict(f["label"])[0].argmax(0) for f in frames])
         else:
             depth = torch.from_numpy(np.stack([f["depth"] for f in frames]))[:, None]
-            rgb = torch.from_numpy(np.stack([f["rgb_ulr"] for f in frames])).permute(0, 3, 1, 2).float() / 255
-            hr = None
-            if feed_hr:
-                hr = (
-                    torch.from_numpy(np.stack([f[PRIVILEGED_FIELD] for f in frames]))
-                    .permute(0, 3, 1, 2)
-                    .float()
-                    / 255
-                )
+            sources = frames  # the frames the colour input comes from
+            if colour == "other":
+                sources = [ds[(index + i + n // 2) % n] for i in range(len(frames))]
+            rgb = _colour_input(sources, "rgb_ulr", colour)
+            hr = _colour_input(sources, PRIVILEGED_FIELD, colour) if feed_hr else None
             logits = model(depth, rgb, hr)["logits"]
             pred = (
                 F.interpolate(logits, size=(480, 640), mode="bilinear", align_corners=False).argmax(1).numpy()
@@ -102,6 +118,7 @@ def evaluate(
         "per_class_iou": summary["per_class_iou"],
         "frames": n,
         "backend": backend,
+        "colour": colour,
         "data": str(data),
         "scene_seeds": ds.seeds,
         "seconds": round(time.time() - t0, 1),

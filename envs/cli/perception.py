@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from envs.cli.common import add_backend, at_least, check_model, out_dir, positive_float, unit_interval
+from perception.datasets import COLOUR_INPUTS
 
 
 def cmd_train2d(args: argparse.Namespace) -> dict:
@@ -40,7 +41,8 @@ def cmd_eval2d(args: argparse.Namespace) -> dict:
 
     check_model(args.model, "--model")
     out = out_dir(args.out) if args.out else None
-    return evaluate(args.model, Path(args.data), out, args.max_frames, backend=args.backend)
+    data = Path(args.data)
+    return evaluate(args.model, data, out, args.max_frames, backend=args.backend, colour=args.colour)
 
 
 def cmd_bench_perception(args: argparse.Namespace) -> dict:
@@ -141,6 +143,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "--max-frames", type=at_least(0), default=0, help="evaluate at most this many frames; 0: all"
     )
     add_backend(ev, default="torch")  # Table I scores the model itself, not a runtime
+    ev.add_argument(
+        "--colour",
+        choices=COLOUR_INPUTS,
+        default="own",
+        help="the modality ablation: give colour models each frame's own 16x12 colour (default), "
+        "a flat grey (what --rgb-dropout trains on), or another scene's frame's",
+    )
     ev.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     ev.set_defaults(func=cmd_eval2d)
 

@@ -335,3 +335,57 @@ def test_upsample_at_is_the_bilinear_resize_at_every_strideth_pixel():
         c0, c1, w0, w1 = _bilinear_axis(80, 640, stride)
         cols = w0 * x[:, :, c0] + w1 * x[:, :, c1]
         assert np.array_equal(got, h0[:, None] * cols[:, r0] + h1[:, None] * cols[:, r1])
+
+
+class _Recorder:
+    """A stand-in 2D model for ``evaluate``: records the colour inputs it is given."""
+
+    def __init__(self):
+        self.rgb, self.hr = [], []
+
+    def __call__(self, depth, rgb, hr):
+        self.rgb.append(rgb.clone())
+        self.hr.append(None if hr is None else hr.clone())
+        return {"logits": torch.zeros(len(depth), 20, 120, 160)}
+
+
+@pytest.mark.parametrize("feed_hr", [False, True])
+def test_eval2d_colour_ablation_gives_grey_or_another_frames_colour(tiny_dataset, monkeypatch, feed_hr):
+    import perception.evaluate as ev
+    import perception.models.backend as backend
+    from perception.models.nets import RGB_MEAN
+
+    recorder = _Recorder()
+    monkeypatch.setattr(ev, "resolve", lambda name, models_dir=None: (None, {}, feed_hr))
+    monkeypatch.setattr(backend, "with_backend", lambda model, name, hr=False: recorder)
+    ds = FrameDataset(tiny_dataset, privileged=True)
+    n = len(ds)
+    own = torch.stack([torch.from_numpy(ds[i]["rgb_ulr"]).permute(2, 0, 1).float() / 255 for i in range(n)])
+    for colour in ("own", "grey", "other"):
+        recorder.rgb.clear(), recorder.hr.clear()
+        result = ev.evaluate("depth_only", tiny_dataset, batch_size=4, colour=colour)
+        assert result["colour"] == colour and result["frames"] == n
+        rgb = torch.cat(recorder.rgb)
+        hr = torch.cat(recorder.hr) if feed_hr else None
+        if colour == "own":
+            assert torch.equal(rgb, own)
+        elif colour == "grey":
+            assert torch.all(rgb == RGB_MEAN) and (hr is None or torch.all(hr == RGB_MEAN))
+        else:  # frame i gets frame (i + n // 2) % n's colour, across batch boundaries
+            assert torch.equal(rgb, own[(torch.arange(n) + n // 2) % n])
+            assert not torch.equal(rgb, own)
+        if feed_hr and colour != "grey":
+            assert hr.shape[-2:] == (120, 160)
+    with pytest.raises(ValueError, match="colour must be one of"):
+        ev.evaluate("depth_only", tiny_dataset, colour="shuffled")
+    with pytest.raises(ValueError, match="two frames"):
+        ev.evaluate("depth_only", tiny_dataset, max_frames=1, colour="other")
+
+
+def test_a_model_that_reads_no_colour_scores_the_same_without_it(tiny_dataset):
+    from perception.evaluate import evaluate
+
+    scores = {
+        c: evaluate("depth_only", tiny_dataset, colour=c)["per_class_iou"] for c in ("own", "grey", "other")
+    }
+    assert scores["own"] == scores["grey"] == scores["other"]
