@@ -1,4 +1,4 @@
-"""`privnav train2d|eval2d|export2d|fixture2d|report2d` and `bench perception`: the 2D models."""
+"""`privnav train2d|eval2d|export2d|fixture2d|curves2d|report2d` and `bench perception`: the 2D models."""
 
 from __future__ import annotations
 
@@ -43,6 +43,17 @@ def cmd_eval2d(args: argparse.Namespace) -> dict:
     out = out_dir(args.out) if args.out else None
     data = Path(args.data)
     return evaluate(args.model, data, out, args.max_frames, backend=args.backend, colour=args.colour)
+
+
+def cmd_curves2d(args: argparse.Namespace) -> dict:
+    """`privnav curves2d`: train2d runs' validation mIoU and loss per epoch, overlaid."""
+    from perception.curves import plot_curves
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".png" or out.is_dir():
+        raise ValueError(f"--out {out}: give a .png file to write")
+    labels = args.labels.split(",") if args.labels else None
+    return plot_curves([Path(r) for r in args.runs], out, labels)
 
 
 def cmd_bench_perception(args: argparse.Namespace) -> dict:
@@ -164,6 +175,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     fx.add_argument("--data", required=True, help="the fixture dataset directory")
     fx.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     fx.set_defaults(func=cmd_fixture2d)
+    cv = sub.add_parser("curves2d", help="train2d runs' validation mIoU and loss per epoch, overlaid")
+    cv.add_argument("--runs", nargs="+", required=True, help="train2d run folders (or their log.csv files)")
+    cv.add_argument("--labels", help="comma-separated legend labels, one per run (default: the folder names)")
+    cv.add_argument("--out", required=True, help="the PNG to write")
+    cv.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    cv.set_defaults(func=cmd_curves2d)
     rp = sub.add_parser("report2d", help="evaluate every 2D model and write the Table I markdown")
     rp.add_argument("--data", required=True, help="test dataset directory")
     rp.add_argument("--out", required=True, help="markdown file to write")

@@ -389,3 +389,56 @@ def test_a_model_that_reads_no_colour_scores_the_same_without_it(tiny_dataset):
         c: evaluate("depth_only", tiny_dataset, colour=c)["per_class_iou"] for c in ("own", "grey", "other")
     }
     assert scores["own"] == scores["grey"] == scores["other"]
+
+
+def _log(path: Path, rows: list[dict]) -> Path:
+    from perception.train import _write_log
+
+    _write_log(rows, path)
+    return path
+
+
+def test_curves2d_overlays_runs_and_names_the_epoch_best_pt_holds(tmp_path):
+    from perception.curves import plot_curves
+
+    def row(epoch, miou, lr):
+        return {
+            "epoch": epoch,
+            "loss_ss": 2.0 / epoch,
+            "loss_total": 1.0,
+            "val_miou": miou,
+            "val_macc": 0.5,
+            "lr": lr,
+        }
+
+    a = tmp_path / "a"
+    a.mkdir()
+    # epoch 3 rises by less than MIN_GAIN over epoch 2: best.pt stays at epoch 2
+    _log(a / "log.csv", [row(1, 0.30, 2e-3), row(2, 0.40, 2e-3), row(3, 0.401, 4e-4), row(4, 0.39, 8e-5)])
+    b = _log(tmp_path / "b.csv", [row(1, 0.20, 2e-3), row(2, 0.25, 2e-3)])
+    out = tmp_path / "fig" / "curves.png"
+    result = plot_curves([a, b], out, ["with", "without"])
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert result["runs"]["with"] == {
+        "epochs": 4,
+        "best_val_miou": 0.40,
+        "best_epoch": 2,
+        "last_val_miou": 0.39,
+        "rate_cut_at": [3, 4],
+    }
+    assert result["runs"]["without"]["best_epoch"] == 2 and result["runs"]["without"]["rate_cut_at"] == []
+
+
+def test_curves2d_refuses_bad_runs_before_writing(tmp_path):
+    from perception.curves import plot_curves
+
+    out = tmp_path / "c.png"
+    good = _log(tmp_path / "good.csv", [{"epoch": 1, "loss_ss": 1.0, "val_miou": 0.1, "lr": 1e-3}])
+    no_val = _log(tmp_path / "noval.csv", [{"epoch": 1, "loss_ss": 1.0, "lr": 1e-3}])
+    with pytest.raises(ValueError, match="no train2d log.csv"):
+        plot_curves([good, tmp_path / "missing"], out)
+    with pytest.raises(ValueError, match="without --val"):
+        plot_curves([good, no_val], out)
+    with pytest.raises(ValueError, match="1 labels for 2 runs"):
+        plot_curves([good, good], out, ["one"])
+    assert not out.exists()
