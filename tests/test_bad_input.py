@@ -245,6 +245,9 @@ CASES = [
     (_eval2d("ours", "--max-frames", "-1"), "--max-frames: must be >= 0, got -1"),
     (_eval2d("ours", "--out", "{afile}"), "--out .* is an existing file"),
     (_eval2d("ours"), "no dataset manifest"),
+    (_eval2d("ours", "--colour", "blue"), "--colour: invalid choice: 'blue'"),
+    (["curves2d", "--runs", "{tmp}/norun", "--out", "{tmp}/c.png"], "norun: no train2d log.csv there"),
+    (["curves2d", "--runs", "{tmp}/norun", "--out", "{tmp}/c.txt"], "--out .*c.txt: give a .png file"),
     (["export2d", "--run", "{run2d}", "--out", "{tmp}/x.pt"], f"is a 3D refinement checkpoint .*; {TWO_D}"),
     (
         ["export3d", "--run", "{run3d}", "--out", "{tmp}/x.pt"],
