@@ -36,17 +36,16 @@ def summarise(rows: list[dict]) -> dict:
     """A run's epochs, the epoch ``best.pt`` holds (the last rise of validation mIoU by more
     than the plateau schedule's ``MIN_GAIN``: what ``export2d`` ships) and its mIoU, the last
     epoch's, and the epochs whose rate was cut."""
-    from perception.train import MIN_GAIN
+    from perception.train import Plateau
 
-    best = rows[0]
-    for r in rows[1:]:
-        if r["val_miou"] > best["val_miou"] + MIN_GAIN:
-            best = r
+    kept = Plateau()  # the schedule's own rule for what counts as a rise (never told to stop)
+    for r in rows:
+        kept.update(r["val_miou"], int(r["epoch"]), patience=len(rows) + 1)
     drops = [int(b["epoch"]) for a, b in zip(rows, rows[1:], strict=False) if b["lr"] < a["lr"] * 0.99]
     return {
         "epochs": len(rows),
-        "best_val_miou": round(best["val_miou"], 4),
-        "best_epoch": int(best["epoch"]),
+        "best_val_miou": round(kept.best, 4),
+        "best_epoch": kept.best_epoch,
         "last_val_miou": round(rows[-1]["val_miou"], 4),
         "rate_cut_at": drops,
     }

@@ -87,26 +87,29 @@ def evaluate(
     index = 0
     for frames in _batches(ds, n, batch_size):
         labels = np.stack([f["label"] for f in frames])
+        sources = frames  # the frames the colour input comes from
+        if colour == "other":
+            sources = [ds[(index + i + n // 2) % n] for i in range(len(frames))]
+        rgb = _colour_input(sources, "rgb_ulr", colour)
         if model is None:
             pred = np.stack([oracle_predict(f["label"])[0].argmax(0) for f in frames])
         else:
             depth = torch.from_numpy(np.stack([f["depth"] for f in frames]))[:, None]
-            sources = frames  # the frames the colour input comes from
-            if colour == "other":
-                sources = [ds[(index + i + n // 2) % n] for i in range(len(frames))]
-            rgb = _colour_input(sources, "rgb_ulr", colour)
             hr = _colour_input(sources, PRIVILEGED_FIELD, colour) if feed_hr else None
             logits = model(depth, rgb, hr)["logits"]
             pred = (
                 F.interpolate(logits, size=(480, 640), mode="bilinear", align_corners=False).argmax(1).numpy()
             )
         cm.update(pred, labels)
-        for f, p in zip(frames, pred, strict=True):
+        for f, p, given in zip(frames, pred, rgb, strict=True):
             if index in pick:
                 label, predicted = f["label"][::2, ::2], p[::2, ::2].astype(np.uint8)
-                tiles = [depth_to_rgb(f["depth"][::2, ::2]), enlarge(f["rgb_ulr"], 20)]
+                # the colour input the model was given (its own, or the ablation's)
+                shown_rgb = (given.permute(1, 2, 0).numpy() * 255).round().astype(np.uint8)
+                tiles = [depth_to_rgb(f["depth"][::2, ::2]), enlarge(shown_rgb, 20)]
                 shown.append(np.concatenate([*tiles, colorize(label), colorize(predicted)], axis=1))
-                captions.append(f"scene {f['scene_seed']}: depth | 16x12 RGB | ground truth | {model_name}")
+                rgb_name = "16x12 RGB" if colour == "own" else f"16x12 RGB ({colour})"
+                captions.append(f"scene {f['scene_seed']}: depth | {rgb_name} | ground truth | {model_name}")
                 shown_classes |= {int(c) for c in np.unique(np.concatenate([label, predicted], axis=None))}
             index += 1
     summary = cm.summary()
