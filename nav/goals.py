@@ -2,7 +2,9 @@
 
 Voxels labelled with the class are grouped into connected components (voxels
 within ``link`` voxels of each other are connected: a chair's legs and seat are
-one object even where a voxel between them was never seen); a component of a class whose
+one object even where a voxel between them was never seen); components one above the other,
+the lower mostly under the upper (a table's top and its pedestal, parted by the unseen
+shadow under the top), are one object (``merge_stacked``); a component of a class whose
 objects stand side by side (``GROUPED``: chairs) that is wider than one object is split into
 objects by k-means on its footprint (``split_grouped``). Components smaller
 than ``min_voxels`` or less sure than ``min_confidence`` (by size: ``ConfidenceBar``) are
@@ -40,6 +42,9 @@ DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
 #: What one knows of the class, not of any scene: a chair is at most about 0.6 x 0.6 m, 0.8 m
 #: across.
 GROUPED = {"chair": 0.8}
+#: the share of the smaller of two same-class components' voxel columns that must lie under
+#: (or over) the other's for the two, apart in height, to be one object (``merge_stacked``)
+STACKED_OVERLAP = 0.5
 
 
 @dataclass(frozen=True)
@@ -133,6 +138,40 @@ def cluster_voxels(coords: np.ndarray, link: int = 2) -> np.ndarray:
     return connected_components(graph, directed=False)[1]
 
 
+def merge_stacked(coords: np.ndarray, comp: np.ndarray, overlap: float = STACKED_OVERLAP) -> np.ndarray:
+    """Component labels (N,) with stacked components merged. Two components are stacked when
+    their height ranges do not meet (one lies wholly above the other) and at least ``overlap``
+    of the smaller's (x, y) voxel columns are also columns of the other: a table top seen from
+    above and its pedestal seen from the side, which the unseen space under the top parts by
+    more than the cluster link. Side-by-side objects share height, so they are never merged
+    here (touching chairs stay apart for ``split_grouped``). ``coords`` (N, 3) integer voxels."""
+    if len(comp) == 0:
+        return comp
+    comp = np.unique(comp, return_inverse=True)[1].ravel()
+    n = int(comp.max()) + 1
+    z_lo = np.full(n, np.iinfo(np.int64).max)
+    z_hi = np.full(n, np.iinfo(np.int64).min)
+    np.minimum.at(z_lo, comp, coords[:, 2])
+    np.maximum.at(z_hi, comp, coords[:, 2])
+    columns = np.unique(np.stack([coords[:, 0], coords[:, 1], comp], 1), axis=0)  # (x, y, comp)
+    n_columns = np.bincount(columns[:, 2], minlength=n)
+    # pairs of components sharing a column: the rows of one column are adjacent once sorted
+    src, dst = [], []
+    for shift in range(1, int(np.unique(columns[:, :2], axis=0, return_counts=True)[1].max())):
+        same = (columns[shift:, 0] == columns[:-shift, 0]) & (columns[shift:, 1] == columns[:-shift, 1])
+        src.append(columns[:-shift, 2][same])
+        dst.append(columns[shift:, 2][same])
+    if not src:
+        return comp
+    pairs, shared = np.unique(np.stack([np.concatenate(src), np.concatenate(dst)], 1), axis=0, return_counts=True)
+    a, b = pairs[:, 0], pairs[:, 1]
+    apart = (z_lo[a] > z_hi[b]) | (z_lo[b] > z_hi[a])
+    under = shared >= overlap * np.minimum(n_columns[a], n_columns[b])
+    keep = apart & under
+    graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(n, n))
+    return connected_components(graph, directed=False)[1][comp]
+
+
 def split_grouped(xy: np.ndarray, extent: float) -> np.ndarray:
     """Part label per point (N,) of one cluster's horizontal voxel centres ``xy`` (N, 2): a
     cluster that spans more than ``extent`` along its principal axes is cut in two by k-means
@@ -204,7 +243,7 @@ def goal_candidates(
     from perception.semantic_map import unpack
 
     coords = unpack(semantic_map.keys[idx])
-    comp = cluster_voxels(coords, link)
+    comp = merge_stacked(coords, cluster_voxels(coords, link))
     centres = semantic_map.centres()
     if cls in GROUPED:  # one component per group of touching chairs: split it into chairs
         parts = np.zeros_like(comp)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nav.follower import FollowerConfig, follow_path
-from nav.goals import GROUPED, cluster_voxels, goal_candidates, split_grouped
+from nav.goals import GROUPED, cluster_voxels, goal_candidates, merge_stacked, split_grouped
 from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig, capped_distance
 from nav.planner import Planner, PlannerConfig
 from perception.semantic_map import SemanticMap
@@ -50,30 +50,33 @@ def test_a_wall_in_view_is_occupied_with_free_floor_before_it_and_unknown_behind
     assert at(-1.0, 0.0) == FREE
 
 
-def _chair_map(x0s=(0.0, 1.5)) -> SemanticMap:
-    """Chair-shaped boxes of voxels (class chair, 0.45 m square), at x = ``x0s`` (default two,
-    1.5 m apart), on an open floor."""
+def _box_voxels(x0: float, y0: float, z0: float, size: tuple[float, float, float]) -> np.ndarray:
+    """Centres of the 5 cm voxels filling a box from corner (x0, y0, z0)."""
+    xs, ys, zs = np.meshgrid(
+        *(np.arange(a, a + s - 1e-9, 0.05) for a, s in zip((x0, y0, z0), size, strict=True)), indexing="ij"
+    )
+    return np.stack([xs.ravel(), ys.ravel(), zs.ravel()], 1) + 0.025
+
+
+def _voxel_map(points: np.ndarray, cls: int = CHAIR) -> SemanticMap:
+    """A map holding one voxel of class ``cls`` at each of ``points``: each lifted as the one
+    pixel of a 3x3 frame seen from 0.5 m below it."""
     m = SemanticMap(stride=1)
-    keys = []
-    for x0 in x0s:
-        xs, ys, zs = np.meshgrid(
-            np.arange(x0, x0 + 0.45, 0.05),
-            np.arange(0.0, 0.45, 0.05),
-            np.arange(0.0, 0.9, 0.05),
-            indexing="ij",
-        )
-        keys.append(np.stack([xs.ravel(), ys.ravel(), zs.ravel()], 1) + 0.025)
-    points = np.concatenate(keys)
-    # lift each voxel centre as the one pixel of a 3x3 frame seen from 0.5 m below it
     for p in points:
         pose = np.eye(4)
         pose[:3, 3] = p - (0, 0, 0.5)
         depth = np.zeros((3, 3), np.float32)
         depth[1, 1] = 0.5
         probs = np.zeros((20, 3, 3), np.float32)
-        probs[CHAIR] = 1.0
+        probs[cls] = 1.0
         m.integrate(depth, np.array([[1.0, 0, 1], [0, 1.0, 1], [0, 0, 1]]), pose, probs)
     return m
+
+
+def _chair_map(x0s=(0.0, 1.5)) -> SemanticMap:
+    """Chair-shaped boxes of voxels (class chair, 0.45 m square), at x = ``x0s`` (default two,
+    1.5 m apart), on an open floor."""
+    return _voxel_map(np.concatenate([_box_voxels(x0, 0.0, 0.0, (0.45, 0.45, 0.9)) for x0 in x0s]))
 
 
 def test_touching_chairs_are_split_into_one_candidate_each():
@@ -176,6 +179,31 @@ def test_every_cluster_without_a_candidate_is_dropped_with_its_reason():
     unreachable = goal_candidates(smap, walled, "chair", (0.7, -2.0), with_dropped=True)
     assert [c.dropped for c in unreachable] == ["no_reachable_goal"] * 2
     assert goal_candidates(smap, walled, "chair", (0.7, -2.0)) == []  # candidates only, by default
+
+
+def test_a_table_top_and_its_pedestal_apart_in_height_are_one_candidate():
+    table = CLASS_NAMES.index("table")
+    top = _box_voxels(0.0, 0.0, 0.40, (1.0, 0.6, 0.05))  # seen from above
+    pedestal = _box_voxels(0.35, 0.15, 0.0, (0.3, 0.3, 0.25))  # under it, 0.15 m lower: unlinked
+    coords = np.floor(np.concatenate([top, pedestal]) / 0.05).astype(int)
+    assert len(set(cluster_voxels(coords).tolist())) == 2
+    assert len(set(merge_stacked(coords, cluster_voxels(coords)).tolist())) == 1
+    smap = _voxel_map(np.concatenate([top, pedestal]), table)
+    (cand,) = goal_candidates(smap, _open_map(), "table", robot_xy=(0.5, -2.0))
+    assert cand.size == len(top) + len(pedestal)
+    # beside the top rather than under it (a sixth of its columns under it), it stays apart
+    beside = _box_voxels(0.95, 0.15, 0.0, (0.3, 0.3, 0.25))
+    coords = np.floor(np.concatenate([top, beside]) / 0.05).astype(int)
+    assert len(set(merge_stacked(coords, cluster_voxels(coords)).tolist())) == 2
+
+
+def test_objects_side_by_side_at_the_same_height_are_not_merged_as_stacked():
+    # two chairs whose columns overlap (one reaching over the other's seat) share height
+    a = np.floor(_box_voxels(0.0, 0.0, 0.0, (0.45, 0.45, 0.9)) / 0.05).astype(int)
+    b = np.floor(_box_voxels(0.3, 0.0, 0.5, (0.45, 0.45, 0.4)) / 0.05).astype(int)
+    comp = np.r_[np.zeros(len(a), int), np.ones(len(b), int)]
+    assert set(merge_stacked(np.concatenate([a, b]), comp).tolist()) == {0, 1}
+    assert len(merge_stacked(np.zeros((0, 3), int), np.zeros(0, int))) == 0
 
 
 def test_cluster_linking_bridges_small_gaps_only():
