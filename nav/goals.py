@@ -163,7 +163,8 @@ def merge_stacked(coords: np.ndarray, comp: np.ndarray, overlap: float = STACKED
         dst.append(columns[shift:, 2][same])
     if not src:
         return comp
-    pairs, shared = np.unique(np.stack([np.concatenate(src), np.concatenate(dst)], 1), axis=0, return_counts=True)
+    pairs = np.stack([np.concatenate(src), np.concatenate(dst)], 1)
+    pairs, shared = np.unique(pairs, axis=0, return_counts=True)  # shared: columns per pair
     a, b = pairs[:, 0], pairs[:, 1]
     apart = (z_lo[a] > z_hi[b]) | (z_lo[b] > z_hi[a])
     under = shared >= overlap * np.minimum(n_columns[a], n_columns[b])
