@@ -138,11 +138,18 @@ class MissionConfig:
         from perception.models.backend import BACKENDS
 
         check_perception(self.perception, self.models)
-        if self.min_confidence is None:  # a model set without this mapping's bar fails here
+        # a model set without this mapping's bar fails here, before any work: grounding reads
+        # it unless min_confidence is given, and the second look always does (it looks again
+        # at the clusters the set's own bar would drop, whatever bar the mission grounds with)
+        if self.min_confidence is None or self.second_look is not None:
             from perception.evaluate3d import default_mapping
 
             mapping = self.mapping or default_mapping(self.perception)
-            if mapping not in confidence_bars(self.models):
+            try:
+                bars = confidence_bars(self.models)
+            except ValueError as e:
+                raise ValueError(f"{e}{_NEEDS_BARS if self.min_confidence is not None else ''}") from None
+            if mapping not in bars:
                 raise ValueError(f"models: {self.models} has no confidence bar for the {mapping} mapping")
         if not self.targets:
             raise ValueError("targets: at least one class to look for")
@@ -184,6 +191,10 @@ def check_perception(name: str, models: str | None = None) -> None:
     if not Path(name).is_file():
         raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
     load_checkpoint(Path(name))  # ValueError: what the file is, and that a 2D checkpoint was expected
+
+
+#: why a mission that gives its own min_confidence still needs the set's bars
+_NEEDS_BARS = " (the second look reads the set's own bar even with min_confidence given: turn it off)"
 
 
 def confidence_bars(models: str | None = None) -> dict[str, ConfidenceBar]:

@@ -19,6 +19,23 @@ def test_unknown_target_class_is_refused():
         MissionConfig(second_look=1.5)
 
 
+def test_a_model_set_without_bars_runs_only_with_a_bar_given_and_the_second_look_off(tmp_path):
+    """The bar-free sweep that chooses a new set's bars: the second look reads the set's own
+    bar, so it must be off there, and that is said before any work."""
+    import shutil
+
+    from envs.mission import MissionConfig
+    from perception.models import ASSET_DIR
+
+    for name in ("ours.pt", "refine3d.pt"):
+        shutil.copyfile(ASSET_DIR / name, tmp_path / name)
+    with pytest.raises(ValueError, match="no min_confidence.json"):
+        MissionConfig(models=str(tmp_path))
+    with pytest.raises(ValueError, match="turn it off"):
+        MissionConfig(models=str(tmp_path), min_confidence=0.0)
+    assert MissionConfig(models=str(tmp_path), min_confidence=0.0, second_look=None).second_look is None
+
+
 def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
     from envs.cli import main
 
