@@ -670,7 +670,10 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
     try:
         exploration = (explorer or EXPLORERS[config.exploration])(robot, progress)
         own = config.min_confidence
-        shipped = confidence_bars(config.models)[robot.mapping]
+        # the set's own bar, where grounding or the second look reads it (a set whose bars are
+        # still to be chosen runs with a bar given and the second look off)
+        needed = own is None or config.second_look is not None
+        shipped = confidence_bars(config.models)[robot.mapping] if needed else None
         min_confidence = shipped if own is None else confidence_bar(own)
         # the clusters looked at again are those the model set's own bar would drop, whatever
         # bar this mission grounds with: a sweep with no bar (``privnav choose-confidence``)

@@ -294,7 +294,7 @@ CASES = [
     (_nav("--second-look", "often"), "--second-look: expected a confidence in .* or off, got 'often'"),
     (_nav("--models", "{folder}"), "--models: .*folder has no ours.pt, refine3d.pt"),
     (_nav("--models", "{set_nobars}"), "set_nobars has no min_confidence.json"),
-    (_nav("--models", "{set_nobars}", "--min-confidence", "0"), "second look reads the set's own bar.*turn it off"),
+    (_nav("--models", "{set_nobars}", "--min-confidence", "0"), "second look reads the set's own bar.*off"),
     (_nav("--models", "{set_badbars}"), "min_confidence.json is not a choose-confidence result"),
     (_nav("--models", "{set_fusedbars}"), "has no confidence bar for the refine3d mapping"),
     (_nav("--perception", "ourz"), "unknown model 'ourz'"),

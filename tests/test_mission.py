@@ -34,6 +34,14 @@ def test_a_model_set_without_bars_runs_only_with_a_bar_given_and_the_second_look
     with pytest.raises(ValueError, match="turn it off"):
         MissionConfig(models=str(tmp_path), min_confidence=0.0)
     assert MissionConfig(models=str(tmp_path), min_confidence=0.0, second_look=None).second_look is None
+    # and the mission runs so: what a new set's first bar-free sweep does
+    from envs.cli import main
+
+    out = tmp_path / "run"
+    args = ["--models", str(tmp_path), "--min-confidence", "0", "--second-look", "off"]
+    assert main(["navigate", "--preset", "lab", *args, "--out", str(out), "--json"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["second_looks"] == 0 and metrics["candidates"]
 
 
 def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
