@@ -62,8 +62,8 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 MIN_CONFIDENCE = {
     "lifted": ConfidenceBar(0.9, 0.85, 200),
     "fused": ConfidenceBar(0.75, 0.45, 100),
-    "refine3d": ConfidenceBar(0.95, 0.6, 200),
-    "refine3d_nolift": ConfidenceBar(0.95, 0.6, 200),
+    "refine3d": ConfidenceBar(0.95, 0.7, 200),
+    "refine3d_nolift": ConfidenceBar(0.95, 0.7, 200),
 }
 
 
