@@ -379,6 +379,9 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     folder.mkdir()
     for name in ("ours.pt", "refine3d.pt"):
         (folder / name).write_bytes((ASSETS / "models" / name).read_bytes())
+    # its bars: the second look reads them even where the sweep grounds with no bar
+    bars = {"mappings": {"refine3d": {"chosen": {"small": 0.9, "large": None, "large_size": None}}}}
+    (folder / "min_confidence.json").write_text(json.dumps(bars))
     exp = tmp_path / "exp.yaml"
     exp.write_text(
         f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
