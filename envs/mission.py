@@ -134,6 +134,12 @@ class MissionConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
 
+    @property
+    def reads_set_bar(self) -> bool:
+        """Whether the mission reads its model set's confidence bar: grounding does unless
+        ``min_confidence`` is given, and the second look always does."""
+        return self.min_confidence is None or self.second_look is not None
+
     def __post_init__(self) -> None:
         from perception.models.backend import BACKENDS
 
@@ -141,7 +147,7 @@ class MissionConfig:
         # a model set without this mapping's bar fails here, before any work: grounding reads
         # it unless min_confidence is given, and the second look always does (it looks again
         # at the clusters the set's own bar would drop, whatever bar the mission grounds with)
-        if self.min_confidence is None or self.second_look is not None:
+        if self.reads_set_bar:
             from perception.evaluate3d import default_mapping
 
             mapping = self.mapping or default_mapping(self.perception)
@@ -672,8 +678,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         own = config.min_confidence
         # the set's own bar, where grounding or the second look reads it (a set whose bars are
         # still to be chosen runs with a bar given and the second look off)
-        needed = own is None or config.second_look is not None
-        shipped = confidence_bars(config.models)[robot.mapping] if needed else None
+        shipped = confidence_bars(config.models)[robot.mapping] if config.reads_set_bar else None
         min_confidence = shipped if own is None else confidence_bar(own)
         # the clusters looked at again are those the model set's own bar would drop, whatever
         # bar this mission grounds with: a sweep with no bar (``privnav choose-confidence``)
