@@ -45,6 +45,16 @@ GROUPED = {"chair": 0.8}
 #: the share of the smaller of two same-class components' voxel columns that must lie under
 #: (or over) the other's for the two, apart in height, to be one object (``merge_stacked``)
 STACKED_OVERLAP = 0.5
+#: classes set in walls, whose objects are flat and upright: the most one object spans along its
+#: wall and across it (m, between voxel centres). A doorway's frame is its two jambs and a
+#: lintel; through the open doorway the jambs are 0.85-1.0 m apart, farther than any cluster
+#: link, and the lintel, above the camera's view from close by, is often not seen. A frame is
+#: at most 1.12 m wide (``sim.scenes.config``'s doorway widths plus its jambs), which a 5 cm
+#: voxel grid and a noisy depth boundary widen to 1.45 m; it is as deep as the wall plus 4 cm
+#: (0.35 m with the same slack). Two doors in one wall plane are at least 0.64 m apart over
+#: generated scenes 0-299, so two whole frames together span at least 2.6 m and are never
+#: merged. What one knows of the class, as ``GROUPED``.
+IN_WALL = {"door": (1.45, 0.35)}
 
 
 @dataclass(frozen=True)
@@ -173,6 +183,37 @@ def merge_stacked(coords: np.ndarray, comp: np.ndarray, overlap: float = STACKED
     return connected_components(graph, directed=False)[1][comp]
 
 
+def merge_in_wall(xyz: np.ndarray, comp: np.ndarray, span: float, depth: float) -> np.ndarray:
+    """Component labels (N,) with components of one flat object in a wall merged: two are one
+    object when their height ranges meet and, for one horizontal axis as the wall's normal,
+    both together lie within ``depth`` across the wall and within ``span`` along it (a door
+    frame's jambs, ``IN_WALL``). Merges chain (a jamb, the lintel, the other jamb), but every
+    merge is checked on the merged boxes, so a chain never grows wider than one object.
+    ``xyz`` (N, 3) voxel centres in metres."""
+    if len(comp) == 0:
+        return comp
+    comp = np.unique(comp, return_inverse=True)[1].ravel()
+    n = int(comp.max()) + 1
+    lo = np.full((n, 3), np.inf)
+    hi = np.full((n, 3), -np.inf)
+    np.minimum.at(lo, comp, xyz)
+    np.maximum.at(hi, comp, xyz)
+    parent = np.arange(n)
+    # few components of one class per map (doors: under 20), so all pairs are cheap; greedy
+    # largest-first so the widest boxes, the likeliest whole frames, absorb their fragments
+    order = np.argsort(-np.bincount(comp, minlength=n), kind="stable")
+    for i, j in itertools.combinations(order, 2):
+        a, b = parent[i], parent[j]
+        if a == b or lo[a, 2] > hi[b, 2] or lo[b, 2] > hi[a, 2]:
+            continue
+        u_lo, u_hi = np.minimum(lo[a], lo[b]), np.maximum(hi[a], hi[b])
+        extent = u_hi[:2] - u_lo[:2]
+        if (extent[0] <= depth and extent[1] <= span) or (extent[1] <= depth and extent[0] <= span):
+            parent[parent == b] = a
+            lo[a], hi[a] = u_lo, u_hi
+    return np.unique(parent[comp], return_inverse=True)[1].ravel()
+
+
 def split_grouped(xy: np.ndarray, extent: float) -> np.ndarray:
     """Part label per point (N,) of one cluster's horizontal voxel centres ``xy`` (N, 2): a
     cluster that spans more than ``extent`` along its principal axes is cut in two by k-means
@@ -246,6 +287,8 @@ def goal_candidates(
     coords = unpack(semantic_map.keys[idx])
     comp = merge_stacked(coords, cluster_voxels(coords, link))
     centres = semantic_map.centres()
+    if cls in IN_WALL:  # a door frame's jambs, parted by its open doorway: one door
+        comp = merge_in_wall(centres[idx], comp, *IN_WALL[cls])
     if cls in GROUPED:  # one component per group of touching chairs: split it into chairs
         parts = np.zeros_like(comp)
         for c in np.unique(comp):

@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 
 from nav.follower import FollowerConfig, follow_path
-from nav.goals import GROUPED, cluster_voxels, goal_candidates, merge_stacked, split_grouped
+from nav.goals import (
+    GROUPED,
+    IN_WALL,
+    cluster_voxels,
+    goal_candidates,
+    merge_in_wall,
+    merge_stacked,
+    split_grouped,
+)
 from nav.navmap import FREE, OCCUPIED, UNKNOWN, NavMap, NavMapConfig, capped_distance
 from nav.planner import Planner, PlannerConfig
 from perception.semantic_map import SemanticMap
@@ -204,6 +212,48 @@ def test_objects_side_by_side_at_the_same_height_are_not_merged_as_stacked():
     comp = np.r_[np.zeros(len(a), int), np.ones(len(b), int)]
     assert set(merge_stacked(np.concatenate([a, b]), comp).tolist()) == {0, 1}
     assert len(merge_stacked(np.zeros((0, 3), int), np.zeros(0, int))) == 0
+
+
+def _door_frame(y0: float, width: float, x: float = 1.0, depth: float = 0.15) -> list[np.ndarray]:
+    """The two jambs of a doorway in the wall x = ``x``, its opening from y0 to y0 + width."""
+    return [
+        _box_voxels(x, y0 - 0.06, 0.0, (depth, 0.06, 2.0)),
+        _box_voxels(x, y0 + width, 0.0, (depth, 0.06, 2.0)),
+    ]
+
+
+def _merged(parts: list[np.ndarray]) -> int:
+    """How many objects ``merge_in_wall`` makes of ``parts``, one component each."""
+    comp = np.concatenate([np.full(len(p), k) for k, p in enumerate(parts)])
+    return len(set(merge_in_wall(np.concatenate(parts), comp, *IN_WALL["door"]).tolist()))
+
+
+def test_a_door_frames_two_jambs_across_its_opening_are_one_candidate():
+    jambs = _door_frame(0.5, 1.0)  # the widest generated doorway
+    coords = np.floor(np.concatenate(jambs) / 0.05).astype(int)
+    assert len(set(cluster_voxels(coords).tolist())) == 2  # the opening parts them
+    assert _merged(jambs) == 1
+    smap = _voxel_map(np.concatenate(jambs), CLASS_NAMES.index("door"))
+    (cand,) = goal_candidates(smap, _open_map(), "door", robot_xy=(-1.0, 1.0))
+    assert cand.size == sum(len(j) for j in jambs)
+    assert cand.centre[1] == pytest.approx(1.0, abs=0.1)  # the doorway's middle
+    # rotated: a doorway in a wall y = const
+    assert _merged([j[:, [1, 0, 2]] for j in jambs]) == 1
+    assert len(merge_in_wall(np.zeros((0, 3)), np.zeros(0, int), 1.0, 0.3)) == 0
+
+
+def test_two_doors_in_one_wall_and_doors_in_crossing_walls_stay_apart():
+    # two whole frames 0.64 m apart in one wall (the nearest pair over scenes 0-299)
+    a, b = _door_frame(0.0, 0.9), _door_frame(0.9 + 0.12 + 0.64, 0.9)
+    assert _merged([np.concatenate(a), np.concatenate(b)]) == 2
+    # each jamb apart: the chain stops at one frame's width
+    assert _merged([*a, *b]) == 2
+    # a door in the crossing wall at a corner: not in the same wall plane
+    side = _box_voxels(1.2, 0.2, 0.0, (0.9, 0.15, 2.0))
+    assert _merged([np.concatenate(a), side]) == 2
+    # a fragment high on the wall beside a jamb, apart in height: not the frame
+    assert _merged([a[0], _box_voxels(1.0, 0.5, 2.2, (0.15, 0.3, 0.2))]) == 2
+    assert "chair" not in IN_WALL  # chairs side by side are split, never merged
 
 
 def test_cluster_linking_bridges_small_gaps_only():
