@@ -699,6 +699,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "gap_crossings": exploration.gap_crossings,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
+        "semantic_coverage": semantic_coverage(robot.smap, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,
         "depth_filter": config.depth_noise and config.depth_filter,
@@ -780,6 +781,31 @@ def coverage(navmap: NavMap, goals, start) -> float | None:
         return None
     reachable = labels == labels[cell]
     return round(float((explored_cells(navmap, goals.spec) & reachable).sum() / reachable.sum()), 4)
+
+
+def semantic_coverage(smap, goals, start) -> float | None:
+    """Scored, never used: the share of the same reachable floor as ``coverage`` whose cell
+    holds a floor voxel of the semantic map, i.e. was seen in a segmented frame. The nav map
+    also takes the depth frames sensed while driving, so a room driven through is covered
+    there without ever being looked at; this is what the object search actually saw."""
+    cell = goals.cell(start[:2])
+    labels = goals.free_components
+    if cell is None or labels[cell] == 0:
+        return None
+    reachable = labels == labels[cell]
+    seen = np.zeros(goals.spec.shape, bool)
+    if len(smap):
+        centres = smap.centres()
+        floor = centres[centres[:, 2] < smap.floor_z + FLOOR_BAND_M, :2]
+        cells = goals.spec.to_cell(floor)
+        on = goals.spec.contains(cells)
+        seen[cells[on, 0], cells[on, 1]] = True
+    return round(float((seen & reachable).sum() / reachable.sum()), 4)
+
+
+#: voxels whose centre is this close above the floor are floor seen (``semantic_coverage``):
+#: the lowest 5 cm voxel layer, plus a margin for depth noise
+FLOOR_BAND_M = 0.1
 
 
 def explored_cells(navmap: NavMap, spec) -> np.ndarray:

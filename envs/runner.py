@@ -334,6 +334,7 @@ def run_one(mission: Mission) -> dict:
             "depth_noise",
             "depth_filter",
             "coverage",
+            "semantic_coverage",
             "explore_path_m",
             "second_looks",
             "retraces",

@@ -123,6 +123,7 @@ def test_the_default_exploration_reads_no_stand_point_and_covers_the_lab(monkeyp
     m = result.metrics
     assert m["exploration"] == "frontier" and m["explore_ended"] == "no_frontier"
     assert m["coverage"] >= 0.95 and m["explore_path_m"] > 1.0 and m["viewpoints"] >= 2
+    assert 0.5 < m["semantic_coverage"] <= 1.0
     assert m["start"] == [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)]
     assert m["grounding_recall"] == 1.0
     assert all(d["reason"] in ("too_small", "low_confidence", "no_reachable_goal") for d in m["dropped"])
@@ -144,6 +145,8 @@ def test_a_user_explorer_replaces_the_stage(monkeypatch):
     m = run_mission(scene, config, progress=False, explorer=look_once).metrics
     assert m["exploration"] == "look_once" and m["frames"] == 4 and m["explore_path_m"] == 0.0
     assert 0 < m["coverage"] < 0.95
+    # four frames from one place: the segmented floor is a fraction of the reachable floor
+    assert 0 < m["semantic_coverage"] < 0.95
 
 
 @pytest.mark.parametrize(
