@@ -699,7 +699,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "gap_crossings": exploration.gap_crossings,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
-        "semantic_coverage": semantic_coverage(robot.smap, goals, (start.x, start.y)),
+        "semantic_coverage": semantic_coverage(robot.navmap, robot.frames, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,
         "depth_filter": config.depth_noise and config.depth_filter,
@@ -783,29 +783,17 @@ def coverage(navmap: NavMap, goals, start) -> float | None:
     return round(float((explored_cells(navmap, goals.spec) & reachable).sum() / reachable.sum()), 4)
 
 
-def semantic_coverage(smap, goals, start) -> float | None:
-    """Scored, never used: the share of the same reachable floor as ``coverage`` whose cell
-    holds a floor voxel of the semantic map, i.e. was seen in a segmented frame. The nav map
-    also takes the depth frames sensed while driving, so a room driven through is covered
-    there without ever being looked at; this is what the object search actually saw."""
-    cell = goals.cell(start[:2])
-    labels = goals.free_components
-    if cell is None or labels[cell] == 0:
-        return None
-    reachable = labels == labels[cell]
-    seen = np.zeros(goals.spec.shape, bool)
-    if len(smap):
-        centres = smap.centres()
-        floor = centres[centres[:, 2] < smap.floor_z + FLOOR_BAND_M, :2]
-        cells = goals.spec.to_cell(floor)
-        on = goals.spec.contains(cells)
-        seen[cells[on, 0], cells[on, 1]] = True
-    return round(float((seen & reachable).sum() / reachable.sum()), 4)
-
-
-#: voxels whose centre is this close above the floor are floor seen (``semantic_coverage``):
-#: the lowest 5 cm voxel layer, plus a margin for depth noise
-FLOOR_BAND_M = 0.1
+def semantic_coverage(navmap: NavMap, frames, goals, start) -> float | None:
+    """Scored, never used: ``coverage`` of a nav map built from the segmented frames alone
+    (``frames``: the look-arounds' and second looks'), with ``navmap``'s config, from the same
+    start. The robot's nav map also takes the depth sensed while driving, so a room driven
+    through is covered there without ever being looked at; this is the floor that the object
+    search looked over. (Not the floor voxels of the semantic map: from 0.88 m with a level
+    camera the floor within about 2 m is out of view, so a small room would read as unseen.)"""
+    looked = NavMap(start[:2], navmap.config, navmap.floor_z)
+    for f in frames:
+        looked.integrate(f.depth, f.K, f.pose)
+    return coverage(looked, goals, start)
 
 
 def explored_cells(navmap: NavMap, spec) -> np.ndarray:
