@@ -145,7 +145,7 @@ def test_a_user_explorer_replaces_the_stage(monkeypatch):
     m = run_mission(scene, config, progress=False, explorer=look_once).metrics
     assert m["exploration"] == "look_once" and m["frames"] == 4 and m["explore_path_m"] == 0.0
     assert 0 < m["coverage"] < 0.95
-    # four frames from one place: the segmented floor is a fraction of the reachable floor
+    # four frames from one place: the floor they look over is a fraction of the reachable floor
     assert 0 < m["semantic_coverage"] < 0.95
 
 
