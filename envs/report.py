@@ -377,7 +377,8 @@ img {{ image-rendering: pixelated; border: 1px solid #ccc; }}
 <p>Exploration <code>{html.escape(str(m.get("exploration")))}</code>{_privileged(m)}: {m.get("viewpoints")}
 viewpoints, {m.get("explore_path_m")} m driven, ended by
 <code>{html.escape(str(m.get("explore_ended")))}</code>;
-coverage of the reachable floor {_pct(m.get("coverage"))} (scored, never used);
+coverage of the reachable floor {_pct(m.get("coverage"))}
+({_pct(m.get("semantic_coverage"))} looked over in segmented frames; both scored, never used);
 {m.get("retraces", 0)} drives back along its own way (retraces),
 {m.get("gap_crossings", 0)} crossings of a gap only the known margin opens,
 {m.get("second_looks", 0)} second looks at unsure clusters before grounding.
