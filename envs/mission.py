@@ -95,6 +95,8 @@ class MissionConfig:
     (``docs/results/validation_second_look.json``): ``ours`` went from 93.6% / 84.6% grounding
     precision / recall to 92.8% / 86.5%, and with depth noise from 86.8% / 85.6% to 88.4% / 88.0%
     (F1 0.889 to 0.896, and 0.862 to 0.882).
+    look_back: the frontier explorer, when it has no frontier left, goes back to look at floor
+    it has only driven through (``explore_frontiers``); False: it stops there.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     depth_filter: noisy depth goes through the driver's edge-preserving filter
     (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
@@ -127,6 +129,7 @@ class MissionConfig:
     max_explore_m: float = 250.0
     tight_margin: float | None = 0.04
     second_look: float | None = 0.5
+    look_back: bool = True
     depth_noise: bool = False
     depth_filter: bool = True
     models: str | None = None
@@ -334,6 +337,8 @@ class Robot:
             (start.x, start.y),
             NavMapConfig(robot_radius=self.world.robot.radius, robot_height=self.world.robot.height),
         )
+        # the floor the captured (segmented) frames took in: what the object search looked over
+        self.looked = NavMap((start.x, start.y), self.navmap.config)
         self.smap = SemanticMap()
         # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
         self.predictor = predictor_for(
@@ -386,6 +391,7 @@ class Robot:
                 self.smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
         with self.clock("navmap"):
             self.navmap.integrate(obs.depth, obs.K, obs.pose)
+            self.looked.integrate(obs.depth, obs.K, obs.pose)
         self.frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
 
     def voxel_predictions(self) -> tuple[np.ndarray, np.ndarray]:
@@ -442,8 +448,9 @@ def _boxed_in(navmap: NavMap, pose: BasePose, margins: list) -> bool:
 class Exploration:
     """What an explorer did: ``mode``, the viewpoints it looked around at, the path it drove
     (m), why it ended (``no_frontier``, ``max_frontiers``, ``max_explore_m`` or ``survey``) and
-    how often it drove back out of a pocket its map had closed round it (``retraces``) and
-    across a gap that only the known margin opens (``gap_crossings``)."""
+    how often it drove back out of a pocket its map had closed round it (``retraces``),
+    across a gap that only the known margin opens (``gap_crossings``) and back to floor it
+    had only driven through (``look_backs``)."""
 
     mode: str
     viewpoints: list[tuple[float, float]]
@@ -451,6 +458,7 @@ class Exploration:
     ended: str
     retraces: int = 0
     gap_crossings: int = 0
+    look_backs: int = 0
 
 
 def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
@@ -462,10 +470,13 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     When it stands where no plan can start even so (it drove into a pocket that the map closed
     round it), it first drives back along its own trajectory (``nav.navigate.retrace``). Last,
     it crosses a gap that only the known margin opens to known floor it has not stood on, next
-    to frontiers (``nav.explore.across_gap``). Uses nothing the robot could not sense."""
+    to frontiers (``nav.explore.across_gap``). When none of those is left, it goes back to
+    look at floor it has only driven through (``nav.explore.unlooked_regions`` of
+    ``robot.looked``; the usual margin, then the thin one). Uses nothing the robot could not
+    sense."""
     from tqdm import tqdm
 
-    from nav.explore import across_gap, next_frontier
+    from nav.explore import across_gap, next_frontier, unlooked_regions
 
     c = robot.config
     explore = PlannerConfig(**{**c.planner.__dict__, "unknown_is_free": True})
@@ -473,7 +484,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
     margins = [None] if c.tight_margin is None else [None, c.tight_margin]  # the map's, the thin one
     p = robot.world.pose
     viewpoints, path, ended = [(p.x, p.y)], 0.0, "no_frontier"
-    retraced, retraces, crossings = False, 0, 0
+    retraced, retraces, crossings, look_backs = False, 0, 0, 0
     robot.look_around()
     bar = tqdm(total=c.max_frontiers, desc="exploring (frontiers)", unit="goal", disable=not progress)
     while True:
@@ -515,6 +526,15 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
             goal = across_gap(robot.navmap, (p.x, p.y), c.tight_margin, viewpoints)
             planner = thin_margin_planner(explore, KNOWN_MARGIN, unknown_is_free=False)
             crossings += goal is not None
+        if goal is None and c.look_back:
+            unlooked = unlooked_regions(robot.navmap, robot.looked)
+            goal, planner = next_frontier(robot.navmap, (p.x, p.y), viewpoints, regions=unlooked), explore
+            if goal is None and c.tight_margin is not None:
+                goal = next_frontier(
+                    robot.navmap, (p.x, p.y), viewpoints, safety_margin=c.tight_margin, regions=unlooked
+                )
+                planner = tight
+            look_backs += goal is not None
         if goal is None:
             break
         viewpoints.append(goal)
@@ -523,7 +543,7 @@ def explore_frontiers(robot: Robot, progress: bool = False) -> Exploration:
         robot.look_around()
         bar.update()
     bar.close()
-    return Exploration("frontier", viewpoints, path, ended, retraces, crossings)
+    return Exploration("frontier", viewpoints, path, ended, retraces, crossings, look_backs)
 
 
 def explore_survey(robot: Robot, progress: bool = False) -> Exploration:
@@ -697,9 +717,11 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "viewpoints": len(exploration.viewpoints),
         "retraces": exploration.retraces + robot.retraces,
         "gap_crossings": exploration.gap_crossings,
+        "look_backs": exploration.look_backs,
         "second_looks": second_looks,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
-        "semantic_coverage": semantic_coverage(robot.navmap, robot.frames, goals, (start.x, start.y)),
+        # the floor the object search looked over: driving-time depth reaches robot.navmap only
+        "semantic_coverage": coverage(robot.looked, goals, (start.x, start.y)),
         "start": [round(start.x, 3), round(start.y, 3), round(start.yaw, 3)],
         "depth_noise": config.depth_noise,
         "depth_filter": config.depth_noise and config.depth_filter,
@@ -774,26 +796,14 @@ def dropped_clusters(scene, dropped: list, centres: np.ndarray, targets: list[st
 
 def coverage(navmap: NavMap, goals, start) -> float | None:
     """Scored, never used: the share of the ground truth's floor reachable from ``start``
-    (the base's free cells connected to it) that the robot's nav map holds as free."""
+    (the base's free cells connected to it) that a nav map of the robot's holds as free:
+    ``coverage`` of ``Robot.navmap``, ``semantic_coverage`` of ``Robot.looked``."""
     cell = goals.cell(start[:2])
     labels = goals.free_components
     if cell is None or labels[cell] == 0:
         return None
     reachable = labels == labels[cell]
     return round(float((explored_cells(navmap, goals.spec) & reachable).sum() / reachable.sum()), 4)
-
-
-def semantic_coverage(navmap: NavMap, frames, goals, start) -> float | None:
-    """Scored, never used: ``coverage`` of a nav map built from the segmented frames alone
-    (``frames``: the look-arounds' and second looks'), with ``navmap``'s config, from the same
-    start. The robot's nav map also takes the depth sensed while driving, so a room driven
-    through is covered there without ever being looked at; this is the floor that the object
-    search looked over. (Not the floor voxels of the semantic map: from 0.88 m with a level
-    camera the floor within about 2 m is out of view, so a small room would read as unseen.)"""
-    looked = NavMap(start[:2], navmap.config, navmap.floor_z)
-    for f in frames:
-        looked.integrate(f.depth, f.K, f.pose)
-    return coverage(looked, goals, start)
 
 
 def explored_cells(navmap: NavMap, spec) -> np.ndarray:

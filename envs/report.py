@@ -381,6 +381,7 @@ coverage of the reachable floor {_pct(m.get("coverage"))}
 ({_pct(m.get("semantic_coverage"))} looked over in segmented frames; both scored, never used);
 {m.get("retraces", 0)} drives back along its own way (retraces),
 {m.get("gap_crossings", 0)} crossings of a gap only the known margin opens,
+{m.get("look_backs", 0)} look-backs at floor only driven through,
 {m.get("second_looks", 0)} second looks at unsure clusters before grounding.
 {_dropped_line(m.get("dropped", []))}</p>
 <h2>Per class (valid / generated, as in the paper's Table IV)</h2>

@@ -18,6 +18,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
     tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
     second_look: null        # optional: the second look's floor (default 0.5; null: off)
+    look_back: false         # optional: look at floor only driven through (default true)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -76,6 +77,7 @@ class Mission:
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
     second_look: float | None = 0.5  # MissionConfig's: the floor of the second look (None: off)
+    look_back: bool = True  # MissionConfig's: look at floor only driven through
 
     @property
     def key(self) -> str:
@@ -105,6 +107,8 @@ class Mission:
             parts.append(f"tight_margin={self.tight_margin:g}")
         if self.second_look is not None:
             parts.append(f"second_look={self.second_look:g}")
+        if self.look_back:
+            parts.append("look_back")
         return "|".join(parts)
 
     @property
@@ -139,6 +143,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "models",
         "tight_margin",
         "second_look",
+        "look_back",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -193,6 +198,9 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         and 0.0 <= second_look <= 1.0
     ):
         raise ValueError(f"{path}: second_look must be a number in [0, 1] or null, got {second_look!r}")
+    look_back = spec.get("look_back", Mission.look_back)
+    if not isinstance(look_back, bool):
+        raise ValueError(f"{path}: look_back must be true or false, got {look_back!r}")
     perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
@@ -244,6 +252,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
             models=models,
             tight_margin=tight,
             second_look=second_look,
+            look_back=look_back,
         )
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
@@ -306,6 +315,7 @@ def run_one(mission: Mission) -> dict:
         models=mission.models,
         tight_margin=mission.tight_margin,
         second_look=mission.second_look,
+        look_back=mission.look_back,
         planner=PlannerConfig(planner=mission.planner),
     )
     try:
@@ -339,6 +349,7 @@ def run_one(mission: Mission) -> dict:
             "second_looks",
             "retraces",
             "gap_crossings",
+            "look_backs",
             "dropped",
             "min_confidence",
             "collisions",

@@ -32,6 +32,27 @@ def frontier_regions(navmap: NavMap, min_cells: int = 8) -> list[np.ndarray]:
     return [r for r in regions if len(r) >= min_cells]
 
 
+def unlooked_regions(
+    navmap: NavMap, looked: NavMap, min_cells: int = 8, min_area: float = 1.0
+) -> list[np.ndarray]:
+    """(K, 2) cells of each frontier region of ``looked`` (a nav map of the look-arounds' frames
+    alone, on ``navmap``'s grid) that borders floor which ``navmap`` holds as free but no look
+    took in, in patches of at least ``min_area`` m^2. The nav map also takes the depth sensed
+    while driving, which clears its frontiers, so a room driven through is never looked at
+    (fresh scene 10702: a living room, and its door); these regions lead back there."""
+    if looked.spec != navmap.spec:
+        raise ValueError("looked must be on navmap's grid")
+    unseen = (navmap.grid == FREE) & (looked.grid == UNKNOWN)
+    labels, n = ndimage.label(unseen, structure=np.ones((3, 3)))
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    big = np.flatnonzero(sizes * navmap.spec.resolution**2 >= min_area)
+    patches = np.isin(labels, big[big > 0])
+    edge = (looked.grid == FREE) & ndimage.binary_dilation(patches, structure=np.ones((3, 3)))
+    labels, n = ndimage.label(edge, structure=np.ones((3, 3)))
+    regions = [np.argwhere(labels == k) for k in range(1, n + 1)]
+    return [r for r in regions if len(r) >= min_cells]
+
+
 def next_frontier(
     navmap: NavMap,
     robot_xy: tuple[float, float],
@@ -42,13 +63,17 @@ def next_frontier(
     look_radius: float = 2.5,
     safety_margin: float | None = None,
     unknown_is_free: bool = True,
+    regions: list[np.ndarray] | None = None,
 ) -> tuple[float, float] | None:
     """World xy of the next frontier goal, or None when every reachable frontier is explored.
     Frontier cells within ``visited_radius`` of an earlier goal are skipped: looking from there
     did not uncover them (floor hidden under furniture, or too close to a level camera).
     ``safety_margin``: reachability on the map inflated by this margin instead of its own;
-    ``unknown_is_free``: whether the base may reach a frontier across unknown space."""
-    regions = frontier_regions(navmap, min_cells)
+    ``unknown_is_free``: whether the base may reach a frontier across unknown space;
+    ``regions``: the frontier regions to choose from (default: ``frontier_regions(navmap,
+    min_cells)``), e.g. ``unlooked_regions``; reachability is always ``navmap``'s."""
+    if regions is None:
+        regions = frontier_regions(navmap, min_cells)
     if not regions:
         return None
     free = navmap.traversable(unknown_is_free=unknown_is_free, safety_margin=safety_margin)

@@ -13,7 +13,10 @@ dropped as noise, and so are those with no reachable goal (each with its reason,
 map) gets a goal pose: the reachable, known-free cell within ``approach`` of the footprint
 that is nearest to it (ties go to the cell nearer the robot), facing the hypothesis's
 centre; failing that, a cell up to ``FARTHER`` farther (chairs tucked under tables), then one reached
-across unknown space.
+across unknown space, then the fallback margins'. Of these rungs, the first with a cell in sight
+of the footprint (``in_sight``: no occupied cell between) gives the goal; a goal behind a wall
+cannot see its object, and a stop there is no view point. Only where no rung has such a cell
+does the first rung with any cell give it.
 """
 
 from __future__ import annotations
@@ -27,13 +30,16 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from nav.navmap import NavMap, fallback_margins
+from nav.navmap import OCCUPIED, NavMap, fallback_margins
 from perception.sparse_conv import SparseIndex
 from sim.classes import CLASS_NAMES
 
 #: how much farther than ``approach`` a goal may be when nothing nearer is reachable: 0.3 m
 #: keeps it within the 1.0 m of a view point
 FARTHER = 0.3
+#: cells round a hypothesis's footprint that are its own, not blockers of a line of sight to
+#: it (``in_sight``): its voxels and the nav map's hits on its surface differ by a cell or two
+OWN_CELLS = 2
 #: why a cluster of the queried class gave no candidate
 DROP_REASONS = ("too_small", "low_confidence", "no_reachable_goal")
 #: classes whose objects stand side by side (chairs round a table, touching or a few cm apart,
@@ -241,6 +247,47 @@ def split_grouped(xy: np.ndarray, extent: float) -> np.ndarray:
     return part
 
 
+def in_sight(cells: np.ndarray, navmap: NavMap, footprint: np.ndarray) -> np.ndarray:
+    """The ``cells`` (bool grid) from which a straight line reaches ``footprint``'s outline
+    (bool grid) across no cell the nav map holds as occupied, apart from the footprint's own
+    (grown by ``OWN_CELLS``). The robot's map has no heights, so a low table between counts as
+    a blocker too: a goal in sight is preferred, never required (``goal_candidates``)."""
+    from sim.scenes.navigability import GridSpec, visible_cells
+
+    out = np.zeros(navmap.spec.shape, bool)
+    if not cells.any() or not footprint.any():
+        return out
+    # a line between two cells never leaves their bounding box: cast on that window only
+    rows, cols = np.nonzero(cells | footprint)
+    window = np.s_[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
+    spec = navmap.spec
+    sub = GridSpec(
+        (spec.origin[0] + cols.min() * spec.resolution, spec.origin[1] + rows.min() * spec.resolution),
+        spec.resolution,
+        (rows.max() + 1 - rows.min(), cols.max() + 1 - cols.min()),
+    )
+    own = footprint[window]
+    blockers = (navmap.grid[window] == OCCUPIED) & ~ndimage.binary_dilation(own, iterations=OWN_CELLS)
+    targets = sub.cell_centres()[own & ~ndimage.binary_erosion(own)]
+    out[window] = visible_cells(cells[window], blockers, sub, targets)
+    return out
+
+
+def _first_in_sight(rungs, navmap: NavMap, footprint: np.ndarray) -> np.ndarray:
+    """The cells in sight (``in_sight``) of the first rung that has any; failing that, the
+    first rung with any cell at all (all False where none has one)."""
+    first = None
+    for ok in rungs:
+        if not ok.any():
+            continue
+        seen = in_sight(ok, navmap, footprint)
+        if seen.any():
+            return seen
+        if first is None:
+            first = ok
+    return first if first is not None else np.zeros(navmap.spec.shape, bool)
+
+
 def goal_candidates(
     semantic_map,
     navmap: NavMap,
@@ -304,6 +351,19 @@ def goal_candidates(
     except ValueError:
         reachable = reachable_unknown = np.zeros(spec.shape, bool)
     fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed
+
+    def rungs(dist):
+        """The cells each rung offers, ``dist`` (m) from the footprint."""
+        yield reachable & (dist <= approach)
+        # crowded objects (a chair at a desk): accept a farther goal
+        yield reachable & (dist <= approach + FARTHER)
+        yield reachable_unknown & (dist <= approach + FARTHER)
+        for rung in fallback_margins(tight_margin):  # behind a gap the margin closes
+            if rung not in fallbacks:
+                margin, unknown = rung
+                fallbacks[rung] = navmap.reachable(*robot_xy, unknown_is_free=unknown, safety_margin=margin)
+            yield fallbacks[rung] & (dist <= approach + FARTHER)
+
     cell_xy = spec.cell_centres()
     out, dropped = [], []
     for c in np.unique(comp):
@@ -322,20 +382,7 @@ def goal_candidates(
         goal = None
         if footprint.any():
             dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
-            ok = reachable & (dist <= approach)
-            if not ok.any():  # crowded objects (a chair at a desk): accept a farther goal
-                ok = reachable & (dist <= approach + FARTHER)
-            if not ok.any():
-                ok = reachable_unknown & (dist <= approach + FARTHER)
-            for rung in fallback_margins(tight_margin):  # behind a gap the margin closes
-                if ok.any():
-                    break
-                if rung not in fallbacks:
-                    margin, unknown = rung
-                    fallbacks[rung] = navmap.reachable(
-                        *robot_xy, unknown_is_free=unknown, safety_margin=margin
-                    )
-                ok = fallbacks[rung] & (dist <= approach + FARTHER)
+            ok = _first_in_sight(rungs(dist), navmap, footprint)
             if ok.any():
                 r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
                 score = np.where(ok, dist + 0.05 * r_xy, np.inf)

@@ -71,6 +71,7 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
         ("retraces", "drives back"),
         ("gap_crossings", "crossings"),
         ("second_looks", "second"),
+        ("look_backs", "look-backs"),
     ):
         assert f"{metrics[field]} {words}" in html
 
@@ -260,7 +261,8 @@ def test_a_boxed_in_explorer_drives_back_once_then_searches_again(lab_scene, mon
         robot.close()
     assert calls["retrace"] == 1 and exploration.retraces == 1
     assert exploration.path_m == 0.5 and exploration.ended == "no_frontier"
-    assert calls["search"] == 4  # the usual and the thin margin, before and after driving back
+    # the usual and the thin margin before driving back; after it, those and the look-back's two
+    assert calls["search"] == 6
 
 
 def test_the_explorer_crosses_a_gap_only_the_known_margin_opens_last(lab_scene, monkeypatch):
@@ -291,3 +293,72 @@ def test_the_explorer_crosses_a_gap_only_the_known_margin_opens_last(lab_scene, 
     assert goal[:2] == (1.0, 2.0) and exploration.viewpoints[-1] == (1.0, 2.0)
     assert (planner.planner, planner.safety_margin, planner.unknown_is_free) == ("grid", KNOWN_MARGIN, False)
     assert exploration.ended == "no_frontier"
+
+
+@pytest.mark.parametrize("look_back", [True, False])
+def test_with_no_frontier_left_the_explorer_looks_back_at_floor_it_only_drove_through(
+    lab_scene, monkeypatch, look_back
+):
+    """With no frontier, gap or retrace left, the explorer asks ``next_frontier`` for the
+    regions of ``unlooked_regions`` (the nav map against the map of what its looks took in),
+    drives there with the usual planner, looks around, counts it in ``look_backs`` and searches
+    again; with ``look_back`` off it stops at the first search that finds nothing."""
+    import numpy as np
+
+    import nav.explore
+    from envs import mission
+    from nav.navigate import NavigationResult
+
+    config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2, look_back=look_back)
+    robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
+    marker, goals, asked, drives, looks = [np.zeros((8, 2), int)], [(1.5, -0.5)], [], [], []
+
+    def unlooked(navmap, looked):
+        asked.append((navmap, looked))
+        return marker
+
+    def search(*args, regions=None, **kwargs):
+        return goals.pop() if regions is marker and goals else None
+
+    monkeypatch.setattr(nav.explore, "unlooked_regions", unlooked)
+    monkeypatch.setattr(nav.explore, "next_frontier", search)
+    monkeypatch.setattr(nav.explore, "across_gap", lambda *args: None)
+    monkeypatch.setattr(mission, "_boxed_in", lambda *args: False)
+    monkeypatch.setattr(
+        robot, "go", lambda goal, planner: drives.append((goal, planner)) or NavigationResult("reached", 1.5)
+    )
+    monkeypatch.setattr(robot, "look_around", lambda: looks.append(1))
+    try:
+        exploration = mission.explore_frontiers(robot)
+    finally:
+        robot.close()
+    if not look_back:
+        assert asked == [] and drives == [] and exploration.look_backs == 0 and len(looks) == 1
+        return
+    assert all(navmap is robot.navmap and looked is robot.looked for navmap, looked in asked)
+    assert exploration.look_backs == 1 and exploration.path_m == 1.5 and len(looks) == 2
+    ((goal, planner),) = drives
+    assert goal[:2] == (1.5, -0.5) and planner.planner == config.planner.planner and planner.unknown_is_free
+    assert exploration.ended == "no_frontier"
+
+
+@pytest.mark.parametrize(("flag", "look_back"), [((), True), (("--no-look-back",), False)])
+def test_navigate_passes_look_back_to_the_mission(monkeypatch, flag, look_back):
+    """``privnav navigate`` looks back by default; ``--no-look-back`` turns it off."""
+    import envs.mission
+    from envs.cli import build_parser
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_run_mission(scene, config, progress=True):
+        seen["look_back"] = config.look_back
+        raise Stop
+
+    monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
+    args = build_parser().parse_args(["navigate", "--preset", "lab", "--targets", "chair", *flag])
+    with pytest.raises(Stop):
+        args.func(args)
+    assert seen == {"look_back": look_back}

@@ -99,7 +99,9 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     quiet = [m for m in missions if not m.depth_noise]
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
-    assert all(m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5") for m in noisy)
+    assert all(
+        m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back") for m in noisy
+    )
     exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [true]\ndepth_filter: false\n")
     (raw,) = runner.load_experiment(exp)[1]
     # raw noisy depth keeps the key results had before the filter existed
@@ -385,18 +387,18 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     exp = tmp_path / "exp.yaml"
     exp.write_text(
         f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
-        "tight_margin: 0.02\nsecond_look: 0.6\n"
+        "tight_margin: 0.02\nsecond_look: 0.6\nlook_back: false\n"
     )
     _, (mission,) = runner.load_experiment(exp)
     assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.02)
-    assert mission.second_look == 0.6
+    assert mission.second_look == 0.6 and not mission.look_back and "look_back" not in mission.key
     keys = ("style=home", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
     assert all(k in mission.key for k in keys)
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
     assert all(k not in plain.key for k in ("style=", "models="))  # older results keep their keys
     # the fallback and the second look are on by default, and named in the key so that no
     # result from before either matches
-    assert "tight_margin=0.04" in plain.key and "second_look=0.5" in plain.key
+    assert "tight_margin=0.04" in plain.key and "second_look=0.5" in plain.key and "look_back" in plain.key
     exp.write_text("scenes: {seeds: [1]}\nperception: [ours]\ntight_margin: null\nsecond_look: null\n")
     _, (off,) = runner.load_experiment(exp)
     assert off.tight_margin is None and "tight_margin" not in off.key
@@ -408,14 +410,18 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
 
     def fake_run_mission(scene, config, progress=True):
         seen.update(
-            style=scene.config.style, models=config.models, tight=config.tight_margin, look=config.second_look
+            style=scene.config.style,
+            models=config.models,
+            tight=config.tight_margin,
+            look=config.second_look,
+            look_back=config.look_back,
         )
         raise Stop
 
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
     with pytest.raises(RuntimeError, match="Stop"):
         runner.run_one(mission)
-    assert seen == {"style": "home", "models": str(folder), "tight": 0.02, "look": 0.6}
+    assert seen == {"style": "home", "models": str(folder), "tight": 0.02, "look": 0.6, "look_back": False}
 
 
 def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):

@@ -61,6 +61,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         models=args.models,
         tight_margin=args.tight_margin,
         second_look=args.second_look,
+        look_back=args.look_back,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -149,6 +150,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=0.5,
         help="before grounding, look again from close by at each cluster the bar would drop that is "
         "at least this confident; off: never",
+    )
+    nv.add_argument(
+        "--no-look-back",
+        dest="look_back",
+        action="store_false",
+        help="frontier exploration ends when no frontier is left, without going back to look at floor "
+        "it has only driven through",
     )
     nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
     nv.add_argument(

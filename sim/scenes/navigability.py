@@ -164,6 +164,44 @@ def geodesic_to(free: np.ndarray, spec: GridSpec, targets: np.ndarray) -> np.nda
     return dijkstra(_grid_graph(free, spec), indices=sources, min_only=True).reshape(free.shape)
 
 
+def visible_cells(
+    candidates: np.ndarray, blockers: np.ndarray, spec, targets: np.ndarray, step: float | None = None
+) -> np.ndarray:
+    """Which ``candidates`` cells (bool grid) see any of ``targets`` (M, 2 world xy) along a
+    straight line that crosses no ``blockers`` cell (bool grid).
+
+    Rays are marched at a quarter cell. Hand-written because no library here casts grid rays
+    in bulk; targets are tried nearest first and a cell that sees one is not tried again."""
+    step = spec.resolution / 4 if step is None else step
+    cells = np.argwhere(candidates)
+    xy = spec.cell_centres()[cells[:, 0], cells[:, 1]]
+    seen = np.zeros(len(cells), bool)
+    if len(targets) == 0 or len(cells) == 0:
+        return np.zeros(candidates.shape, bool)
+    d_all = np.hypot(xy[:, None, 0] - targets[None, :, 0], xy[:, None, 1] - targets[None, :, 1])
+    order = np.argsort(d_all, axis=1)
+    for k in range(len(targets)):
+        todo = np.flatnonzero(~seen)
+        if len(todo) == 0:
+            break
+        t = targets[order[todo, k]]
+        a = xy[todo]
+        length = np.hypot(*(t - a).T)
+        n = int(np.ceil(length.max() / step)) + 1
+        f = np.linspace(0.0, 1.0, n)
+        px = a[:, None, 0] + (t[:, None, 0] - a[:, None, 0]) * f[None]
+        py = a[:, None, 1] + (t[:, None, 1] - a[:, None, 1]) * f[None]
+        rc = spec.to_cell(np.stack([px, py], -1))
+        on = spec.contains(rc)
+        hit = np.zeros(on.shape, bool)
+        hit[on] = blockers[rc[on][:, 0], rc[on][:, 1]]
+        hit |= ~on
+        seen[todo[~hit.any(1)]] = True
+    out = np.zeros(candidates.shape, bool)
+    out[cells[seen, 0], cells[seen, 1]] = True
+    return out
+
+
 def path_to(pred: np.ndarray, goal_cell: tuple[int, int]) -> list[tuple[int, int]]:
     """Cells from the Dijkstra source to ``goal_cell`` (only the goal when unreachable: check ``dist``)."""
     cols = pred.shape[1]

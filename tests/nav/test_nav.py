@@ -363,6 +363,36 @@ def test_frontiers_are_free_cells_next_to_unknown_space():
     assert frontier_regions(m) == [] and next_frontier(m, (0.0, 0.0)) is None
 
 
+def test_floor_only_driven_through_leads_back_to_be_looked_at():
+    """``unlooked_regions``: the edge of what the look-arounds took in, where it meets floor the
+    nav map holds as free (sensed while driving), in patches of at least ``min_area``; a goal
+    from them lies on that edge. Nothing is left once the looks cover the floor."""
+    from nav.explore import frontier_regions, next_frontier, unlooked_regions
+
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    c = m.spec.cell_centres()
+    room = (np.abs(c[..., 0]) < 3.0) & (np.abs(c[..., 1]) < 1.0)
+    m.set_cells(room, FREE)
+    m.set_cells(~room, OCCUPIED)
+    assert frontier_regions(m) == []  # driving saw it all: no frontier is left
+    looked = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    looked.set_cells(room & (c[..., 0] < 0.0), FREE)  # the looks took in the west half only
+    (region,) = unlooked_regions(m, looked)
+    xy = c[region[:, 0], region[:, 1]]
+    assert (np.abs(xy[:, 0]) < 0.1).all() and np.ptp(xy[:, 1]) > 1.5  # the edge at x = 0
+    goal = next_frontier(m, (-2.0, 0.0), regions=[region])
+    assert goal is not None and abs(goal[0]) < 0.1
+    again = next_frontier(m, (-2.0, 0.0), visited=[goal], regions=[region])
+    assert again is None or np.hypot(again[0] - goal[0], again[1] - goal[1]) > 0.75
+    # the unseen half is 6 m^2: not a patch of 8 m^2
+    assert unlooked_regions(m, looked, min_area=8.0) == []
+    # a strip of 0.1 m^2 left between the looks is no patch either
+    looked.set_cells(room & ~((c[..., 0] > 1.0) & (c[..., 0] < 1.1) & (c[..., 1] > 0.5)), FREE)
+    assert unlooked_regions(m, looked) == []
+    with pytest.raises(ValueError, match="grid"):
+        unlooked_regions(m, NavMap((1.0, 0.0), NavMapConfig(extent=8.0)))
+
+
 def _gap_map(gap: float) -> NavMap:
     """A known room west of a wall at x = 0 with a doorway ``gap`` metres wide at y = 0, and
     unknown space east of it."""
@@ -421,6 +451,50 @@ def test_goals_behind_a_gap_even_the_tight_margin_closes_are_reached_on_known_fl
     assert [g.dropped for g in off] == ["no_reachable_goal"] * 2
     known = goal_candidates(smap, m, "chair", (-2.0, 0.2), tight_margin=0.04)
     assert len(known) == 2 and all(g.goal[0] > -1.2 for g in known)
+
+
+def _chair_behind_a_wall(gap: bool) -> NavMap:
+    """The known west side of a wall at x = -0.2 (0.1 m thick), 0.2 m west of a chair's box
+    (x, y in [0, 0.45], occupied); east of the wall, unknown space, reached round the wall's
+    end at y > 2 when ``gap``."""
+    m = _open_map()
+    c = m.spec.cell_centres()
+    x, y = c[..., 0], c[..., 1]
+    m.set_cells(x > -0.15, UNKNOWN)
+    m.set_cells((np.abs(x + 0.2) < 0.05) & ((y < 2.0) | (not gap)), OCCUPIED)
+    m.set_cells((x > 0.0) & (x < 0.45) & (y > 0.0) & (y < 0.45), OCCUPIED)
+    return m
+
+
+def test_a_goal_in_sight_of_its_object_beats_a_nearer_one_behind_a_wall():
+    """The known floor within ``approach`` of the chair lies behind the wall, blind to it; the
+    floor east of the wall, reached across unknown space, sees it: the goal is there. With no
+    way east the blind goal is still given (sight is preferred, never required)."""
+    from nav.goals import in_sight
+
+    smap, m = _chair_map((0.0,)), _chair_behind_a_wall(gap=True)
+    footprint = np.zeros(m.spec.shape, bool)
+    c = m.spec.cell_centres()
+    footprint[(c[..., 0] > 0.0) & (c[..., 0] < 0.45) & (c[..., 1] > 0.0) & (c[..., 1] < 0.45)] = True
+    from scipy import ndimage
+
+    near = ndimage.distance_transform_edt(~footprint) * m.spec.resolution <= 0.7 + 0.3
+    west = m.reachable(-2.0, 0.2) & near  # the known floor within approach, and FARTHER
+    assert west[m.cell(-0.6, 0.2)] and not in_sight(west, m, footprint).any()
+    assert in_sight(m.traversable(unknown_is_free=True), m, footprint)[m.cell(0.9, 0.2)]
+    (seen,) = goal_candidates(smap, m, "chair", (-2.0, 0.2))
+    assert seen.goal[0] > -0.15
+    (blind,) = goal_candidates(smap, _chair_behind_a_wall(gap=False), "chair", (-2.0, 0.2))
+    assert -0.75 < blind.goal[0] < -0.45
+    # with nothing in the way the first rung is in sight: the goal is where it always was, the
+    # cell nearest the footprint (ties to the robot's side)
+    m = _open_map()
+    m.set_cells(footprint, OCCUPIED)
+    (plain,) = goal_candidates(smap, m, "chair", (-2.0, 0.2))
+    dist = ndimage.distance_transform_edt(~footprint) * m.spec.resolution
+    r_xy = np.hypot(c[..., 0] + 2.0, c[..., 1] - 0.2)
+    score = np.where(m.reachable(-2.0, 0.2) & (dist <= 0.7), dist + 0.05 * r_xy, np.inf)
+    assert m.cell(*plain.goal[:2]) == np.unravel_index(int(np.argmin(score)), score.shape)
 
 
 def _walled_rooms(gap: float) -> NavMap:
