@@ -265,29 +265,40 @@ def test_a_boxed_in_explorer_drives_back_once_then_searches_again(lab_scene, mon
     assert calls["search"] == 6
 
 
+def _explore_scripted(robot, monkeypatch, driven: float):
+    """Run the frontier explorer with the base never boxed in, every drive reaching its goal
+    after ``driven`` metres and the looks only counted: (exploration, drives, looks)."""
+    from envs import mission
+    from nav.navigate import NavigationResult
+
+    drives, looks = [], []
+    monkeypatch.setattr(mission, "_boxed_in", lambda *args: False)
+    monkeypatch.setattr(
+        robot,
+        "go",
+        lambda goal, planner: drives.append((goal, planner)) or NavigationResult("reached", driven),
+    )
+    monkeypatch.setattr(robot, "look_around", lambda: looks.append(1))
+    try:
+        return mission.explore_frontiers(robot), drives, looks
+    finally:
+        robot.close()
+
+
 def test_the_explorer_crosses_a_gap_only_the_known_margin_opens_last(lab_scene, monkeypatch):
     """With no frontier at either margin and the base not boxed in, the explorer asks
     ``across_gap`` last, drives there on known floor at the known margin (the grid planner),
     looks around, counts it in ``gap_crossings``, and searches again."""
     import nav.explore
     from envs import mission
-    from nav.navigate import NavigationResult
     from nav.navmap import KNOWN_MARGIN
 
     config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2)
     robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
-    gaps, drives, looks = [(1.0, 2.0)], [], []
+    gaps = [(1.0, 2.0)]
     monkeypatch.setattr(nav.explore, "next_frontier", lambda *args, **kwargs: None)
     monkeypatch.setattr(nav.explore, "across_gap", lambda *args: gaps.pop() if gaps else None)
-    monkeypatch.setattr(mission, "_boxed_in", lambda *args: False)
-    monkeypatch.setattr(
-        robot, "go", lambda goal, planner: drives.append((goal, planner)) or NavigationResult("reached", 2.5)
-    )
-    monkeypatch.setattr(robot, "look_around", lambda: looks.append(1))
-    try:
-        exploration = mission.explore_frontiers(robot)
-    finally:
-        robot.close()
+    exploration, drives, looks = _explore_scripted(robot, monkeypatch, 2.5)
     assert exploration.gap_crossings == 1 and exploration.path_m == 2.5 and len(looks) == 2
     ((goal, planner),) = drives
     assert goal[:2] == (1.0, 2.0) and exploration.viewpoints[-1] == (1.0, 2.0)
@@ -307,11 +318,10 @@ def test_with_no_frontier_left_the_explorer_looks_back_at_floor_it_only_drove_th
 
     import nav.explore
     from envs import mission
-    from nav.navigate import NavigationResult
 
     config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2, look_back=look_back)
     robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
-    marker, goals, asked, drives, looks = [np.zeros((8, 2), int)], [(1.5, -0.5)], [], [], []
+    marker, goals, asked = [np.zeros((8, 2), int)], [(1.5, -0.5)], []
 
     def unlooked(navmap, looked):
         asked.append((navmap, looked))
@@ -323,15 +333,7 @@ def test_with_no_frontier_left_the_explorer_looks_back_at_floor_it_only_drove_th
     monkeypatch.setattr(nav.explore, "unlooked_regions", unlooked)
     monkeypatch.setattr(nav.explore, "next_frontier", search)
     monkeypatch.setattr(nav.explore, "across_gap", lambda *args: None)
-    monkeypatch.setattr(mission, "_boxed_in", lambda *args: False)
-    monkeypatch.setattr(
-        robot, "go", lambda goal, planner: drives.append((goal, planner)) or NavigationResult("reached", 1.5)
-    )
-    monkeypatch.setattr(robot, "look_around", lambda: looks.append(1))
-    try:
-        exploration = mission.explore_frontiers(robot)
-    finally:
-        robot.close()
+    exploration, drives, looks = _explore_scripted(robot, monkeypatch, 1.5)
     if not look_back:
         assert asked == [] and drives == [] and exploration.look_backs == 0 and len(looks) == 1
         return
