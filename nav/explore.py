@@ -19,7 +19,7 @@ import numpy as np
 from scipy import ndimage
 
 from nav.navmap import FREE, UNKNOWN, NavMap
-from sim.scenes.navigability import GridSpec, geodesic
+from sim.scenes.navigability import geodesic
 
 
 def frontier_regions(navmap: NavMap, min_cells: int = 8) -> list[np.ndarray]:
@@ -87,11 +87,7 @@ def next_frontier(
     (r0, c0), (r1, c1) = np.maximum(known.min(0) - margin, 0), known.max(0) + margin + 1
     window = free[r0:r1, c0:c1]
     spec = navmap.spec
-    sub = GridSpec(
-        (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution),
-        spec.resolution,
-        window.shape,
-    )
+    sub = spec.window(r0, r1, c0, c1)
     sr, sc = navmap.cell(*start)
     dist = geodesic(window, sub, (sr - r0, sc - c0))[0]
     best, best_d = None, np.inf
@@ -180,11 +176,7 @@ def across_gap(
     # the geodesic on the window of the known region only
     rows, cols = np.nonzero(known)
     r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
-    sub = GridSpec(
-        (spec.origin[0] + c0 * spec.resolution, spec.origin[1] + r0 * spec.resolution),
-        spec.resolution,
-        (r1 - r0, c1 - c0),
-    )
+    sub = spec.window(r0, r1, c0, c1)
     sr, sc = navmap.cell(*start)
     dist = geodesic(known[r0:r1, c0:c1], sub, (sr - r0, sc - c0))[0]
     dist = np.where(targets[r0:r1, c0:c1], dist, np.inf)

@@ -252,20 +252,16 @@ def in_sight(cells: np.ndarray, navmap: NavMap, footprint: np.ndarray) -> np.nda
     (bool grid) across no cell the nav map holds as occupied, apart from the footprint's own
     (grown by ``OWN_CELLS``). The robot's map has no heights, so a low table between counts as
     a blocker too: a goal in sight is preferred, never required (``goal_candidates``)."""
-    from sim.scenes.navigability import GridSpec, visible_cells
+    from sim.scenes.navigability import visible_cells
 
     out = np.zeros(navmap.spec.shape, bool)
     if not cells.any() or not footprint.any():
         return out
     # a line between two cells never leaves their bounding box: cast on that window only
     rows, cols = np.nonzero(cells | footprint)
-    window = np.s_[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
-    spec = navmap.spec
-    sub = GridSpec(
-        (spec.origin[0] + cols.min() * spec.resolution, spec.origin[1] + rows.min() * spec.resolution),
-        spec.resolution,
-        (rows.max() + 1 - rows.min(), cols.max() + 1 - cols.min()),
-    )
+    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+    window = np.s_[r0:r1, c0:c1]
+    sub = navmap.spec.window(r0, r1, c0, c1)
     own = footprint[window]
     blockers = (navmap.grid[window] == OCCUPIED) & ~ndimage.binary_dilation(own, iterations=OWN_CELLS)
     targets = sub.cell_centres()[own & ~ndimage.binary_erosion(own)]

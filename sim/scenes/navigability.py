@@ -54,6 +54,12 @@ class GridSpec:
             & (cells[..., 1] < self.shape[1])
         )
 
+    def window(self, r0: int, r1: int, c0: int, c1: int) -> GridSpec:
+        """The grid of cells ``[r0:r1, c0:c1]`` of this one (clipped to it, as a slice is)."""
+        r1, c1 = min(r1, self.shape[0]), min(c1, self.shape[1])
+        origin = (self.origin[0] + c0 * self.resolution, self.origin[1] + r0 * self.resolution)
+        return GridSpec(origin, self.resolution, (r1 - r0, c1 - c0))
+
     def cell_centres(self) -> np.ndarray:
         """(rows, cols, 2) world xy of every cell centre."""
         r, c = np.mgrid[0 : self.shape[0], 0 : self.shape[1]]
