@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sim.scenes.export import atomic_write_bytes
+from sim.scenes.generate import LAYOUT_VERSION
 
 METRICS = ("grounding_precision", "grounding_recall", "success", "spl")
 #: the columns of every navigation table: identity-checked precision, the paper's stop rule,
@@ -109,6 +110,8 @@ class Mission:
             parts.append(f"second_look={self.second_look:g}")
         if self.look_back:
             parts.append("look_back")
+        if self.scene.startswith("seed:"):
+            parts.append(f"layout={LAYOUT_VERSION}")
         return "|".join(parts)
 
     @property

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -89,6 +90,15 @@ def test_bad_experiments_are_named(tmp_path):
         runner.load_experiment(bad)
 
 
+def test_keys_of_seeded_scenes_name_the_layout_version(tmp_path, monkeypatch):
+    # a seed that gives another layout after a generator change must not resume an old result
+    seeded = runner.Mission("seed:3", "ours", "rrtconnect", ("chair",), "frontier", 0)
+    preset = dataclasses.replace(seeded, scene="preset:lab")
+    assert seeded.key.endswith("|layout=2") and "layout" not in preset.key
+    monkeypatch.setattr(runner, "LAYOUT_VERSION", 3)
+    assert seeded.key.endswith("|layout=3")
+
+
 def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     exp = tmp_path / "noise.yaml"
     exp.write_text("scenes: {seeds: [1]}\nperception: [ours, oracle]\ndepth_noise: [false, true]\n")
@@ -100,7 +110,8 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
     assert all(
-        m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back") for m in noisy
+        m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|layout=2")
+        for m in noisy
     )
     exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [true]\ndepth_filter: false\n")
     (raw,) = runner.load_experiment(exp)[1]

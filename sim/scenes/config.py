@@ -10,6 +10,9 @@ from sim.sensitive import SENSITIVE_OBJECTS
 LAYOUTS = ("apartment", "lab")
 #: appearance styles (``sim.scenes.styles``; named here so that the config imports no scene code)
 STYLES = ("classic", "home", "shifted")
+#: what every way between rooms, a doorway or a gap between furniture, leaves beyond the base's
+#: width: 5 cm a side, so that a robot whose map is made of 5 cm cells can still find the way
+PASSAGE_SLACK = 0.1
 
 
 @dataclass(frozen=True)
@@ -82,9 +85,9 @@ class SceneConfig:
         )
         _check_range(self.door_width, "door_width", 0.6)
         require(
-            self.door_width[0] > 2 * self.robot_radius + 0.1,
+            self.door_width[0] > 2 * self.robot_radius + PASSAGE_SLACK,
             "door_width",
-            f"doors narrower than the robot ({2 * self.robot_radius:.2f} m + 0.1 m) block it",
+            f"doors narrower than the robot ({2 * self.robot_radius:.2f} m + {PASSAGE_SLACK} m) block it",
         )
         require(
             1.8 <= self.door_height < self.wall_height[0],

@@ -49,6 +49,12 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
     return generate(config, np.random.default_rng(seed), seed=seed)
 
 
+#: bumped whenever a seed may give another layout; mission keys carry it, so that a resumed run
+#: never keeps a result of an older layout (2: passages as wide as a door may be, which moved
+#: one chair of seed 10903 among the 260 seeds used so far)
+LAYOUT_VERSION = 2
+
+
 def scene_for_seed(seed: int, style: str = "classic") -> Scene:
     """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed, in ``style``."""
     return generate_from_seed(SceneConfig(num_rooms=rooms_for_seed(seed), style=style), seed)

@@ -13,7 +13,7 @@ from shapely.geometry import box as shapely_box
 from shapely.ops import unary_union
 
 from sim.config import from_dict, to_dict
-from sim.scenes.config import SceneConfig
+from sim.scenes.config import PASSAGE_SLACK, SceneConfig
 from sim.scenes.meshes import Part
 from sim.scenes.navigability import (
     ROBOT_HEIGHT,
@@ -289,7 +289,8 @@ class Scene:
         self.check_reachability()
 
     def check_reachability(self) -> None:
-        """Every room in one navigable component; every object within reach of it."""
+        """Every room in one navigable component, joined by passages no narrower than a door may
+        be; every object within reach of that component."""
         spec, free = self.traversable()
         main = largest_component(free)
         t = self.config.wall_thickness
@@ -297,6 +298,7 @@ class Scene:
             cells = spec.rasterize([shapely_box(*r.interior(t))])
             if not (main & cells).any():
                 raise SceneValidationError(f"room {k} ({r.kind}) is not reachable from the others")
+        self._check_passages()
         dist = distance_to(main, spec)
         reach = self.config.reach_distance
         for o in self.objects:
@@ -308,6 +310,28 @@ class Scene:
                     f"{o.kind} #{o.instance_id} has no free cell within {reach} m for a robot of radius "
                     f"{self.config.robot_radius} m"
                 )
+
+    def _check_passages(self) -> None:
+        """Every room joined to the others by ways at least ``2 * robot_radius + PASSAGE_SLACK`` wide.
+
+        Measured exactly on the floor polygons (a disc of half that width must travel between
+        the rooms), not on the grid: a grid's answer for a passage within a cell of the limit
+        depends on how the cells happen to fall."""
+        rho = self.config.robot_radius + PASSAGE_SLACK / 2
+        t = self.config.wall_thickness
+        blockers = [
+            o.outline() for o in self.objects if o.mount != "structure" and o.z_range[0] < ROBOT_HEIGHT
+        ]
+        room = self.interior_polygon().buffer(-rho)
+        if blockers:
+            room = room.difference(unary_union(blockers).buffer(rho))
+        pieces = list(getattr(room, "geoms", [room]))
+        interiors = [shapely_box(*r.interior(t)) for r in self.rooms]
+        if not any(all(p.intersects(r) for r in interiors) for p in pieces):
+            raise SceneValidationError(
+                f"a room is reachable only through a passage narrower than {2 * rho:.2f} m "
+                f"(the base's {2 * self.config.robot_radius:.2f} m + {PASSAGE_SLACK} m)"
+            )
 
 
 def _distance_to_walls(points: np.ndarray, interiors: list[Polygon]) -> list[float]:

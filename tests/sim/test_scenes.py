@@ -200,6 +200,31 @@ def test_validate_rejects_a_sealed_room(apartment_scene):
         sealed.validate()
 
 
+def _doorway_narrowed_to(scene, width):
+    """``scene`` with a post in its first doorway that leaves an opening ``width`` wide."""
+    d = scene.doorways[0]
+    post_len = d.width - width
+    offset = -d.width / 2 + width + post_len / 2
+    cx, cy = d.center
+    post = dataclasses.replace(
+        next(o for o in scene.objects if o.mount == "floor"),
+        instance_id=9999,
+        position=(cx + offset, cy, 0.0) if d.axis == 0 else (cx, cy + offset, 0.0),
+        size=(post_len, 0.1, 1.0) if d.axis == 0 else (0.1, post_len, 1.0),
+        yaw=0.0,
+    )
+    return _with_object(scene, post)
+
+
+def test_passages_between_rooms_are_as_wide_as_a_door_may_be(apartment_scene):
+    # 0.43 m lets the 0.36 m base through on the grid's reading (scene 10903 had such a slot
+    # beside a chair), but not with the 5 cm a side that a door must leave
+    assert apartment_scene.config.robot_radius == 0.18
+    with pytest.raises(SceneValidationError, match="narrower than 0.46 m"):
+        _doorway_narrowed_to(apartment_scene, 0.43).check_reachability()
+    _doorway_narrowed_to(apartment_scene, 0.50).check_reachability()
+
+
 @pytest.mark.parametrize(
     ("field", "value"),
     [
