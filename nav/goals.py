@@ -30,7 +30,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from nav.navmap import OCCUPIED, NavMap, fallback_margins
+from nav.navmap import KNOWN_MARGIN, OCCUPIED, NavMap, fallback_margins
 from perception.sparse_conv import SparseIndex
 from sim.classes import CLASS_NAMES
 
@@ -284,6 +284,29 @@ def _first_in_sight(rungs, navmap: NavMap, footprint: np.ndarray) -> np.ndarray:
     return first if first is not None else np.zeros(navmap.spec.shape, bool)
 
 
+def _reachable_from(
+    navmap: NavMap, robot_xy: tuple[float, float], tight_margin: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cells a goal may take, on known floor and across unknown space: those the map's own
+    inflation joins to the robot.
+
+    Where that inflation closes round the robot (it drove into a pocket on a thin margin, as by
+    the end of a sofa against a wall), the known floor is the inflated map's floor that known
+    free space at ``KNOWN_MARGIN`` joins it to: the fallbacks drive it out that way. Without it
+    the known rungs were empty, and across unknown space, through a wall the pocket hid, the
+    goals went outside the apartment (fresh scene 11002). Across unknown space it is then the
+    floor joined to that known floor."""
+    reachable = navmap.reachable(*robot_xy)
+    # where known free space does not reach an object, a goal across unknown (never seen,
+    # never hit) space is the next best: the robot maps it on the way
+    if reachable.any() or tight_margin is None:
+        return reachable, navmap.reachable(*robot_xy, unknown_is_free=True)
+    reachable = navmap.traversable() & navmap.reachable(*robot_xy, safety_margin=KNOWN_MARGIN)
+    labels = ndimage.label(navmap.traversable(unknown_is_free=True), structure=np.ones((3, 3)))[0]
+    joined = np.unique(labels[reachable])
+    return reachable, np.isin(labels, joined[joined > 0])
+
+
 def goal_candidates(
     semantic_map,
     navmap: NavMap,
@@ -340,10 +363,7 @@ def goal_candidates(
         comp = np.unique(np.stack([comp, parts], 1), axis=0, return_inverse=True)[1].ravel()
     spec = navmap.spec
     try:
-        reachable = navmap.reachable(*robot_xy)
-        # where known free space does not reach an object, a goal across unknown (never seen,
-        # never hit) space is the next best: the robot maps it on the way
-        reachable_unknown = navmap.reachable(*robot_xy, unknown_is_free=True)
+        reachable, reachable_unknown = _reachable_from(navmap, robot_xy, tight_margin)
     except ValueError:
         reachable = reachable_unknown = np.zeros(spec.shape, bool)
     fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed

@@ -497,6 +497,40 @@ def test_a_goal_in_sight_of_its_object_beats_a_nearer_one_behind_a_wall():
     assert m.cell(*plain.goal[:2]) == np.unravel_index(int(np.argmin(score)), score.shape)
 
 
+def _pocket_map() -> NavMap:
+    """A walled room, x in [-1.5, 2.5), |y| < 1.5, unknown outside; a chair's box against the
+    west wall, whose cells behind it were never seen (unknown); a slot 0.45 m wide between two
+    blocks at the east wall, which is unseen at the slot's end."""
+    m = NavMap((0.0, 0.0), NavMapConfig(extent=8.0))
+    c = m.spec.cell_centres()
+    x, y = c[..., 0], c[..., 1]
+    m.set_cells((x > -1.6) & (x < 2.6) & (np.abs(y) < 1.6), OCCUPIED)
+    m.set_cells((x > -1.5) & (x < 2.5) & (np.abs(y) < 1.5), FREE)
+    m.set_cells((x > -1.5) & (x < -1.05) & (y > 0.0) & (y < 0.45), OCCUPIED)
+    m.set_cells((x > -1.6) & (x < -1.5) & (y > 0.05) & (y < 0.4), UNKNOWN)
+    blocks = ((y > 0.4) & (y < 1.0)) | ((y > -0.6) & (y < -0.05))
+    m.set_cells((x > 1.5) & (x < 2.5) & blocks, OCCUPIED)
+    m.set_cells((x > 2.5) & (x < 2.6) & (y > -0.05) & (y < 0.4), UNKNOWN)
+    return m
+
+
+def test_goals_from_a_pocket_the_inflation_closes_stay_on_the_floor_it_joins():
+    """The robot stands deep in the slot, where the usual inflation leaves no cell near it;
+    across unknown space the slot's unseen end leads outside, round to the west wall, which
+    the chair hid. The goal is the room's floor that known free space at KNOWN_MARGIN joins
+    the robot to, not the outside cell that sees the chair through the unseen wall."""
+    from nav.navmap import KNOWN_MARGIN
+
+    m, robot = _pocket_map(), (2.35, 0.175)
+    room = m.cell(0.0, 0.0)
+    assert not m.reachable(*robot).any()
+    assert m.reachable(*robot, safety_margin=KNOWN_MARGIN)[room]
+    assert not m.reachable(*robot, unknown_is_free=True)[room]  # across unknown: outside only
+    smap = _voxel_map(_box_voxels(-1.45, 0.0, 0.0, (0.4, 0.45, 0.9)))
+    (chair,) = goal_candidates(smap, m, "chair", robot, tight_margin=0.04)
+    assert -1.5 < chair.goal[0] < 0.0 and m.traversable()[m.cell(*chair.goal[:2])]
+
+
 def _walled_rooms(gap: float) -> NavMap:
     """Two known rooms, x in [-2, 0) and [0.1, 1.5), |y| < 1.5, walled all round but for a gap
     of ``gap`` (a multiple of the 5 cm cell) in the wall between them and the east room's far
