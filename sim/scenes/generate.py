@@ -50,8 +50,8 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
 
 
 #: bumped whenever a seed may give another layout; mission keys carry it, so that a resumed run
-#: never keeps a result of an older layout (2: passages as wide as a door may be, which moved
-#: one chair of seed 10903 among the 260 seeds used so far)
+#: never keeps a result of an older layout (2: passages as wide as a door may be, which changed
+#: 2 of the 644 seeds README's ranges use, 10903 and 3019)
 LAYOUT_VERSION = 2
 
 

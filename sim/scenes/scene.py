@@ -208,12 +208,13 @@ class Scene:
             )
         return unary_union(shapes)
 
+    def blockers(self) -> list[Polygon]:
+        """The outlines of the furniture that reaches below the robot's height."""
+        return [o.outline() for o in self.objects if o.mount != "structure" and o.z_range[0] < ROBOT_HEIGHT]
+
     def obstacles(self, spec: GridSpec) -> np.ndarray:
         """Cells covered by furniture that reaches below the robot's height."""
-        polys = [
-            o.outline() for o in self.objects if o.mount not in ("structure",) and o.z_range[0] < ROBOT_HEIGHT
-        ]
-        return spec.rasterize(polys)
+        return spec.rasterize(self.blockers())
 
     def traversable(
         self, resolution: float | None = None, radius: float | None = None
@@ -319,9 +320,7 @@ class Scene:
         depends on how the cells happen to fall."""
         rho = self.config.robot_radius + PASSAGE_SLACK / 2
         t = self.config.wall_thickness
-        blockers = [
-            o.outline() for o in self.objects if o.mount != "structure" and o.z_range[0] < ROBOT_HEIGHT
-        ]
+        blockers = self.blockers()
         room = self.interior_polygon().buffer(-rho)
         if blockers:
             room = room.difference(unary_union(blockers).buffer(rho))
