@@ -296,10 +296,10 @@ def _reachable_from(
     the known rungs were empty, and across unknown space, through a wall the pocket hid, the
     goals went outside the apartment (fresh scene 11002). Across unknown space it is then the
     floor joined to that known floor."""
-    # where known free space does not reach an object, a goal across unknown (never seen,
-    # never hit) space is the next best: the robot maps it on the way
     reachable = navmap.reachable(*robot_xy)
     if reachable.any() or tight_margin is None:
+        # where known free space does not reach an object, a goal across unknown (never seen,
+        # never hit) space is the next best: the robot maps it on the way
         return reachable, navmap.reachable(*robot_xy, unknown_is_free=True)
     reachable = navmap.traversable() & navmap.reachable(*robot_xy, safety_margin=KNOWN_MARGIN)
     labels = ndimage.label(navmap.traversable(unknown_is_free=True), structure=np.ones((3, 3)))[0]
