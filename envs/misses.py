@@ -51,7 +51,7 @@ def instance_misses(record: dict, scene) -> list[dict]:
     claimed = {
         c["cluster_instance"]
         for c in record["candidates"]
-        if c["verdict"] in ("valid", "duplicate") and c["confidence"] >= bar(c["size"])
+        if c["verdict"] in ("valid", "duplicate") and c["confidence"] >= bar(c["size"], c["class"])
     }
     out = []
     for inst in scene_instances(scene, list(record["per_class"])):
@@ -62,7 +62,7 @@ def instance_misses(record: dict, scene) -> list[dict]:
         entry = {"scene": record["scene"], "class": inst.cls, "instance": inst.instance_id}
         if own:
             best = max(own, key=lambda c: c["confidence"])
-            passed = best["confidence"] >= bar(best["size"])
+            passed = best["confidence"] >= bar(best["size"], best["class"])
             entry |= {
                 "reason": "navigation" if passed else "confidence_bar",
                 "size": best["size"],

@@ -52,18 +52,31 @@ SECOND_LOOK_MERGE_M = 0.75
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: per mapping, the mean class probability below which a cluster gives no goal candidate, by
 #: cluster size (``nav.goals.ConfidenceBar``: clusters of at least ``large_size`` voxels are
-#: held to the lower ``large`` bar), for the shipped model set. Chosen on validation scenes
-#: 1000-1023 with the default (frontier) exploration and thin-margin fallback by ``privnav
-#: choose-confidence`` (best F1 of the identity-checked grounding precision and recall;
-#: docs/results/min_confidence.json, from assets/experiments/validation.yaml) for the
-#: baselines' fused maps, the paper's refined ones and the oracle's lifted ones;
-#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
-#: bars come from its own folder (``confidence_bars``).
+#: held to the lower ``large`` bar) and by class (``classes``: a class's own bar), for the
+#: shipped model set. Chosen on validation scenes 1000-1023 with the default (frontier)
+#: exploration and thin-margin fallback by ``privnav choose-confidence`` (best F1 of the
+#: identity-checked grounding precision and recall; docs/results/min_confidence.json): the
+#: paper's refined maps and the oracle's lifted ones in round 20, from
+#: assets/experiments/validation_bar0_r20.yaml, with bars of a class's own; the baselines'
+#: fused maps before round 20, from assets/experiments/validation.yaml, before the chooser
+#: gave a class its own bar. ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s
+#: bar. Another model set's bars come from its own folder (``confidence_bars``).
+_REFINE3D = ConfidenceBar(
+    0.95,
+    0.7,
+    200,
+    (
+        ("chair", ConfidenceBar(0.95, 0.9, 200)),
+        ("door", ConfidenceBar(0.85, 0.7, 300)),
+        ("table", ConfidenceBar(0.85)),
+        ("toilet", ConfidenceBar(0.0)),
+    ),
+)
 MIN_CONFIDENCE = {
-    "lifted": ConfidenceBar(0.9, 0.85, 200),
+    "lifted": ConfidenceBar(0.0),
     "fused": ConfidenceBar(0.75, 0.45, 100),
-    "refine3d": ConfidenceBar(0.95, 0.7, 200),
-    "refine3d_nolift": ConfidenceBar(0.95, 0.7, 200),
+    "refine3d": _REFINE3D,
+    "refine3d_nolift": _REFINE3D,
 }
 
 
@@ -612,7 +625,7 @@ def ground(robot: Robot, min_confidence: ConfidenceBar) -> Grounding:
 
 def look_again(robot: Robot, unsure_below: ConfidenceBar, progress: bool = False) -> int:
     """Active perception before grounding: every cluster of a queried class less confident than
-    ``unsure_below`` (for its size), but at least ``config.second_look``, is looked at again from
+    ``unsure_below`` (for its size and class), but at least ``config.second_look``, is looked at again from
     its approach goal (``goal_candidates``' stopping cell, facing it), in ``SECOND_LOOK_YAWS``
     frames; nearest first, and a cluster whose goal lies within ``SECOND_LOOK_MERGE_M`` of a goal
     already looked from is not visited again. A close view adds voxels and evidence, so a real
@@ -626,7 +639,7 @@ def look_again(robot: Robot, unsure_below: ConfidenceBar, progress: bool = False
     unsure = []
     for cls in c.targets:
         found = _clusters(robot, cls, c.second_look)
-        unsure += [g for g in found if g.confidence < unsure_below(g.size)]
+        unsure += [g for g in found if g.confidence < unsure_below(g.size, g.cls)]
     looked: list[tuple[float, float]] = []
     bar = tqdm(total=len(unsure), desc="second looks", unit="cluster", disable=not progress)
     while unsure:

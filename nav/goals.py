@@ -7,7 +7,7 @@ the lower mostly under the upper (a table's top and its pedestal, parted by the 
 shadow under the top), are one object (``merge_stacked``); a component of a class whose
 objects stand side by side (``GROUPED``: chairs) that is wider than one object is split into
 objects by k-means on its footprint (``split_grouped``). Components smaller
-than ``min_voxels`` or less sure than ``min_confidence`` (by size: ``ConfidenceBar``) are
+than ``min_voxels`` or less sure than ``min_confidence`` (by size and class: ``ConfidenceBar``) are
 dropped as noise, and so are those with no reachable goal (each with its reason,
 ``DROP_REASONS``). Each hypothesis's footprint (its voxels projected onto the navigation
 map) gets a goal pose: the reachable, known-free cell within ``approach`` of the footprint
@@ -69,11 +69,16 @@ class ConfidenceBar:
     ``large_size`` voxels, ``large`` from it on (``large_size`` None: ``small`` for every size).
     A big cluster's mean is diluted by its boundary voxels, which it shares with neighbouring
     objects, while a small cluster is most often a fragment of the wrong class; so a big one
-    may be held to a lower bar. Both are chosen on validation (``envs.tuning``)."""
+    may be held to a lower bar. ``classes``: (class, bar) pairs for classes held to a bar of
+    their own (one without ``classes``), since what "small" and "unsure" mean depends on the
+    class: a whole chair or toilet is as big as a fragment of a bed, and a rare class with few
+    look-alikes needs less certainty than a common one. All are chosen on validation
+    (``envs.tuning``)."""
 
     small: float
     large: float | None = None
     large_size: int | None = None
+    classes: tuple[tuple[str, ConfidenceBar], ...] = ()
 
     def __post_init__(self) -> None:
         for name, v in (("small", self.small), ("large", self.large)):
@@ -84,16 +89,35 @@ class ConfidenceBar:
             raise ValueError("min_confidence: give large and large_size together, or neither")
         if self.large_size is not None and (isinstance(self.large_size, bool) or self.large_size < 1):
             raise ValueError(f"min_confidence large_size must be a voxel count >= 1, got {self.large_size!r}")
+        names = [cls for cls, _ in self.classes]
+        if len(set(names)) != len(names) or names != sorted(names):
+            raise ValueError(f"min_confidence classes: each class once, in name order, got {names}")
+        for cls, bar in self.classes:
+            class_id(cls)  # names the unknown class
+            if not isinstance(bar, ConfidenceBar) or bar.classes:
+                raise ValueError(f"min_confidence classes: {cls}'s bar must have no classes of its own")
 
-    def __call__(self, size: int) -> float:
-        """The bar for a cluster of ``size`` voxels."""
-        return self.large if self.large_size is not None and size >= self.large_size else self.small
+    def for_class(self, cls: str) -> ConfidenceBar:
+        """The bar clusters of ``cls`` are held to: its own where ``classes`` gives one."""
+        own = dict(self.classes).get(cls)
+        if own is not None:
+            return own
+        return ConfidenceBar(self.small, self.large, self.large_size) if self.classes else self
+
+    def __call__(self, size: int, cls: str | None = None) -> float:
+        """The bar for a cluster of ``size`` voxels (of class ``cls``, where classes differ)."""
+        bar = self.for_class(cls) if cls is not None else self
+        return bar.large if bar.large_size is not None and size >= bar.large_size else bar.small
 
     def as_json(self) -> float | dict:
-        """A number for a flat bar, else ``{small, large, large_size}``."""
-        if self.large_size is None:
+        """A number for a flat bar, else ``{small, large, large_size}`` (and ``classes``: each
+        class's own bar, in the same form)."""
+        if self.large_size is None and not self.classes:
             return self.small
-        return {"small": self.small, "large": self.large, "large_size": self.large_size}
+        out = {"small": self.small, "large": self.large, "large_size": self.large_size}
+        if self.classes:
+            out["classes"] = {cls: bar.as_json() for cls, bar in self.classes}
+        return out
 
 
 def confidence_bar(value) -> ConfidenceBar:
@@ -101,10 +125,15 @@ def confidence_bar(value) -> ConfidenceBar:
     if isinstance(value, ConfidenceBar):
         return value
     if isinstance(value, dict):
-        unknown = sorted(set(value) - {"small", "large", "large_size"})
+        unknown = sorted(set(value) - {"small", "large", "large_size", "classes"})
         if unknown or "small" not in value:
-            raise ValueError(f"min_confidence: a number or {{small, large, large_size}}, got {value!r}")
-        return ConfidenceBar(value["small"], value.get("large"), value.get("large_size"))
+            keys = "{small, large, large_size[, classes]}"
+            raise ValueError(f"min_confidence: a number or {keys}, got {value!r}")
+        classes = value.get("classes") or {}
+        if not isinstance(classes, dict):
+            raise ValueError(f"min_confidence classes: a class -> bar mapping, got {classes!r}")
+        own = tuple((cls, confidence_bar(bar)) for cls, bar in sorted(classes.items()))
+        return ConfidenceBar(value["small"], value.get("large"), value.get("large_size"), own)
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ValueError(f"min_confidence must be a number in [0, 1], got {value!r}")
     return ConfidenceBar(float(value))
@@ -387,7 +416,7 @@ def goal_candidates(
         confidence = float(probs[members, k].mean())
         centre = centres[members].mean(0)
         reason = "too_small" if len(members) < min_voxels else None
-        reason = reason or ("low_confidence" if confidence < bar(len(members)) else None)
+        reason = reason or ("low_confidence" if confidence < bar(len(members), cls) else None)
         if reason:
             dropped.append(GoalCandidate(cls, members, centre, len(members), confidence, None, reason))
             continue

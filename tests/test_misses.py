@@ -26,8 +26,11 @@ def _record(scene, scene_seed: int = 1003) -> tuple[dict, list]:
     assert len(instances) >= 6
     a, b, c, d, e, f = (i.instance_id for i in instances[:6])
 
+    cls_of = {i.instance_id: i.cls for i in instances}
+
     def cand(inst, confidence, size, verdict):
         return {
+            "class": cls_of[inst],
             "cluster_instance": inst,
             "confidence": confidence,
             "size": size,
@@ -67,6 +70,10 @@ def test_each_missed_instance_gets_the_stage_that_lost_it(scene):
     assert missed[f]["reason"] == "never_mapped" and missed[f]["size"] is None
     n = len(scene_instances(scene, TARGETS))
     assert len(missed) == n - 1 and {m["reason"] for m in missed.values()} <= set(MISS_REASONS)
+    # a class held to a bar of its own: b's class at 0.75 claims b
+    cls_b = next(i.cls for i in scene_instances(scene, TARGETS) if i.instance_id == b)
+    own = dict(record, min_confidence={**BAR, "classes": {cls_b: 0.75}})
+    assert b not in {m["instance"] for m in instance_misses(own, scene)}
 
 
 def test_a_sweeps_row_counts_only_its_experiments_missions_and_bad_input_is_one_line(scene, tmp_path, capsys):

@@ -347,6 +347,39 @@ def test_a_bar_by_cluster_size_is_chosen_only_where_it_scores_better():
     assert flat["chosen"] == 0.65
 
 
+def test_a_class_gets_a_bar_of_its_own_only_where_it_scores_strictly_better():
+    """A rare class whose right clusters are all unsure (toilets) gets a lower bar of its own;
+    a class whose best bar is the mapping's keeps it; a bar that only ties is not taken."""
+    from envs.tuning import choose_min_confidence, replay
+    from nav.goals import ConfidenceBar
+
+    result = {
+        "scene": "seed:1000",
+        "perception": "ours",
+        "min_confidence": 0.0,
+        "per_class": {"chair": {"gt": 2}, "toilet": {"gt": 2}},
+        "candidates": [
+            _candidate("chair", 0.95, "valid", 1),
+            _candidate("chair", 0.9, "valid", 2),
+            _candidate("chair", 0.8, "wrong_object", None),  # chairs need 0.85
+            _candidate("chair", 0.6, "wrong_object", None),
+            _candidate("toilet", 0.7, "valid", 3),  # right but unsure: a chair bar drops it
+            _candidate("toilet", 0.65, "valid", 4),
+        ],
+    }
+    choice = choose_min_confidence([result])["mappings"]["refine3d"]
+    assert choice["without_classes"]["bar"] == 0.65  # one bar for both: a false chair passes
+    assert choice["chosen"] == {"small": 0.65, "large": None, "large_size": None, "classes": {"chair": 0.85}}
+    assert choice["chosen_score"]["precision"] == 1.0 and choice["chosen_score"]["recall"] == 1.0
+    bar = ConfidenceBar(0.85, classes=(("toilet", ConfidenceBar(0.6)),))
+    assert replay(result, bar) == (4, 4, 4) and replay(result, 0.85) == (2, 2, 2)
+    # the toilets alone: every bar up to 0.65 ties, the flat rule takes the lowest, and no
+    # class bar is added, since none scores better than the mapping's
+    alone = result | {"per_class": {"toilet": {"gt": 2}}, "candidates": result["candidates"][4:]}
+    choice = choose_min_confidence([alone])["mappings"]["refine3d"]
+    assert choice["chosen"] == 0.0 and "classes" not in str(choice["chosen"])
+
+
 def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch, capsys):
     exp = tmp_path / "exp.yaml"
     exp.write_text("name: t\nscenes: {seeds: [1, 2]}\nperception: [ours]\ntargets: [chair, bed]\n")

@@ -166,6 +166,39 @@ def test_a_bar_by_size_holds_big_clusters_to_its_lower_bar():
             confidence_bar(bad)
 
 
+def test_a_class_held_to_a_bar_of_its_own_keeps_it_and_every_other_class_keeps_the_mappings():
+    from nav.goals import ConfidenceBar, confidence_bar
+
+    smap, navmap = _chair_map(), _open_map()
+    probs = np.zeros((len(smap), 20))
+    probs[:, CHAIR] = np.where(smap.centres()[:, 0] < 1.0, 0.9, 0.3)  # the second chair is doubtful
+    labels = np.full(len(smap), CHAIR)
+    strict = ConfidenceBar(0.5)
+    lenient = ConfidenceBar(0.5, classes=(("chair", ConfidenceBar(0.2)),))
+    sofa_only = ConfidenceBar(0.5, classes=(("sofa", ConfidenceBar(0.2)),))
+    for bar, n in ((strict, 1), (lenient, 2), (sofa_only, 1)):
+        found = goal_candidates(smap, navmap, "chair", (0.7, -2.0), labels, probs, min_confidence=bar)
+        assert len(found) == n
+    assert lenient(10, "chair") == 0.2 and lenient(10, "sofa") == lenient(10) == 0.5
+    assert lenient.for_class("sofa") == strict and lenient.for_class("chair") == ConfidenceBar(0.2)
+    # JSON both ways, each class's bar in the bars' own form
+    own = (("door", ConfidenceBar(0.8, 0.6, 300)), ("toilet", ConfidenceBar(0.1)))
+    by_size = ConfidenceBar(0.9, 0.7, 200, own)
+    text = by_size.as_json()
+    assert text["classes"] == {"door": {"small": 0.8, "large": 0.6, "large_size": 300}, "toilet": 0.1}
+    assert confidence_bar(text) == by_size and by_size(250, "door") == 0.8 and by_size(250) == 0.7
+    for bad, match in (
+        ({"small": 0.5, "classes": {"spoon": 0.1}}, "unknown class"),
+        ({"small": 0.5, "classes": {"chair": {"small": 0.1, "classes": {"sofa": 0.2}}}}, "no classes"),
+        ({"small": 0.5, "classes": [0.1]}, "class -> bar"),
+        ({"small": 0.5, "classes": {"chair": 1.5}}, r"in \[0, 1\]"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            confidence_bar(bad)
+    with pytest.raises(ValueError, match="name order"):
+        ConfidenceBar(0.5, classes=(("sofa", ConfidenceBar(0.1)), ("chair", ConfidenceBar(0.1))))
+
+
 def test_every_cluster_without_a_candidate_is_dropped_with_its_reason():
     smap, navmap = _chair_map(), _open_map()
     n = len(smap)
