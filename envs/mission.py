@@ -56,11 +56,11 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: shipped model set. Chosen on validation scenes 1000-1023 with the default (frontier)
 #: exploration and thin-margin fallback by ``privnav choose-confidence`` (best F1 of the
 #: identity-checked grounding precision and recall; docs/results/min_confidence.json): the
-#: paper's refined maps and the oracle's lifted ones in round 20, from
-#: assets/experiments/validation_bar0_r20.yaml, with bars of a class's own; the baselines'
-#: fused maps before round 20, from assets/experiments/validation.yaml, before the chooser
-#: gave a class its own bar. ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s
-#: bar. Another model set's bars come from its own folder (``confidence_bars``).
+#: paper's refined maps and the oracle's lifted ones from
+#: assets/experiments/validation_bar0_r20.yaml, the baselines' fused maps (pooled over the
+#: three) from validation_bar0_r20_baselines.yaml, each with bars of a class's own (round 20).
+#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
+#: bars come from its own folder (``confidence_bars``).
 _REFINE3D = ConfidenceBar(
     0.95,
     0.7,
@@ -74,7 +74,18 @@ _REFINE3D = ConfidenceBar(
 )
 MIN_CONFIDENCE = {
     "lifted": ConfidenceBar(0.0),
-    "fused": ConfidenceBar(0.75, 0.45, 100),
+    "fused": ConfidenceBar(
+        0.7,
+        0.4,
+        100,
+        (
+            ("bed", ConfidenceBar(0.55, 0.4, 1000)),
+            ("chair", ConfidenceBar(0.8, 0.4, 100)),
+            ("door", ConfidenceBar(0.7, 0.5, 300)),
+            ("sofa", ConfidenceBar(0.7, 0.4, 500)),
+            ("table", ConfidenceBar(0.65, 0.45, 200)),
+        ),
+    ),
     "refine3d": _REFINE3D,
     "refine3d_nolift": _REFINE3D,
 }
