@@ -60,6 +60,21 @@ TABLE_COLUMNS = (
 )
 
 
+def _bars_digest(models: str | None, perception: str) -> str:
+    """8 hex digits of the confidence bar that the model set ``models`` holds for the mapping
+    ``perception`` grounds with ("none" where the set has none: such a mission fails when it
+    runs, naming the missing file)."""
+    from envs.mission import confidence_bars
+    from perception.evaluate3d import default_mapping
+
+    try:
+        bar = confidence_bars(models).get(default_mapping(perception))
+    except ValueError:
+        return "none"
+    text = json.dumps(None if bar is None else bar.as_json(), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
 @dataclass(frozen=True)
 class Mission:
     """One cell of the sweep; ``key`` names it in results.jsonl."""
@@ -110,6 +125,11 @@ class Mission:
             parts.append(f"second_look={self.second_look:g}")
         if self.look_back:
             parts.append("look_back")
+        # the model set's bar for the mission's mapping, where grounding or the second look
+        # reads it: a re-chosen bar changes the result, so a resumed run must not keep one
+        # made under another bar
+        if self.min_confidence is None or self.second_look is not None:
+            parts.append(f"bars={_bars_digest(self.models, self.perception)}")
         if self.scene.startswith("seed:"):
             parts.append(f"layout={LAYOUT_VERSION}")
         return "|".join(parts)

@@ -110,7 +110,8 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
     assert all(
-        m.key.endswith("depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|layout=2")
+        "depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|bars=" in m.key
+        and m.key.endswith("|layout=2")
         for m in noisy
     )
     exp.write_text("scenes: {seeds: [1]}\ndepth_noise: [true]\ndepth_filter: false\n")
@@ -466,6 +467,32 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     with pytest.raises(RuntimeError, match="Stop"):
         runner.run_one(mission)
     assert seen == {"style": "home", "models": str(folder), "tight": 0.02, "look": 0.6, "look_back": False}
+
+
+def test_a_missions_key_names_the_bar_it_reads_so_a_rechosen_bar_is_never_resumed(tmp_path):
+    """Grounding at the set's bar, or a second look (which reads it whatever bar the mission
+    grounds with), puts the digest of the set's bar for the mission's mapping in the key: a
+    folder whose bars differ gives other keys, one whose bars are the same the same keys."""
+    from envs.mission import MIN_CONFIDENCE
+
+    def folder(name, bar):
+        path = tmp_path / name
+        path.mkdir()
+        (path / "min_confidence.json").write_text(json.dumps({"mappings": {"refine3d": {"chosen": bar}}}))
+        return str(path)
+
+    same = folder("same", MIN_CONFIDENCE["refine3d"].as_json())
+    other = folder("other", {"small": 0.95, "large": 0.7, "large_size": 200})  # no class bars
+
+    def bars(models=None, **kw):
+        at = ("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0)
+        mission = runner.Mission(*at, models=models, **kw)
+        return next((p for p in mission.key.split("|") if p.startswith("bars=")), None)
+
+    assert bars() is not None and bars(same) == bars() and bars(other) != bars()
+    assert bars(min_confidence=0.0) == bars()  # the second look still reads the set's bar
+    assert bars(min_confidence=0.0, second_look=None) is None  # nothing reads it
+    assert bars(str(tmp_path / "missing")) == "bars=none"
 
 
 def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):
