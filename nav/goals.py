@@ -106,7 +106,9 @@ class ConfidenceBar:
 
     def __call__(self, size: int, cls: str | None = None) -> float:
         """The bar for a cluster of ``size`` voxels (of class ``cls``, where classes differ)."""
-        bar = self.for_class(cls) if cls is not None else self
+        # called per cluster, and per candidate and bar in the chooser's replay: look the class
+        # up in place rather than build its bar (``for_class``) each time
+        bar = next((own for name, own in self.classes if name == cls), self)
         return bar.large if bar.large_size is not None and size >= bar.large_size else bar.small
 
     def as_json(self) -> float | dict:
