@@ -13,7 +13,9 @@ camera, the maps it builds from its own frames), so that a user can swap one:
 2. ``ground``: the map's voxel labels (refined by the 3D network for ``ours``), then per
    queried class goal candidates, and every cluster that gave none with its reason.
 3. ``go``: the base navigates to each candidate's goal in turn (planning on known free
-   space, replanning when stuck) and its stopping pose is recorded.
+   space, replanning when stuck) and its stopping pose is recorded; ``go_again`` then
+   drives once more to each goal whose drive failed far from it, from wherever the base
+   then stands.
 4. ``score_mission`` against ground truth (``envs.scoring``): a verdict per candidate,
    identity-checked grounding precision / recall beside the paper's stop rule, the chance
    reference per class, Habitat's success and SPL over every queried class present in the
@@ -34,7 +36,7 @@ import numpy as np
 
 from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
-from nav.goals import ConfidenceBar, class_id, confidence_bar, goal_candidates
+from nav.goals import FARTHER, ConfidenceBar, approach_goal, class_id, confidence_bar, goal_candidates
 from nav.navigate import navigate_to, retrace, thin_margin_planner
 from nav.navmap import KNOWN_MARGIN, NavMap, NavMapConfig
 from nav.planner import PlannerConfig, seed_ompl
@@ -121,6 +123,9 @@ class MissionConfig:
     (F1 0.889 to 0.896, and 0.862 to 0.882).
     look_back: the frontier explorer, when it has no frontier left, goes back to look at floor
     it has only driven through (``explore_frontiers``); False: it stops there.
+    go_again: after the go stage, each drive that failed far from its goal is tried once more,
+    from wherever the robot then stands, to a goal chosen again for the same cluster on the map
+    as it is then (``go_again``); False: a failed drive's stop stands.
     depth_noise: the sensor's depth noise model on (``sim.sensors.DepthNoiseConfig``).
     depth_filter: noisy depth goes through the driver's edge-preserving filter
     (``sim.sensors.DepthFilterConfig``) before anything reads it, as a structured-light camera's
@@ -154,6 +159,7 @@ class MissionConfig:
     tight_margin: float | None = 0.04
     second_look: float | None = 0.5
     look_back: bool = True
+    go_again: bool = True
     depth_noise: bool = False
     depth_filter: bool = True
     models: str | None = None
@@ -273,6 +279,7 @@ class CandidateRecord:
     path: np.ndarray
     points: np.ndarray
     collisions: int = 0
+    went_again: bool = False
     verdict: str = "no_stop"
     instance: int | None = None
     cluster_instance: int | None = None
@@ -705,9 +712,47 @@ def go(robot: Robot, grounding: Grounding, progress: bool = False):
     return records, queries
 
 
+def go_again(robot: Robot, records: list[CandidateRecord], progress: bool = False) -> int:
+    """After the go stage: each drive that failed (status not ``reached``) and stopped farther
+    than ``FARTHER`` from its goal is tried once more, in the order driven, from wherever the
+    robot then stands, to the goal ``approach_goal`` chooses again for the same cluster on the
+    nav map as it is then. A stop within ``FARTHER`` of its goal is as near its object as a
+    goal of the farther rung, and stands. A drive that collisions ended had
+    ``navigate_to``'s replans from one place: where furniture pins the base, every replan
+    bumps the same way (fresh scene 11306, the oracle: three drives, five collisions each,
+    from one spot by a table), and from elsewhere, later, another way
+    opens; a goal the map has since closed (``invalid_goal``) is chosen again. The record
+    then holds the new goal, the stop and status of the second drive, and both drives' path
+    and collisions (so SPL counts both). Returns how many drives went again."""
+    from tqdm import tqdm
+
+    failed = [
+        r
+        for r in records
+        if r.status != "reached" and math.hypot(r.goal[0] - r.stop[0], r.goal[1] - r.stop[1]) > FARTHER
+    ]
+    went = 0
+    for r in tqdm(failed, desc="going again", unit="goal", disable=not progress):
+        p = robot.world.pose
+        goal = approach_goal(robot.navmap, r.points, (p.x, p.y), tight_margin=robot.config.tight_margin)
+        if goal is None:
+            continue
+        nav = robot.go(goal, robot.config.planner)
+        with robot.clock("follow"):
+            turn_to(robot.world, goal[2])
+        s = robot.world.pose
+        r.goal, r.stop, r.status, r.went_again = goal, (s.x, s.y, s.yaw), nav.status, True
+        r.driven += nav.driven
+        r.plan_ms = r.plan_ms + nav.plan_ms
+        r.path = np.concatenate([r.path.reshape(-1, 3), nav.trajectory.reshape(-1, 3)])
+        r.collisions += nav.collisions
+        went += 1
+    return went
+
+
 def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=None) -> MissionResult:
     """Run one mission in ``scene`` and score it: explore -> look again -> ground -> go ->
-    score. explorer:
+    go again -> score. explorer:
     a function (robot, progress) -> ``Exploration`` to use instead of ``config.exploration``'s
     (``EXPLORERS``); it may drive and capture through the ``Robot`` it is given."""
     from envs.scoring import SceneGoals
@@ -730,6 +775,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         second_looks = look_again(robot, shipped, progress)
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
+        went_again = go_again(robot, records, progress) if config.go_again else 0
     finally:
         robot.close()
     score = score_mission(scene, records, queries, robot.navmap, list(config.targets), goals)
@@ -743,6 +789,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "gap_crossings": exploration.gap_crossings,
         "look_backs": exploration.look_backs,
         "second_looks": second_looks,
+        "went_again": went_again,
         "coverage": coverage(robot.navmap, goals, (start.x, start.y)),
         # the floor the object search looked over: driving-time depth reaches robot.navmap only
         "semantic_coverage": coverage(robot.looked, goals, (start.x, start.y)),
@@ -777,6 +824,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
                 "confidence": round(r.confidence, 3),
                 "driven": round(r.driven, 3),
                 "collisions": r.collisions,
+                "went_again": r.went_again,
             }
             for r in records
         ],

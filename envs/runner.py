@@ -19,6 +19,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
     second_look: null        # optional: the second look's floor (default 0.5; null: off)
     look_back: false         # optional: look at floor only driven through (default true)
+    go_again: false          # optional: drive again to goals whose drive failed (default true)
 
 Each finished mission is appended to ``results.jsonl`` at once (one line, flushed and
 fsynced), so a run that is killed loses nothing finished and ``--resume`` runs only the
@@ -94,6 +95,7 @@ class Mission:
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
     second_look: float | None = 0.5  # MissionConfig's: the floor of the second look (None: off)
     look_back: bool = True  # MissionConfig's: look at floor only driven through
+    go_again: bool = True  # MissionConfig's: drive again to goals whose drive failed
 
     @property
     def key(self) -> str:
@@ -125,6 +127,8 @@ class Mission:
             parts.append(f"second_look={self.second_look:g}")
         if self.look_back:
             parts.append("look_back")
+        if self.go_again:
+            parts.append("go_again")
         # the model set's bar for the mission's mapping, where grounding or the second look
         # reads it: a re-chosen bar changes the result, so a resumed run must not keep one
         # made under another bar
@@ -167,6 +171,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         "tight_margin",
         "second_look",
         "look_back",
+        "go_again",
     }
     extra = sorted(set(spec) - known)
     if extra:
@@ -224,6 +229,9 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     look_back = spec.get("look_back", Mission.look_back)
     if not isinstance(look_back, bool):
         raise ValueError(f"{path}: look_back must be true or false, got {look_back!r}")
+    go_again = spec.get("go_again", Mission.go_again)
+    if not isinstance(go_again, bool):
+        raise ValueError(f"{path}: go_again must be true or false, got {go_again!r}")
     perception = _names(path, spec, "perception", ["ours"])
     from envs.mission import check_perception
 
@@ -276,6 +284,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
             tight_margin=tight,
             second_look=second_look,
             look_back=look_back,
+            go_again=go_again,
         )
         for s, m, p, n in itertools.product(scenes, perception, planners, noise)
     ]
@@ -339,6 +348,7 @@ def run_one(mission: Mission) -> dict:
         tight_margin=mission.tight_margin,
         second_look=mission.second_look,
         look_back=mission.look_back,
+        go_again=mission.go_again,
         planner=PlannerConfig(planner=mission.planner),
     )
     try:
@@ -370,6 +380,7 @@ def run_one(mission: Mission) -> dict:
             "semantic_coverage",
             "explore_path_m",
             "second_looks",
+            "went_again",
             "retraces",
             "gap_crossings",
             "look_backs",

@@ -338,6 +338,71 @@ def _reachable_from(
     return reachable, np.isin(labels, joined[joined > 0])
 
 
+class _Approach:
+    """Goal poses from which to look at objects, for a robot at ``robot_xy`` on ``navmap`` as it
+    is now (the module docstring's rungs); the reachable regions are computed once, for every
+    object asked about."""
+
+    def __init__(self, navmap: NavMap, robot_xy, approach: float, tight_margin: float | None):
+        self.navmap, self.robot_xy = navmap, robot_xy
+        self.approach, self.tight_margin = approach, tight_margin
+        try:
+            self.reachable, self.reachable_unknown = _reachable_from(navmap, robot_xy, tight_margin)
+        except ValueError:
+            self.reachable = self.reachable_unknown = np.zeros(navmap.spec.shape, bool)
+        self.fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed
+        self.cell_xy = navmap.spec.cell_centres()
+
+    def rungs(self, dist):
+        """The cells each rung offers, ``dist`` (m) from the footprint."""
+        yield self.reachable & (dist <= self.approach)
+        # crowded objects (a chair at a desk): accept a farther goal
+        yield self.reachable & (dist <= self.approach + FARTHER)
+        yield self.reachable_unknown & (dist <= self.approach + FARTHER)
+        for rung in fallback_margins(self.tight_margin):  # behind a gap the margin closes
+            if rung not in self.fallbacks:
+                margin, unknown = rung
+                self.fallbacks[rung] = self.navmap.reachable(
+                    *self.robot_xy, unknown_is_free=unknown, safety_margin=margin
+                )
+            yield self.fallbacks[rung] & (dist <= self.approach + FARTHER)
+
+    def __call__(self, points: np.ndarray) -> tuple[float, float, float] | None:
+        """The goal (x, y, yaw) for the object whose voxel centres are ``points`` (N, 3), facing
+        their mean; None when no rung has a cell."""
+        spec = self.navmap.spec
+        footprint = np.zeros(spec.shape, bool)
+        cells = spec.to_cell(points[:, :2])
+        inside = spec.contains(cells)
+        footprint[cells[inside, 0], cells[inside, 1]] = True
+        if not footprint.any():
+            return None
+        dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
+        ok = _first_in_sight(self.rungs(dist), self.navmap, footprint)
+        if not ok.any():
+            return None
+        cell_xy = self.cell_xy
+        r_xy = np.hypot(cell_xy[..., 0] - self.robot_xy[0], cell_xy[..., 1] - self.robot_xy[1])
+        score = np.where(ok, dist + 0.05 * r_xy, np.inf)
+        r, col = np.unravel_index(int(np.argmin(score)), score.shape)
+        x, y = cell_xy[r, col]
+        centre = points.mean(0)
+        return (float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
+
+
+def approach_goal(
+    navmap: NavMap,
+    points: np.ndarray,
+    robot_xy: tuple[float, float],
+    approach: float = 0.7,
+    tight_margin: float | None = None,
+) -> tuple[float, float, float] | None:
+    """The goal pose (x, y, yaw) ``goal_candidates`` gives an object whose voxel centres are
+    ``points`` (N, 3), for a robot at ``robot_xy`` on ``navmap`` as it is now; None when no cell
+    is reachable. For choosing a cluster's goal again after the map or the robot has moved."""
+    return _Approach(navmap, robot_xy, approach, tight_margin)(np.asarray(points, float))
+
+
 def goal_candidates(
     semantic_map,
     navmap: NavMap,
@@ -392,26 +457,7 @@ def goal_candidates(
             at = comp == c
             parts[at] = split_grouped(centres[idx[at], :2], GROUPED[cls])
         comp = np.unique(np.stack([comp, parts], 1), axis=0, return_inverse=True)[1].ravel()
-    spec = navmap.spec
-    try:
-        reachable, reachable_unknown = _reachable_from(navmap, robot_xy, tight_margin)
-    except ValueError:
-        reachable = reachable_unknown = np.zeros(spec.shape, bool)
-    fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed
-
-    def rungs(dist):
-        """The cells each rung offers, ``dist`` (m) from the footprint."""
-        yield reachable & (dist <= approach)
-        # crowded objects (a chair at a desk): accept a farther goal
-        yield reachable & (dist <= approach + FARTHER)
-        yield reachable_unknown & (dist <= approach + FARTHER)
-        for rung in fallback_margins(tight_margin):  # behind a gap the margin closes
-            if rung not in fallbacks:
-                margin, unknown = rung
-                fallbacks[rung] = navmap.reachable(*robot_xy, unknown_is_free=unknown, safety_margin=margin)
-            yield fallbacks[rung] & (dist <= approach + FARTHER)
-
-    cell_xy = spec.cell_centres()
+    approach_to = _Approach(navmap, robot_xy, approach, tight_margin)
     out, dropped = [], []
     for c in np.unique(comp):
         members = idx[comp == c]
@@ -422,20 +468,7 @@ def goal_candidates(
         if reason:
             dropped.append(GoalCandidate(cls, members, centre, len(members), confidence, None, reason))
             continue
-        footprint = np.zeros(spec.shape, bool)
-        cells = spec.to_cell(centres[members, :2])
-        inside = spec.contains(cells)
-        footprint[cells[inside, 0], cells[inside, 1]] = True
-        goal = None
-        if footprint.any():
-            dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
-            ok = _first_in_sight(rungs(dist), navmap, footprint)
-            if ok.any():
-                r_xy = np.hypot(cell_xy[..., 0] - robot_xy[0], cell_xy[..., 1] - robot_xy[1])
-                score = np.where(ok, dist + 0.05 * r_xy, np.inf)
-                r, col = np.unravel_index(int(np.argmin(score)), score.shape)
-                x, y = cell_xy[r, col]
-                goal = (float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
+        goal = approach_to(centres[members])
         candidate = GoalCandidate(cls, members, centre, len(members), confidence, goal)
         if goal is None:
             candidate.dropped = "no_reachable_goal"

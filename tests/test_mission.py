@@ -344,6 +344,89 @@ def test_with_no_frontier_left_the_explorer_looks_back_at_floor_it_only_drove_th
     assert exploration.ended == "no_frontier"
 
 
+def test_go_again_drives_once_more_to_each_goal_a_failed_drive_left_far_behind(lab_scene, monkeypatch):
+    """``go_again`` re-chooses the goal of each record whose drive failed farther than
+    ``FARTHER`` from its goal, from where the robot stands, drives there once, and keeps both
+    drives' path, collisions and planning times; a failed drive that stopped near its goal, a
+    reached one, and one whose cluster has no goal left stand as they were."""
+    import numpy as np
+
+    from envs import mission
+    from nav.goals import FARTHER
+    from nav.navigate import NavigationResult
+
+    config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2)
+    robot = mission.Robot(lab_scene, config, mission.start_pose(lab_scene, config))
+
+    def record(status, stop_off, mark=1.0):
+        return mission.CandidateRecord(
+            "chair", (1.0, 0.0, 0.0), (1.0 + stop_off, 0.0, 0.0), 50, 0.9, status, 2.0, [1.0],
+            np.zeros((3, 3)), np.full((50, 3), mark), collisions=4,
+        )  # fmt: skip
+
+    far, near, reached, lost = (
+        record("collision", 1.0),
+        record("collision", FARTHER - 0.05),
+        record("reached", 1.0),
+        record("invalid_goal", 2.0, mark=2.0),  # its cluster has no goal left
+    )
+    asked, drives = [], []
+
+    def approach(navmap, points, robot_xy, tight_margin=None):
+        asked.append((navmap, len(points), robot_xy, tight_margin))
+        return None if points[0, 0] == 2.0 else (2.0, 1.0, 0.5)
+
+    def go(goal, planner):
+        drives.append((goal, planner))
+        return NavigationResult(
+            "reached", driven=1.5, collisions=1, plan_ms=[3.0], trajectory=np.ones((4, 3))
+        )
+
+    monkeypatch.setattr(mission, "approach_goal", approach)
+    monkeypatch.setattr(robot, "go", go)
+    try:
+        assert mission.go_again(robot, [far, near, reached, lost]) == 1
+    finally:
+        robot.close()
+    p = robot.world.pose
+    assert [a[0] is robot.navmap and a[2] == (p.x, p.y) and a[3] == config.tight_margin for a in asked] == [
+        True,
+        True,
+    ]
+    assert drives == [((2.0, 1.0, 0.5), config.planner)]
+    assert far.went_again and far.goal == (2.0, 1.0, 0.5) and far.status == "reached"
+    assert far.stop[:2] == (p.x, p.y) and far.driven == 3.5 and far.collisions == 5
+    assert far.plan_ms == [1.0, 3.0] and far.path.shape == (7, 3)
+    for r in (near, reached, lost):
+        assert not r.went_again and r.driven == 2.0 and r.goal == (1.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(("flag", "go_again"), [((), True), (("--no-go-again",), False)])
+def test_navigate_passes_go_again_to_the_mission_and_a_sweep_keys_it(monkeypatch, flag, go_again):
+    """``privnav navigate`` drives again to failed goals by default; ``--no-go-again`` turns it
+    off; an experiment's missions name it in their keys (a resumed run never mixes the two)."""
+    import envs.mission
+    from envs.cli import build_parser
+    from envs.runner import Mission
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_run_mission(scene, config, progress=True):
+        seen["go_again"] = config.go_again
+        raise Stop
+
+    monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
+    args = build_parser().parse_args(["navigate", "--preset", "lab", "--targets", "chair", *flag])
+    with pytest.raises(Stop):
+        args.func(args)
+    assert seen == {"go_again": go_again}
+    m = Mission("preset:lab", "oracle", "rrtconnect", ("chair",), "frontier", 0, go_again=go_again)
+    assert ("|go_again" in m.key) is go_again
+
+
 @pytest.mark.parametrize(("flag", "look_back"), [((), True), (("--no-look-back",), False)])
 def test_navigate_passes_look_back_to_the_mission(monkeypatch, flag, look_back):
     """``privnav navigate`` looks back by default; ``--no-look-back`` turns it off."""

@@ -62,6 +62,7 @@ def cmd_navigate(args: argparse.Namespace) -> dict:
         tight_margin=args.tight_margin,
         second_look=args.second_look,
         look_back=args.look_back,
+        go_again=args.go_again,
         planner=PlannerConfig(planner=args.planner),
     )
     out = None if args.out is None else out_dir(args.out)
@@ -157,6 +158,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         action="store_false",
         help="frontier exploration ends when no frontier is left, without going back to look at floor "
         "it has only driven through",
+    )
+    nv.add_argument(
+        "--no-go-again",
+        dest="go_again",
+        action="store_false",
+        help="a drive that failed far from its goal stops where it ended, without a second drive "
+        "to that object after the other goals",
     )
     nv.add_argument("--depth-noise", action="store_true", help="the sensor's depth noise model on")
     nv.add_argument(

@@ -11,6 +11,7 @@ from nav.follower import FollowerConfig, follow_path
 from nav.goals import (
     GROUPED,
     IN_WALL,
+    approach_goal,
     cluster_voxels,
     goal_candidates,
     merge_in_wall,
@@ -96,6 +97,33 @@ def test_touching_chairs_are_split_into_one_candidate_each():
     assert np.allclose(sorted(float(c.centre[0]) for c in cands), [0.225, 0.675], atol=0.03)
     # a class whose objects do not stand in groups is not split
     assert "table" not in GROUPED
+
+
+def test_approach_goal_chooses_a_clusters_goal_again_from_where_the_robot_is_now():
+    """The goal ``goal_candidates`` gives a cluster, and the one ``approach_goal`` gives its
+    voxel centres, are the same; from elsewhere, or after the map has closed the goal's side,
+    it is another cell on the side the robot can reach; with nothing reachable, None."""
+    smap = _chair_map((0.0,))
+    navmap = _open_map()
+
+    def occupy(xy):
+        cells = navmap.spec.to_cell(np.asarray(xy))
+        cells = cells[navmap.spec.contains(cells)]
+        mask = np.zeros(navmap.spec.shape, bool)
+        mask[cells[:, 0], cells[:, 1]] = True
+        navmap.set_cells(mask, OCCUPIED)
+
+    occupy(smap.centres()[:, :2])  # the chair, as the nav map sees it
+    (cand,) = goal_candidates(smap, navmap, "chair", robot_xy=(0.2, -2.0))
+    points = smap.centres()[cand.voxels]
+    assert approach_goal(navmap, points, (0.2, -2.0)) == cand.goal
+    assert cand.goal[1] < 0.0  # the side facing the robot
+    # a wall across the room below the chair: the robot below it has no goal, one above it
+    # gets a goal on its own side
+    occupy([[x, -1.2] for x in np.arange(-3.0, 3.0, 0.025)])
+    assert approach_goal(navmap, points, (0.2, -2.0)) is None
+    above = approach_goal(navmap, points, (0.2, 2.0))
+    assert above is not None and navmap.is_traversable(*above[:2]) and above[1] > 0.45
 
 
 def test_split_grouped_cuts_until_each_part_is_one_object_wide():
