@@ -69,7 +69,11 @@ def instance_misses(record: dict, scene) -> list[dict]:
                 "confidence": round(best["confidence"], 3),
             }
             if passed:
-                entry |= {"verdict": best["verdict"], "status": best.get("status")}
+                entry |= {
+                    "verdict": best["verdict"],
+                    "status": best.get("status"),
+                    "went_again": best.get("went_again", False),  # absent before round 21
+                }
         elif drops:
             d = max(drops, key=lambda d: d["size"])
             entry |= {"reason": d["reason"], "size": d["size"], "confidence": round(d["confidence"], 3)}

@@ -65,6 +65,7 @@ def test_each_missed_instance_gets_the_stage_that_lost_it(scene):
     assert a not in missed
     assert missed[b]["reason"] == "confidence_bar" and missed[b]["size"] == 120
     assert missed[c]["reason"] == "navigation" and missed[c]["verdict"] == "stop_outside"
+    assert missed[c]["went_again"] is False  # a record from before the second drive: not driven again
     assert missed[d]["reason"] == "low_confidence" and missed[d]["size"] == 60  # its largest drop
     assert missed[e]["reason"] == "no_reachable_goal"
     assert missed[f]["reason"] == "never_mapped" and missed[f]["size"] is None
