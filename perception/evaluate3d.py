@@ -187,6 +187,52 @@ def evaluate3d(model: str, seeds: list[int], mapping: str | None = None, progres
     return evaluate_rows([(model, model, mapping)], seeds, progress=progress)[model]
 
 
+def stage_confusion(cls: str, seeds: list[int], model: str = "ours", progress: bool = True) -> dict:
+    """Where one class's ground truth goes at each stage of a 2D model's pipeline, on the
+    surveyed scenes ``seeds`` (the issue of a sofa mapped as window and curtain: which stage
+    makes it so). Stages: ``2d``, the share of the class's labelled pixels (every survey
+    frame) that the 2D model's argmax gives each class; ``lifted``, the share of its observed
+    mesh vertices that the lifted map gives each class (``unlabelled``: none within reach);
+    ``refined``, the same after the 3D refinement (``ours`` only: it is trained on its maps).
+    Shares under 0.5% are left out; each stage gives its ``total``."""
+    from tqdm import tqdm
+
+    from perception.mapping import build_map
+    from sim.classes import class_index
+
+    k = class_index(cls)
+    if not seeds:
+        raise ValueError("no scenes to evaluate")
+    mappings = ["lifted", "refine3d"] if model == "ours" else ["lifted"]
+    refiners = load_refiners(mappings)
+    predictor = predictor_for(model)
+    counts = {"2d": np.zeros(len(CLASS_NAMES), np.int64)}
+    counts |= {m: np.zeros(len(CLASS_NAMES) + 1, np.int64) for m in mappings}  # last: unlabelled
+
+    def counting(frame):
+        probs, feats = predictor(frame)
+        at = frame.label == k
+        counts["2d"] += np.bincount(probs.argmax(0)[at], minlength=len(CLASS_NAMES))
+        return probs, feats
+
+    for seed in tqdm(seeds, desc="stage confusion", unit="scene", disable=not progress):
+        truth = survey_scene(seed)
+        m = build_map(truth.frames, counting)
+        at = truth.labels == k
+        for mapping in mappings:
+            pred = predict_vertices(m, mapping, truth.vertices[at], refiners.get(mapping))
+            counts[mapping] += np.bincount(np.minimum(pred, len(CLASS_NAMES)), minlength=len(CLASS_NAMES) + 1)
+    names = [*CLASS_NAMES, "unlabelled"]
+    stages = {}
+    for stage, c in counts.items():
+        total = int(c.sum())
+        shares = {
+            names[i]: round(float(c[i]) / total, 4) for i in np.argsort(-c) if total and c[i] / total >= 0.005
+        }
+        stages["refined" if stage == "refine3d" else stage] = {"total": total, "shares": shares}
+    return {"class": cls, "model": model, "scenes": list(seeds), "stages": stages}
+
+
 #: Table II of the testbed: the paper's method against the fused 2D baselines, and its ablation
 TABLE_ROWS = [
     ("ours", "ours", "refine3d"),

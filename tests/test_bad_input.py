@@ -259,6 +259,8 @@ CASES = [
     (["bench", "perception", "--frames", "0"], "--frames: must be >= 1"),
     # 3D mapping
     (["eval3d", "--model", "ours", "--scenes", "x"], "--scenes: expected 'A-B'"),
+    (["stage-confusion", "--class", "sofaa", "--scenes", "0"], "unknown class 'sofaa'"),
+    (["stage-confusion", "--class", "sofa", "--scenes", "0-"], "--scenes: expected 'A-B'"),
     (["eval3d", "--model", "{ckpt_text}", "--scenes", "1"], f"is a text file .*; {TWO_D}"),
     (["eval3d", "--model", "ours", "--scenes", "1", "--mapping", "best"], "--mapping: invalid choice"),
     (["map3d", "--seed", "-1", "--out", "{tmp}/m"], "--seed: must be >= 0"),

@@ -1,4 +1,5 @@
-"""`privnav eval3d|map3d|report3d|train3d|export3d` and `bench mapping`: 3D semantic mapping."""
+"""`privnav eval3d|stage-confusion|map3d|report3d|train3d|export3d` and `bench mapping`: 3D semantic
+mapping."""
 
 from __future__ import annotations
 
@@ -16,6 +17,18 @@ def cmd_eval3d(args: argparse.Namespace) -> dict:
     scenes = parse_seeds(args.scenes, "--scenes")
     check_model(args.model, "--model")
     return evaluate3d(args.model, scenes, args.mapping)
+
+
+def cmd_stage_confusion(args: argparse.Namespace) -> dict:
+    """`privnav stage-confusion`: where one class goes in 2D, lifted and refined."""
+    from perception.datasets import parse_seeds
+    from perception.evaluate3d import stage_confusion
+    from sim.classes import class_index
+
+    class_index(args.cls)  # names an unknown class before any work
+    scenes = parse_seeds(args.scenes, "--scenes")
+    check_model(args.model, "--model")
+    return stage_confusion(args.cls, scenes, args.model)
 
 
 def cmd_map3d(args: argparse.Namespace) -> dict:
@@ -88,6 +101,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     e3.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     e3.add_argument("--json", action="store_true", help="print the result JSON on stdout")
     e3.set_defaults(func=cmd_eval3d)
+    sc = sub.add_parser(
+        "stage-confusion",
+        help="where one class's ground truth goes in 2D, in the lifted map and after the 3D refinement",
+    )
+    sc.add_argument("--class", dest="cls", required=True, help="the class, e.g. sofa")
+    sc.add_argument("--scenes", required=True, help="scene seeds, e.g. 2000-2011")
+    sc.add_argument("--model", default="ours", help="2D model (the refined stage: ours only) or oracle")
+    sc.add_argument("--json", action="store_true", help="print the result JSON on stdout")
+    sc.set_defaults(func=cmd_stage_confusion)
     m3 = sub.add_parser("map3d", help="map one surveyed scene: semantic PLY, TSDF mesh, vertex figure")
     m3.add_argument("--seed", type=at_least(0), required=True, help="scene seed")
     m3.add_argument("--model", default="ours", help="2D model or oracle")
