@@ -60,7 +60,6 @@ def test_oracle_2d_input_maps_a_scene_above_95_miou():
     assert result["fused"]["miou"] > 0.95
 
 
-
 def test_stage_confusion_follows_a_class_through_2d_lifting_and_refinement():
     """The oracle's 2D stage gives a class all its own pixels and its lifted map nearly all
     its vertices; ``ours`` is followed through the refinement too, over the same pixels and
@@ -77,6 +76,7 @@ def test_stage_confusion_follows_a_class_through_2d_lifting_and_refinement():
     for stage in ours.values():
         assert 0.0 < sum(stage["shares"].values()) <= 1.0 + 1e-6
         assert list(stage["shares"].values()) == sorted(stage["shares"].values(), reverse=True)
+
 
 def test_refinement_rows_need_ours_and_known_mappings():
     from perception.evaluate3d import evaluate_rows
