@@ -55,6 +55,7 @@ class TrainArgs:
     class_balance: the power of ``class_weights``, the CE term's weight per class (0 = none).
     ss_weight: the weight of the segmentation terms against super-resolution in the joint loss
     of the models with an SR branch (``ours``, ``ulr_only``); the paper's is ``SS_WEIGHT``.
+    separable: ``ours`` with its cheaper convs (``perception.models.nets.Ours``).
     seed: seeds torch (initialisation), the shuffling generator and the depth noise.
     max_frames: use at most this many training frames (0 = all), for quick runs.
     threads: torch intra-op threads.
@@ -76,10 +77,13 @@ class TrainArgs:
     rgb_dropout: float = 0.0
     class_balance: float = 0.0
     ss_weight: float = SS_WEIGHT
+    separable: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in TRAINABLE:
             raise ValueError(f"model: {self.model!r} is not trainable; choose one of {', '.join(TRAINABLE)}")
+        if self.separable and self.model != "ours":
+            raise ValueError(f"separable: only ours has the separable variant, not {self.model!r}")
         if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
             raise ValueError("epochs, batch_size must be >= 1 and lr > 0")
         if self.patience < 0 or (self.patience > 0 and not self.val):
@@ -313,7 +317,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     if val_ds is not None:
         check_disjoint(train_ds, val_ds)
     torch.manual_seed(args.seed)
-    model = build(args.model)
+    model = build(args.model, args.separable)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     data = load_arrays(train_ds, args.max_frames)
     val = load_arrays(val_ds) if val_ds is not None else None

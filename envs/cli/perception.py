@@ -31,6 +31,7 @@ def cmd_train2d(args: argparse.Namespace) -> dict:
             rgb_dropout=args.rgb_dropout,
             class_balance=args.class_balance,
             ss_weight=args.ss_weight,
+            separable=args.separable,
         )
     )
 
@@ -135,6 +136,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         default=0.1,
         help="weight of the segmentation terms against super-resolution, for the models with an "
         "SR branch (ours, ulr_only; default: the paper's 0.1)",
+    )
+    tr.add_argument(
+        "--separable",
+        action="store_true",
+        help="ours only: depthwise-separable convs at 60x80 and 120x160 and a 1x1 fusion share, "
+        "about half the network's CPU time",
     )
     tr.add_argument("--json", action="store_true", help="print the last epoch's record as JSON")
     tr.set_defaults(func=cmd_train2d)

@@ -30,10 +30,13 @@ PROTOCOLS = {
 NON_PRIVATE = ("rgbd_hr",)
 
 
-def build(name: str) -> SegmentationModel:
-    """A freshly initialised model by registry name."""
+def build(name: str, separable: bool = False) -> SegmentationModel:
+    """A freshly initialised model by registry name; ``separable``: ``Ours``' cheaper convs
+    (``ours`` only)."""
+    if separable and name != "ours":
+        raise ValueError(f"separable: only ours has the separable variant, not {name!r}")
     if name == "ours":
-        return Ours()
+        return Ours(separable=separable)
     if name == "ulr_only":
         return UlrOnly()
     if name == "depth_only":
@@ -51,7 +54,7 @@ def load_checkpoint(path: Path) -> tuple[SegmentationModel, dict]:
     """Model and metadata from a checkpoint file (loaded with ``weights_only=True``); a file
     that is not a 2D checkpoint is a ``ValueError`` saying what it is (``read_checkpoint``)."""
     ckpt = read_checkpoint(path, SEGMENTATION_2D)
-    model = build(ckpt["model"]["name"])
+    model = build(ckpt["model"]["name"], bool(ckpt["model"].get("separable", False)))
     try:
         model.load_state_dict(ckpt["state_dict"])
     except (KeyError, RuntimeError) as e:  # weights of another shape or none at all

@@ -19,6 +19,18 @@ def conv_bn(cin: int, cout: int, stride: int = 1, k: int = 3) -> nn.Sequential:
     )
 
 
+def separable_bn(cin: int, cout: int) -> nn.Sequential:
+    """A 3x3 conv as a depthwise 3x3 and a pointwise 1x1, each with BN and ReLU (MobileNet's):
+    about a ninth of a full 3x3's multiply-adds at these widths, for the stages at 60x80 and
+    120x160 that are most of the network's time on a CPU."""
+    return nn.Sequential(
+        nn.Conv2d(cin, cin, 3, 1, 1, groups=cin, bias=False),
+        nn.BatchNorm2d(cin),
+        nn.ReLU(inplace=True),
+        conv_bn(cin, cout, k=1),
+    )
+
+
 class NarrowConv(nn.Conv2d):
     """A conv with fewer than 8 output channels, computed as 8 and sliced.
 
@@ -38,15 +50,19 @@ class Encoder(nn.Module):
     """Four-stage CNN: features at strides 1, 2, 4, 8 of its input (a compact stand-in
     for the paper's DAT/ResNet backbones; the hierarchy, not the size, is the point)."""
 
-    def __init__(self, cin: int, widths: tuple[int, int, int, int], first_stride: int = 2):
+    def __init__(
+        self, cin: int, widths: tuple[int, int, int, int], first_stride: int = 2, separable: bool = False
+    ):
+        """separable: each stage's second conv is ``separable_bn``."""
         super().__init__()
         w1, w2, w3, w4 = widths
+        second = separable_bn if separable else conv_bn
         self.stages = nn.ModuleList(
             [
-                nn.Sequential(conv_bn(cin, w1, first_stride), conv_bn(w1, w1)),
-                nn.Sequential(conv_bn(w1, w2, 2), conv_bn(w2, w2)),
-                nn.Sequential(conv_bn(w2, w3, 2), conv_bn(w3, w3)),
-                nn.Sequential(conv_bn(w3, w4, 2), conv_bn(w4, w4)),
+                nn.Sequential(conv_bn(cin, w1, first_stride), second(w1, w1)),
+                nn.Sequential(conv_bn(w1, w2, 2), second(w2, w2)),
+                nn.Sequential(conv_bn(w2, w3, 2), second(w3, w3)),
+                nn.Sequential(conv_bn(w3, w4, 2), second(w4, w4)),
             ]
         )
 
@@ -117,19 +133,21 @@ class SRBranch(nn.Module):
         trunk: int = 2,
         cond_channels: tuple[int, ...] | None = None,
         out_size: tuple[int, int] = (120, 160),
+        separable: bool = False,
     ):
+        """separable: the last upsampling conv, at ``out_size``, is depthwise then pointwise."""
         super().__init__()
         self.out_size = out_size
         self.head = nn.Conv2d(3, width, 3, 1, 1)
         self.trunk = nn.ModuleList(RRDB(width) for _ in range(trunk))
-        # upsampling: 12x16 -> 24x32 -> 48x64 -> out_size
-        self.ups = nn.ModuleList(
-            [
-                nn.Conv2d(width, width, 3, 1, 1),
-                nn.Conv2d(width, width // 2, 3, 1, 1),
-                nn.Conv2d(width // 2, width // 2, 3, 1, 1),
-            ]
+        half = width // 2
+        last = (
+            nn.Sequential(nn.Conv2d(half, half, 3, 1, 1, groups=half), nn.Conv2d(half, half, 1))
+            if separable
+            else nn.Conv2d(half, half, 3, 1, 1)
         )
+        # upsampling: 12x16 -> 24x32 -> 48x64 -> out_size
+        self.ups = nn.ModuleList([nn.Conv2d(width, width, 3, 1, 1), nn.Conv2d(width, half, 3, 1, 1), last])
         self.tail = NarrowConv(width // 2, 3, 3, 1)
         self.conditioned = cond_channels is not None
         if self.conditioned:
@@ -157,13 +175,14 @@ class SRBranch(nn.Module):
 class CrossModalFusion(nn.Module):
     """Channel- and spatial-wise cross-modal weighting of RGB and depth features."""
 
-    def __init__(self, channels: int):
+    def __init__(self, channels: int, separable: bool = False):
+        """separable: the per-pixel modality shares come from a 1x1 conv, not a 3x3."""
         super().__init__()
         hidden = max(8, channels // 4)
         self.channel = nn.Sequential(
             nn.Linear(2 * channels, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 2 * channels)
         )
-        self.spatial = NarrowConv(2 * channels, 2, 3, 1)
+        self.spatial = NarrowConv(2 * channels, 2, 1, 0) if separable else NarrowConv(2 * channels, 2, 3, 1)
         self.out = conv_bn(channels, channels, k=1)
 
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
@@ -210,7 +229,9 @@ class ASPPDecoder(nn.Module):
         width: int = 64,
         rates: tuple[int, ...] = (1, 2, 4),
         feature_dim: int = 16,
+        separable: bool = False,
     ):
+        """separable: the two 3x3 convs at the skip's resolution are ``separable_bn``."""
         super().__init__()
         self.branches = nn.ModuleList(
             [conv_bn(cin, width, k=1)]
@@ -226,7 +247,8 @@ class ASPPDecoder(nn.Module):
         self.pool = nn.Sequential(nn.AdaptiveAvgPool2d(1), nn.Conv2d(cin, width, 1), nn.ReLU(inplace=True))
         self.project = conv_bn(width * (len(rates) + 1), width, k=1)
         self.low = conv_bn(low_channels, 24, k=1)
-        self.fuse = nn.Sequential(conv_bn(width + 24, width), conv_bn(width, width))
+        fuse = separable_bn if separable else conv_bn
+        self.fuse = nn.Sequential(fuse(width + 24, width), fuse(width, width))
         self.classifier = nn.Conv2d(width, num_classes, 1)
         self.embed = nn.Conv2d(width, feature_dim, 1)
 

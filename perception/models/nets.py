@@ -164,15 +164,27 @@ class Ours(SegmentationModel):
     name = "ours"
     has_sr = True
 
-    def __init__(self, num_classes: int = NUM_CLASSES):
+    def __init__(self, num_classes: int = NUM_CLASSES, separable: bool = False):
+        """separable: the convs at 60x80 and 120x160 (each encoder stage's second conv, the
+        decoder's two at the skip, the SR branch's last) depthwise then pointwise, and the
+        fusion's modality shares from a 1x1 conv: about half the network's time on one CPU
+        thread under ONNX Runtime (issue 13's 25 ms a frame), with 0.63x the parameters."""
         super().__init__(num_classes)
-        self.depth_encoder = Encoder(2, WIDTHS)
-        self.sr = SRBranch(cond_channels=WIDTHS)
-        self.rgb_encoder = Encoder(3, WIDTHS, first_stride=1)
-        self.fusion = nn.ModuleList(CrossModalFusion(w) for w in WIDTHS)
+        self.separable = separable
+        self.depth_encoder = Encoder(2, WIDTHS, separable=separable)
+        self.sr = SRBranch(cond_channels=WIDTHS, separable=separable)
+        self.rgb_encoder = Encoder(3, WIDTHS, first_stride=1, separable=separable)
+        self.fusion = nn.ModuleList(CrossModalFusion(w, separable) for w in WIDTHS)
         self.attention = GeometryAttention(WIDTHS[3])
-        self.decoder = ASPPDecoder(WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim)
+        self.decoder = ASPPDecoder(
+            WIDTHS[3], WIDTHS[1], num_classes, feature_dim=self.feature_dim, separable=separable
+        )
         self.aux = nn.Sequential(conv_bn(WIDTHS[2], 32), nn.Conv2d(32, num_classes, 1))
+
+    @property
+    def config(self) -> dict:
+        # named only when on: the configs of checkpoints from before the option stay as they were
+        return {**super().config, "separable": True} if self.separable else super().config
 
     def forward(self, depth, rgb_ulr, rgb_hr=None):
         dfeats = self.depth_encoder(depth_input(depth))

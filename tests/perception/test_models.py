@@ -103,6 +103,37 @@ def test_training_checkpoints_and_resumes(tmp_path, tiny_dataset):
         train(longer, progress=False)
 
 
+def test_the_separable_ours_trains_reloads_as_itself_and_is_ours_only(tmp_path, tiny_dataset, monkeypatch):
+    """``--separable`` (issue 13's cheaper ``ours``): the same outputs' shapes with 0.63x the
+    parameters; its checkpoint names the option and reloads into the separable network (and
+    into ONNX Runtime, with the same argmax as torch); the shipped ``ours`` config does not
+    name it; no other model has it."""
+    from perception.models import load_checkpoint
+    from perception.models.backend import OnnxModel
+    from perception.train import train
+
+    plain, separable = build("ours"), build("ours", separable=True)
+    assert "separable" not in plain.config and separable.config["separable"] is True
+    ratio = sum(p.numel() for p in separable.parameters()) / sum(p.numel() for p in plain.parameters())
+    assert 0.55 < ratio < 0.7
+    args = TrainArgs(
+        model="ours", data=str(tiny_dataset), out=str(tmp_path), epochs=1, batch_size=2, separable=True
+    )
+    train(args, progress=False)
+    model, meta = load_checkpoint(tmp_path / "last.pt")
+    assert meta["model"]["separable"] is True and model.separable
+    frame = FrameDataset(tiny_dataset)[0]
+    probs, _ = model.predict(frame["depth"], frame["rgb_ulr"], stride=3)
+    assert probs.shape == (20, 160, 214)
+    monkeypatch.setenv("PRIVNAV_CACHE", str(tmp_path / "cache"))
+    onnx_probs, _ = OnnxModel(model).predict(frame["depth"], frame["rgb_ulr"], stride=3)
+    assert (onnx_probs.argmax(0) == probs.argmax(0)).mean() > 0.999
+    with pytest.raises(ValueError, match="only ours has the separable variant"):
+        build("depth_only", separable=True)
+    with pytest.raises(ValueError, match="only ours has the separable variant"):
+        TrainArgs(model="rgbd_fusion", data=str(tiny_dataset), out=str(tmp_path), separable=True)
+
+
 def test_oracle_is_one_hot():
     label = np.array([[0, 3], [255, 19]], dtype=np.uint8)
     probs, _ = oracle_predict(label)
