@@ -139,39 +139,46 @@ def evaluate(
     return result
 
 
-def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
+def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool = False) -> dict:
     """Median wall time of ``predict`` on this CPU, per backend (``perception.models.backend``)
     and output resolution: the full 480x640 frame (eval2d, fused maps) and every third pixel
     (what lifting reads: missions with ``refine3d`` or ``lifted``), all measured in one run in
-    alternating rounds, with ``ratio`` to eager torch at full resolution."""
+    alternating rounds, with ``ratio`` to eager torch at full resolution. ``separable``: also
+    ``ours``' separable variant (``Ours(separable=True)``, random weights: the time does not
+    depend on them), as ``separable_*`` variants of the same rounds."""
+    from perception.models import build
     from perception.models.backend import BACKENDS, with_backend
 
     configure_threads()
+    if separable and model_name != "ours":
+        raise ValueError(f"--separable: only ours has the separable variant, not {model_name!r}")
     path = ASSET_DIR / f"{model_name}.pt"
     if path.exists():
         model, _, _ = resolve(model_name)
         weights = "shipped"
     else:  # timing does not depend on the weights
-        from perception.models import build
-
         model, weights = build(model_name), "random-init (no shipped checkpoint)"
     if frames < 1:
         raise ValueError(f"--frames must be >= 1, got {frames}")
     rng = np.random.default_rng(0)
     depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
     rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
-    backends = {b: with_backend(model, b) for b in BACKENDS}  # one session per backend
-    runs = {(b, s): backends[b] for b in BACKENDS for s in (1, 3)}
+    nets = {"": model}
+    if separable:
+        torch.manual_seed(0)
+        nets["separable_"] = build("ours", separable=True).eval()
+    backends = {(n, b): with_backend(net, b) for n, net in nets.items() for b in BACKENDS}  # a session each
+    runs = {(n, b, s): backends[(n, b)] for n in nets for b in BACKENDS for s in (1, 3)}
     times: dict = {k: [] for k in runs}
     for k, m in runs.items():  # warm-up (and the ONNX export, once)
-        m.predict(depth, rgb, stride=k[1])
+        m.predict(depth, rgb, stride=k[2])
     for _ in range(frames):  # alternating, so that load affects every variant alike
         for k, m in runs.items():
             t = time.perf_counter()
-            m.predict(depth, rgb, stride=k[1])
+            m.predict(depth, rgb, stride=k[2])
             times[k].append(time.perf_counter() - t)
     ms = {k: 1000 * float(np.median(v)) for k, v in times.items()}
-    reference = ms[("torch", 1)]
+    reference = ms[("", "torch", 1)]
     return {
         "benchmark": "perception",
         "model": model_name,
@@ -179,12 +186,12 @@ def bench_perception(frames: int = 50, model_name: str = "ours") -> dict:
         "frames": frames,
         "threads": torch.get_num_threads(),
         "variants": {
-            f"{b}_stride{s}": {
+            f"{n}{b}_stride{s}": {
                 "ms_per_frame": round(v, 2),
-                "ms_p90": round(1000 * float(np.percentile(times[(b, s)], 90)), 2),
+                "ms_p90": round(1000 * float(np.percentile(times[(n, b, s)], 90)), 2),
                 "ratio": round(v / reference, 3),
             }
-            for (b, s), v in ms.items()
+            for (n, b, s), v in ms.items()
         },
         "ms_per_frame": round(reference, 2),
         "target_ms": {"onnx": 25},

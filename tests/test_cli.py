@@ -175,6 +175,16 @@ def test_bench_perception_prints_json(capsys):
     assert variants["torch_stride1"]["ratio"] == 1.0 and all(v["ms_per_frame"] > 0 for v in variants.values())
 
 
+def test_bench_perception_times_the_separable_variant_in_the_same_rounds(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("PRIVNAV_CACHE", str(tmp_path))  # the variant's export: not the user's cache
+    assert main(["bench", "perception", "--frames", "2", "--separable", "--json"]) == 0
+    variants = json.loads(capsys.readouterr().out)["variants"]
+    plain = {"torch_stride1", "torch_stride3", "onnx_stride1", "onnx_stride3"}
+    assert set(variants) == plain | {f"separable_{v}" for v in plain}
+    assert main(["bench", "perception", "--model", "depth_only", "--separable"]) == 2
+    assert "only ours has the separable variant" in capsys.readouterr().err
+
+
 def test_unknown_model_is_named(tmp_path, capsys):
     assert main(["eval2d", "--model", "nope", "--data", str(tmp_path)]) == 2
     assert "unknown model 'nope'" in capsys.readouterr().err

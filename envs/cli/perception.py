@@ -61,7 +61,7 @@ def cmd_bench_perception(args: argparse.Namespace) -> dict:
     """`privnav bench perception`: ms per frame of the 2D model's predict at 480x640."""
     from perception.evaluate import bench_perception
 
-    return bench_perception(args.frames, args.model)
+    return bench_perception(args.frames, args.model, args.separable)
 
 
 def cmd_export2d(args: argparse.Namespace) -> dict:
@@ -216,5 +216,10 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
     )
     bp.add_argument("--model", default="ours", help="2D model (protocol name)")
     bp.add_argument("--frames", type=at_least(1), default=50, help="timed frames, the median reported")
+    bp.add_argument(
+        "--separable",
+        action="store_true",
+        help="also time ours' separable variant (random weights) in the same rounds: separable_* variants",
+    )
     bp.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bp.set_defaults(func=cmd_bench_perception)
