@@ -140,10 +140,12 @@ def mission_picture(result, scene=None) -> np.ndarray:
 
 
 def _mission_end(result, px) -> list[tuple[float, float]]:
-    """Where the robot ended: the end of its last driven path, else of its mapping route."""
-    for r in reversed(result.candidates):
-        if len(r.path):
-            return [px(*r.path[-1][:2])]
+    """Where the robot ended: the end of its last driven path (the second drives, which come
+    after every other, in record order: ``envs.mission.go_again``), else of its mapping route."""
+    driven = [r for r in result.candidates if len(r.path)]
+    last = [r for r in driven if r.went_again] or driven
+    if last:
+        return [px(*last[-1].path[-1][:2])]
     if len(result.mapping_trajectory):
         return [px(*result.mapping_trajectory[-1][:2])]
     return []

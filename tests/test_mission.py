@@ -401,6 +401,27 @@ def test_go_again_drives_once_more_to_each_goal_a_failed_drive_left_far_behind(l
         assert not r.went_again and r.driven == 2.0 and r.goal == (1.0, 0.0, 0.0)
 
 
+def test_the_mission_picture_ends_where_the_last_second_drive_ended():
+    """A second drive comes after every other drive: the picture's end marker is its end."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from envs.report import _mission_end
+
+    def rec(end, again=False):
+        return SimpleNamespace(path=np.array([[0.0, 0.0, 0.0], [*end, 0.0]]), went_again=again)
+
+    def px(x, y):
+        return (x, y)
+
+    first, second, third = rec((1.0, 1.0)), rec((2.0, 2.0), again=True), rec((3.0, 3.0))
+    result = SimpleNamespace(candidates=[first, second, third], mapping_trajectory=np.zeros((0, 3)))
+    assert _mission_end(result, px) == [(2.0, 2.0)]
+    second.went_again = False
+    assert _mission_end(result, px) == [(3.0, 3.0)]
+
+
 @pytest.mark.parametrize(("flag", "go_again"), [((), True), (("--no-go-again",), False)])
 def test_navigate_passes_go_again_to_the_mission_and_a_sweep_keys_it(monkeypatch, flag, go_again):
     """``privnav navigate`` drives again to failed goals by default; ``--no-go-again`` turns it
