@@ -213,7 +213,7 @@ def test_every_option_has_help_that_states_its_default():
     options = list(_options(build_parser()))
     commands = {command for command, _ in options}
     assert {"privnav scene gen", "privnav episodes gen", "privnav bench env", "privnav run"} <= commands
-    assert len(commands) == 34  # every leaf command; a new one raises this count
+    assert len(commands) == 35  # every leaf command; a new one raises this count
     for command, action in options:
         name = "/".join(action.option_strings) or action.dest
         assert action.help and action.help.strip(), f"{command} {name}: no help"

@@ -110,7 +110,7 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
     assert all(
-        "depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|bars=" in m.key
+        "depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|go_again|bars=" in m.key
         and m.key.endswith("|layout=2")
         for m in noisy
     )
