@@ -384,7 +384,8 @@ coverage of the reachable floor {_pct(m.get("coverage"))}
 {m.get("retraces", 0)} drives back along its own way (retraces),
 {m.get("gap_crossings", 0)} crossings of a gap only the known margin opens,
 {m.get("look_backs", 0)} look-backs at floor only driven through,
-{m.get("second_looks", 0)} second looks at unsure clusters before grounding.
+{m.get("second_looks", 0)} second looks at unsure clusters before grounding,
+{m.get("went_again", 0)} second drives to goals a failed drive left far behind.
 {_dropped_line(m.get("dropped", []))}</p>
 <h2>Per class (valid / generated, as in the paper's Table IV)</h2>
 <p>valid: the candidate's cluster is made of an instance of the class, its stop is one of that

@@ -72,6 +72,7 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
         ("gap_crossings", "crossings"),
         ("second_looks", "second"),
         ("look_backs", "look-backs"),
+        ("went_again", "second drives"),
     ):
         assert f"{metrics[field]} {words}" in html
 
