@@ -217,7 +217,7 @@ def stage_confusion(cls: str, seeds: list[int], model: str = "ours", progress: b
 
     for seed in tqdm(seeds, desc="stage confusion", unit="scene", disable=not progress):
         truth = survey_scene(seed)
-        m = build_map(truth.frames, counting)
+        m = build_map(truth.frames, counting, fuse=False)  # lifted and refine3d never read fusion
         at = truth.labels == k
         for mapping in mappings:
             pred = predict_vertices(m, mapping, truth.vertices[at], refiners.get(mapping))

@@ -116,18 +116,25 @@ def oracle_predictor(frame: SurveyFrame, stride: int = 1) -> tuple[np.ndarray, N
 
 
 def build_map(
-    frames: list[SurveyFrame], predictor: Predictor, voxel_size: float = 0.05, feature_dim: int = 16
+    frames: list[SurveyFrame],
+    predictor: Predictor,
+    voxel_size: float = 0.05,
+    feature_dim: int = 16,
+    fuse: bool = True,
 ) -> SemanticMap:
-    """Lift every frame into a new map, then fuse every frame's probabilities into it
-    (the baselines' fusion needs the voxels first, to test them for occlusion)."""
+    """Lift every frame into a new map, then, with ``fuse``, fuse every frame's probabilities
+    into it (the baselines' fusion needs the voxels first, to test them for occlusion; a caller
+    whose mappings never read it, ``perception.evaluate3d.reads_fusion``, skips that pass)."""
     m = SemanticMap(voxel_size=voxel_size, feature_dim=feature_dim)
     predictions = []
     for f in frames:
         probs, feats = predictor(f)
         m.integrate(f.depth, f.K, f.pose, probs, feats, f.rgb_ulr)
-        predictions.append(probs)
-    for f, probs in zip(frames, predictions, strict=True):
-        m.fuse_view(f.depth, f.K, f.pose, probs)
+        if fuse:  # the fusion pass needs every frame's probabilities after the last lift
+            predictions.append(probs)
+    if fuse:
+        for f, probs in zip(frames, predictions, strict=True):
+            m.fuse_view(f.depth, f.K, f.pose, probs)
     return m
 
 

@@ -423,28 +423,36 @@ def test_the_mission_picture_ends_where_the_last_second_drive_ended():
     assert _mission_end(result, px) == [(3.0, 3.0)]
 
 
-@pytest.mark.parametrize(("flag", "go_again"), [((), True), (("--no-go-again",), False)])
-def test_navigate_passes_go_again_to_the_mission_and_a_sweep_keys_it(monkeypatch, flag, go_again):
-    """``privnav navigate`` drives again to failed goals by default; ``--no-go-again`` turns it
-    off; an experiment's missions name it in their keys (a resumed run never mixes the two)."""
+def _navigate_config(monkeypatch, *flags):
+    """The ``MissionConfig`` that ``privnav navigate --preset lab --targets chair FLAGS`` builds,
+    caught before any work."""
     import envs.mission
     from envs.cli import build_parser
-    from envs.runner import Mission
 
-    seen = {}
+    seen = []
 
     class Stop(Exception):
         pass
 
     def fake_run_mission(scene, config, progress=True):
-        seen["go_again"] = config.go_again
+        seen.append(config)
         raise Stop
 
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
-    args = build_parser().parse_args(["navigate", "--preset", "lab", "--targets", "chair", *flag])
+    args = build_parser().parse_args(["navigate", "--preset", "lab", "--targets", "chair", *flags])
     with pytest.raises(Stop):
         args.func(args)
-    assert seen == {"go_again": go_again}
+    (config,) = seen
+    return config
+
+
+@pytest.mark.parametrize(("flag", "go_again"), [((), True), (("--no-go-again",), False)])
+def test_navigate_passes_go_again_to_the_mission_and_a_sweep_keys_it(monkeypatch, flag, go_again):
+    """``privnav navigate`` drives again to failed goals by default; ``--no-go-again`` turns it
+    off; an experiment's missions name it in their keys (a resumed run never mixes the two)."""
+    from envs.runner import Mission
+
+    assert _navigate_config(monkeypatch, *flag).go_again is go_again
     m = Mission("preset:lab", "oracle", "rrtconnect", ("chair",), "frontier", 0, go_again=go_again)
     assert ("|go_again" in m.key) is go_again
 
@@ -452,20 +460,4 @@ def test_navigate_passes_go_again_to_the_mission_and_a_sweep_keys_it(monkeypatch
 @pytest.mark.parametrize(("flag", "look_back"), [((), True), (("--no-look-back",), False)])
 def test_navigate_passes_look_back_to_the_mission(monkeypatch, flag, look_back):
     """``privnav navigate`` looks back by default; ``--no-look-back`` turns it off."""
-    import envs.mission
-    from envs.cli import build_parser
-
-    seen = {}
-
-    class Stop(Exception):
-        pass
-
-    def fake_run_mission(scene, config, progress=True):
-        seen["look_back"] = config.look_back
-        raise Stop
-
-    monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
-    args = build_parser().parse_args(["navigate", "--preset", "lab", "--targets", "chair", *flag])
-    with pytest.raises(Stop):
-        args.func(args)
-    assert seen == {"look_back": look_back}
+    assert _navigate_config(monkeypatch, *flag).look_back is look_back
