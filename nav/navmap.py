@@ -181,7 +181,7 @@ class NavMap:
         steps = np.arange(0.0, c.max_range, c.resolution / 2)
         column, step = np.nonzero(steps[None, :] <= reach[:, None])
         self._mark(origin[:2] + direction[column] * steps[step, None], FREE)
-        self._mark(world[band][:, :2], OCCUPIED)
+        self._mark(world[..., :2][band], OCCUPIED)
 
     def _pixel_rays(
         self, shape: tuple[int, int], K: np.ndarray, stride: int
@@ -225,16 +225,19 @@ class NavMap:
         if len(xy) == 0:
             return
         # ``spec.to_cell`` and ``spec.contains`` inlined (the same arithmetic): their stacking
-        # and re-slicing cost as much as the marking
+        # and re-slicing cost as much as the marking; and flat indices into the grid (created
+        # C-contiguous, never replaced), one gather and one scatter rather than 2D ones
         spec = self.spec
-        col = np.floor((xy[:, 0] - spec.origin[0]) / spec.resolution).astype(int)
-        r = np.floor((xy[:, 1] - spec.origin[1]) / spec.resolution).astype(int)
-        inside = (r >= 0) & (r < spec.shape[0]) & (col >= 0) & (col < spec.shape[1])
-        r, col = r[inside], col[inside]
+        h, w = spec.shape
+        col = np.floor((xy[:, 0] - spec.origin[0]) / spec.resolution).astype(np.intp)
+        r = np.floor((xy[:, 1] - spec.origin[1]) / spec.resolution).astype(np.intp)
+        inside = (r >= 0) & (r < h) & (col >= 0) & (col < w)
+        r *= w
+        r += col
+        flat, grid = r[inside], self._grid.reshape(-1)
         if value == FREE:
-            keep = self._grid[r, col] != OCCUPIED  # occupied is sticky
-            r, col = r[keep], col[keep]
-        self._grid[r, col] = value
+            flat = flat[grid[flat] != OCCUPIED]  # occupied is sticky
+        grid[flat] = value
         self._traversable.clear()
 
     # ------------------------------------------------------------------ queries
