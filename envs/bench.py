@@ -130,29 +130,32 @@ def busy_load(processes: int):
 MISSION_SEEDS = (1, 2, 3)
 
 
-def _mission_run(seed: int, backend: str) -> dict:
-    from envs.mission import MissionConfig, run_mission
+def _mission_run(seed: int, config) -> dict:
+    from envs.mission import run_mission
     from sim.scenes import scene_for_seed
 
-    config = MissionConfig(perception="ours", backend=backend)
     return run_mission(scene_for_seed(seed), config, progress=False).metrics
 
 
-def bench_mission(seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx") -> dict:
+def bench_mission(
+    seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx", models: str | None = None
+) -> dict:
     """Median wall time of the fixed missions and where it goes (``envs.timing.STAGES``, summed
     over the missions); with ``load``, the same missions again beside that many busy-looping
-    processes: ``loaded_ratio`` of the medians, and whether the results were the same."""
-    from envs.mission import TIMING_FIELDS
+    processes: ``loaded_ratio`` of the medians, and whether the results were the same.
+    ``models``: the checkpoint folder of the model set to time (default: the shipped one)."""
+    from envs.mission import TIMING_FIELDS, MissionConfig
     from envs.timing import STAGES
 
     if not seeds:
         raise ValueError("bench mission needs at least one scene seed")
+    config = MissionConfig(perception="ours", backend=backend, models=models)  # checks the set first
 
     def measure() -> tuple[list[float], dict, list[dict]]:
         seconds, stages, results = [], dict.fromkeys(STAGES, 0.0), []
         for s in seeds:
             t = time.perf_counter()
-            m = _mission_run(s, backend)
+            m = _mission_run(s, config)
             seconds.append(time.perf_counter() - t)
             for k, v in m["stage_seconds"].items():
                 stages[k] += v
@@ -166,6 +169,7 @@ def bench_mission(seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx") -> 
         "scene_seeds": list(seeds),
         "perception": "ours",
         "backend": backend,
+        "models": models or "assets/models",
         "seconds": [round(s, 2) for s in quiet],
         "median_s": round(float(np.median(quiet)), 2),
         "stage_seconds": {k: round(v, 2) for k, v in stages.items()},

@@ -414,6 +414,8 @@ CASES = [
     ),
     (["regress", "--current", "{summary}"], "required: --baseline"),
     (["bench", "mission", "--load", "-1"], "--load: must be >= 0"),
+    (["bench", "mission", "--models", "{folder}"], "--models: .*folder has no ours.pt, refine3d.pt"),
+    (["bench", "mission", "--models", "{set_nobars}"], "set_nobars has no min_confidence.json"),
 ]
 
 

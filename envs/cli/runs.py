@@ -97,7 +97,7 @@ def cmd_bench_mission(args: argparse.Namespace) -> dict:
     """`privnav bench mission`: median seconds of fixed multi-room missions and their stages."""
     from envs.bench import bench_mission
 
-    return bench_mission(load=args.load, backend=args.backend)
+    return bench_mission(load=args.load, backend=args.backend, models=args.models)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -159,5 +159,10 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
         "--load", type=at_least(0), default=0, help="also run them beside N busy-looping processes"
     )
     add_backend(bm)
+    bm.add_argument(
+        "--models",
+        help="the checkpoint folder of the model set to time, with its min_confidence.json "
+        "(default: the shipped assets/models)",
+    )
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mission)
