@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from envs.records import encode_voxels
 from envs.timing import StageClock
 from nav.follower import FollowerConfig, turn_to
 from nav.goals import FARTHER, ConfidenceBar, approach_goal, class_id, confidence_bar, goal_candidates
@@ -807,6 +808,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         "targets": list(config.targets),
         "frames": len(robot.frames),
         "voxels": len(robot.smap),
+        "voxel_size": robot.smap.voxel_size,
         "seconds": round(time.time() - t_start, 1),
         "stage_seconds": robot.clock.split(sum(robot.plan_ms) / 1000),
         "candidates": [
@@ -819,6 +821,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
                 "instance": r.instance,
                 "cluster_instance": r.cluster_instance,
                 "cluster_bbox": r.cluster_bbox,
+                "cluster_voxels": encode_voxels(r.points, robot.smap.voxel_size),
                 "status": r.status,
                 "size": r.size,
                 "confidence": round(r.confidence, 3),

@@ -58,6 +58,19 @@ def test_oracle_mission_on_the_lab_grounds_every_object(tmp_path):
     assert all(
         c["verdict"] == "valid" and c["cluster_instance"] == c["instance"] for c in metrics["candidates"]
     )
+    # the cluster record judges identity again without our code: its voxels, decoded, give the
+    # same instance and box
+    from envs.records import decode_voxels
+    from envs.scoring import cluster_instance, scene_instances
+    from sim.scenes import generate_from_seed, preset
+
+    instances = scene_instances(generate_from_seed(preset("lab"), 0), metrics["targets"])
+    for c in metrics["candidates"]:
+        points = decode_voxels(c["cluster_voxels"], metrics["voxel_size"])
+        assert len(points) == c["size"]
+        own = [i for i in instances if i.cls == c["class"]]
+        assert cluster_instance(points, own) == c["cluster_instance"]
+        assert [round(float(v), 3) for v in (*points.min(0), *points.max(0))] == c["cluster_bbox"]
     # every queried class is one episode, each reached at a view point
     assert [q["class"] for q in metrics["per_query"]] == metrics["targets"]
     assert metrics["success"] == 1.0 and all(0 < q["spl"] <= 1.0 for q in metrics["per_query"])
