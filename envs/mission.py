@@ -209,6 +209,9 @@ class MissionConfig:
             raise ValueError(f"second_look must be in [0, 1] or None, got {self.second_look}")
         if self.max_frontiers < 0 or not self.max_explore_m > 0:
             raise ValueError("max_frontiers must be >= 0 and max_explore_m > 0")
+        for name in ("depth_noise", "depth_filter", "look_back", "go_again"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
 
 def check_perception(name: str, models: str | None = None) -> None:
@@ -264,6 +267,17 @@ def confidence_bars(models: str | None = None) -> dict[str, ConfidenceBar]:
     return bars
 
 
+@dataclass(frozen=True)
+class FirstDrive:
+    """A record's first drive, kept when ``go_again`` drives to it once more: Habitat's
+    episode for a query ends at its first stop, so success and SPL are scored on this."""
+
+    stop: tuple[float, float, float]
+    status: str
+    driven: float
+    path: np.ndarray
+
+
 @dataclass
 class CandidateRecord:
     """One goal candidate: its cluster (voxel centres ``points``), goal, where the robot stopped
@@ -281,6 +295,7 @@ class CandidateRecord:
     points: np.ndarray
     collisions: int = 0
     went_again: bool = False
+    first_drive: FirstDrive | None = None  # set when the record went again (``go_again``)
     verdict: str = "no_stop"
     instance: int | None = None
     cluster_instance: int | None = None
@@ -289,6 +304,12 @@ class CandidateRecord:
     @property
     def valid(self) -> bool:
         return self.verdict == "valid"
+
+    @property
+    def episode(self) -> tuple[tuple[float, float, float] | None, str, float]:
+        """(stop, status, driven) of the first drive: what Habitat's success and SPL score."""
+        d = self.first_drive
+        return (self.stop, self.status, self.driven) if d is None else (d.stop, d.status, d.driven)
 
 
 @dataclass
@@ -300,6 +321,7 @@ class MissionResult:
     navmap: NavMap
     frames: list  # SurveyFrame (depth, 16x12 RGB, pose; labels only for the oracle)
     mapping_trajectory: np.ndarray
+    end: tuple[float, float, float] | None = None  # the robot's pose when the mission ended
     goals: object = None  # the scene's answer key (envs.scoring.SceneGoals), for scoring pictures
     exploration: object = None  # Exploration: the explorer's viewpoints, path and end
 
@@ -723,8 +745,11 @@ def go_again(robot: Robot, records: list[CandidateRecord], progress: bool = Fals
     bumps the same way (fresh scene 11306, the oracle: three drives, five collisions each,
     from one spot by a table), and from elsewhere, later, another way
     opens; a goal the map has since closed (``invalid_goal``) is chosen again. The record
-    then holds the new goal, the stop and status of the second drive, and both drives' path
-    and collisions (so SPL counts both). Returns how many drives went again."""
+    then holds the new goal, the stop, status and path of the second drive, both drives'
+    distance, collisions and planning times, and its first drive (``FirstDrive``): grounding
+    scores the second stop, Habitat's success and SPL the first (the query's episode ended
+    there; the second drive starts wherever the other goals left the robot). Returns how
+    many drives went again."""
     from tqdm import tqdm
 
     failed = [
@@ -742,10 +767,11 @@ def go_again(robot: Robot, records: list[CandidateRecord], progress: bool = Fals
         with robot.clock("follow"):
             turn_to(robot.world, goal[2])
         s = robot.world.pose
+        r.first_drive = FirstDrive(r.stop, r.status, r.driven, r.path)
         r.goal, r.stop, r.status, r.went_again = goal, (s.x, s.y, s.yaw), nav.status, True
         r.driven += nav.driven
         r.plan_ms = r.plan_ms + nav.plan_ms
-        r.path = np.concatenate([r.path.reshape(-1, 3), nav.trajectory.reshape(-1, 3)])
+        r.path = nav.trajectory.reshape(-1, 3)  # the first drive's is in first_drive
         r.collisions += nav.collisions
         went += 1
     return went
@@ -777,6 +803,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         grounding = ground(robot, min_confidence)
         records, queries = go(robot, grounding, progress)
         went_again = go_again(robot, records, progress) if config.go_again else 0
+        p = robot.world.pose
+        end = (p.x, p.y, p.yaw)
     finally:
         robot.close()
     score = score_mission(scene, records, queries, robot.navmap, list(config.targets), goals)
@@ -828,6 +856,13 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
                 "driven": round(r.driven, 3),
                 "collisions": r.collisions,
                 "went_again": r.went_again,
+                "first_drive": None
+                if r.first_drive is None
+                else {
+                    "stop": [round(v, 3) for v in r.first_drive.stop],
+                    "status": r.first_drive.status,
+                    "driven": round(r.first_drive.driven, 3),
+                },
             }
             for r in records
         ],
@@ -842,6 +877,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         robot.navmap,
         robot.frames,
         trajectory,
+        end,
         goals,
         exploration,
     )
@@ -926,16 +962,18 @@ def score_mission(
         if cls in absent:
             continue
         first, start = queries[cls]
-        r = None if first is None else records[first]
+        # Habitat's episode ends at the query's first stop: a second drive (``go_again``)
+        # comes after every other goal and counts for grounding only
+        stop, status, driven = (None, None, 0.0) if first is None else records[first].episode
         shortest = goals.distance_to(cls, start[:2])
-        ok = r is not None and query_success(goals, cls, r.stop, r.status)
+        ok = query_success(goals, cls, stop, status)
         per_query.append(
             {
                 "class": cls,
                 "success": float(ok),
-                "spl": spl(ok, shortest, 0.0 if r is None else r.driven),
+                "spl": spl(ok, shortest, driven),
                 "shortest": round(shortest, 3),
-                "driven": 0.0 if r is None else round(r.driven, 3),
+                "driven": round(driven, 3),
                 "start": [round(v, 3) for v in start],
             }
         )

@@ -37,7 +37,12 @@ def encode_voxels(centres: np.ndarray, voxel_size: float) -> str:
 
 def decode_voxels(text: str, voxel_size: float) -> np.ndarray:
     """The ``cluster_voxels`` text -> voxel centres (N, 3) m, in the record's (sorted) order."""
-    raw = zlib.decompress(base64.b64decode(text, validate=True))
+    if voxel_size <= 0:
+        raise ValueError(f"voxel_size must be > 0, got {voxel_size}")
+    try:
+        raw = zlib.decompress(base64.b64decode(text, validate=True))
+    except (ValueError, zlib.error) as e:  # binascii.Error is a ValueError
+        raise ValueError(f"cluster_voxels is not zlib-compressed base64: {e}") from None
     if len(raw) % 6:
         raise ValueError(f"cluster_voxels holds {len(raw)} bytes, not a whole number of int16 triples")
     index = np.frombuffer(raw, "<i2").reshape(-1, 3).astype(np.float64)

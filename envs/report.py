@@ -108,9 +108,10 @@ def mission_picture(result, scene=None) -> np.ndarray:
     route = [px(x, y) for x, y, _ in result.mapping_trajectory]
     if len(route) > 1:
         draw.line(route, fill=ROUTE, width=2)
-    for r in result.candidates:
-        if len(r.path) > 1:
-            draw.line([px(x, y) for x, y, _ in r.path], fill=PATHS, width=2)
+    for r in result.candidates:  # each drive on its own: a second one starts elsewhere
+        for path in (r.path,) if r.first_drive is None else (r.first_drive.path, r.path):
+            if len(path) > 1:
+                draw.line([px(x, y) for x, y, _ in path], fill=PATHS, width=2)
     markers, labels = [], []
     for r in result.candidates:
         if r.goal is not None:
@@ -140,12 +141,10 @@ def mission_picture(result, scene=None) -> np.ndarray:
 
 
 def _mission_end(result, px) -> list[tuple[float, float]]:
-    """Where the robot ended: the end of its last driven path (the second drives, which come
-    after every other, in record order: ``envs.mission.go_again``), else of its mapping route."""
-    driven = [r for r in result.candidates if len(r.path)]
-    last = [r for r in driven if r.went_again] or driven
-    if last:
-        return [px(*last[-1].path[-1][:2])]
+    """Where the robot ended the mission (after its second drives, ``envs.mission.go_again``,
+    which come after every other), else the end of its mapping route."""
+    if result.end is not None:
+        return [px(*result.end[:2])]
     if len(result.mapping_trajectory):
         return [px(*result.mapping_trajectory[-1][:2])]
     return []

@@ -390,6 +390,7 @@ def run_one(mission: Mission) -> dict:
             "plan_ms_median",
             "path_length",
             "seconds",
+            "voxel_size",
             "candidates",
         )
     }

@@ -193,7 +193,8 @@ def stage_confusion(cls: str, seeds: list[int], model: str = "ours", progress: b
     makes it so). Stages: ``2d``, the share of the class's labelled pixels (every survey
     frame) that the 2D model's argmax gives each class; ``lifted``, the share of its observed
     mesh vertices that the lifted map gives each class (``unlabelled``: none within reach);
-    ``refined``, the same after the 3D refinement (``ours`` only: it is trained on its maps).
+    ``refined``, the same after the 3D refinement (the shipped ``ours`` only, by name: the refinement
+    is trained on its maps; another checkpoint file gets the first two stages).
     Shares under 0.5% are left out; each stage gives its ``total``."""
     from tqdm import tqdm
 

@@ -164,6 +164,32 @@ def test_a_user_explorer_replaces_the_stage(monkeypatch):
     assert 0 < m["semantic_coverage"] < 0.95
 
 
+@pytest.mark.parametrize("on", [True, False])
+def test_the_second_drive_stage_runs_only_when_the_mission_asks_for_it(monkeypatch, on):
+    from envs import mission
+    from sim.scenes import generate_from_seed, preset
+
+    calls = []
+
+    def go_again(robot, records, progress=False):
+        calls.append(records)
+        return 0
+
+    monkeypatch.setattr(mission, "go_again", go_again)
+
+    def look_once(robot, progress):
+        robot.look_around()
+        p = robot.world.pose
+        return mission.Exploration("look_once", [(p.x, p.y)], 0.0, "done")
+
+    config = mission.MissionConfig(perception="oracle", targets=("chair",), headings=2, go_again=on)
+    scene = generate_from_seed(preset("lab"), 0)
+    m = mission.run_mission(scene, config, progress=False, explorer=look_once).metrics
+    assert len(calls) == int(on) and m["went_again"] == 0
+    with pytest.raises(ValueError, match="go_again must be true or false"):
+        mission.MissionConfig(perception="oracle", go_again="no")
+
+
 @pytest.mark.parametrize(
     ("noise", "smooth", "filtered"), [(True, True, True), (True, False, False), (False, True, False)]
 )
@@ -410,30 +436,65 @@ def test_go_again_drives_once_more_to_each_goal_a_failed_drive_left_far_behind(l
     assert drives == [((2.0, 1.0, 0.5), config.planner)]
     assert far.went_again and far.goal == (2.0, 1.0, 0.5) and far.status == "reached"
     assert far.stop[:2] == (p.x, p.y) and far.driven == 3.5 and far.collisions == 5
-    assert far.plan_ms == [1.0, 3.0] and far.path.shape == (7, 3)
+    assert far.plan_ms == [1.0, 3.0] and far.path.shape == (4, 3)  # the second drive's path
+    first = far.first_drive  # what Habitat's success and SPL score
+    assert (first.stop, first.status, first.driven) == ((2.0, 0.0, 0.0), "collision", 2.0)
+    assert first.path.shape == (3, 3)
+    assert far.episode == ((2.0, 0.0, 0.0), "collision", 2.0)
     for r in (near, reached, lost):
-        assert not r.went_again and r.driven == 2.0 and r.goal == (1.0, 0.0, 0.0)
+        assert not r.went_again and r.driven == 2.0 and r.goal == (1.0, 0.0, 0.0) and r.first_drive is None
+        assert r.episode == (r.stop, r.status, r.driven)
 
 
-def test_the_mission_picture_ends_where_the_last_second_drive_ended():
-    """A second drive comes after every other drive: the picture's end marker is its end."""
+def test_a_second_drive_counts_for_grounding_and_not_for_habitat_success(lab_scene):
+    """The query's episode ended at its first stop: a second drive that reaches a view point
+    makes the candidate valid, but the query's success and SPL stay those of the first drive."""
+    import numpy as np
+
+    from envs import mission
+    from envs.scoring import SceneGoals
+    from nav.navmap import NavMap
+
+    goals = SceneGoals(lab_scene)
+    chair = next(o for o in lab_scene.objects if o.category == "chair")
+    (x, y) = goals.centres[goals.region(chair.instance_id)][0]  # one of its view points
+    cx, cy = chair.outline().centroid.coords[0]
+    z = float(np.mean(chair.z_range))
+    points = np.array([[cx, cy, z], [cx + 0.02, cy, z], [cx, cy + 0.02, z]])
+    start = (x, y, 0.0)  # the query began at the view point itself: shortest path 0
+
+    def score(first_drive):
+        r = mission.CandidateRecord(
+            "chair", (x, y, 0.0), (x, y, 0.0), 3, 0.9, "reached", 0.5, [1.0], np.zeros((2, 3)),
+            points, went_again=first_drive is not None, first_drive=first_drive,
+        )  # fmt: skip
+        return mission.score_mission(lab_scene, [r], {"chair": (0, start)}, NavMap((x, y)), ["chair"], goals)
+
+    once = score(None)
+    again = score(mission.FirstDrive((x + 5.0, y, 0.0), "collision", 1.5, np.zeros((2, 3))))
+    for m in (once, again):
+        assert m["per_class"]["chair"]["valid"] == 1  # grounding scores the last stop
+    assert once["per_query"][0]["success"] == 1.0 and once["per_query"][0]["driven"] == 0.5
+    assert again["per_query"][0]["success"] == 0.0 and again["per_query"][0]["spl"] == 0.0
+    assert again["per_query"][0]["driven"] == 1.5
+
+
+def test_the_mission_picture_ends_where_the_robot_ended():
+    """Second drives come after every other drive, and one may not move at all: the end
+    marker is the robot's pose at the mission's end, else the end of its route."""
     from types import SimpleNamespace
 
     import numpy as np
 
     from envs.report import _mission_end
 
-    def rec(end, again=False):
-        return SimpleNamespace(path=np.array([[0.0, 0.0, 0.0], [*end, 0.0]]), went_again=again)
-
     def px(x, y):
         return (x, y)
 
-    first, second, third = rec((1.0, 1.0)), rec((2.0, 2.0), again=True), rec((3.0, 3.0))
-    result = SimpleNamespace(candidates=[first, second, third], mapping_trajectory=np.zeros((0, 3)))
-    assert _mission_end(result, px) == [(2.0, 2.0)]
-    second.went_again = False
-    assert _mission_end(result, px) == [(3.0, 3.0)]
+    route = np.array([[0.0, 0.0, 0.0], [3.0, 3.0, 0.0]])
+    assert _mission_end(SimpleNamespace(end=(2.0, 2.0, 0.5), mapping_trajectory=route), px) == [(2.0, 2.0)]
+    assert _mission_end(SimpleNamespace(end=None, mapping_trajectory=route), px) == [(3.0, 3.0)]
+    assert _mission_end(SimpleNamespace(end=None, mapping_trajectory=np.zeros((0, 3))), px) == []
 
 
 def _navigate_config(monkeypatch, *flags):

@@ -31,5 +31,11 @@ def test_an_empty_cluster_and_bad_records():
         encode_voxels(np.array([[2000.0, 0.0, 0.0]]), 0.05)
     with pytest.raises(ValueError, match="voxel_size"):
         encode_voxels(np.zeros((1, 3)), 0.0)
+    with pytest.raises(ValueError, match="not zlib-compressed base64"):
+        decode_voxels("not base64!", 0.05)
+    with pytest.raises(ValueError, match="not zlib-compressed base64"):
+        decode_voxels(base64.b64encode(b"plain bytes").decode(), 0.05)
+    with pytest.raises(ValueError, match="voxel_size"):
+        decode_voxels(encode_voxels(np.zeros((1, 3)), 0.05), -1.0)
     with pytest.raises(ValueError, match="whole number"):
         decode_voxels(base64.b64encode(zlib.compress(b"12345")).decode(), 0.05)

@@ -78,6 +78,34 @@ def test_stage_confusion_follows_a_class_through_2d_lifting_and_refinement():
         assert list(stage["shares"].values()) == sorted(stage["shares"].values(), reverse=True)
 
 
+def test_the_mappings_that_never_read_fusion_give_the_same_labels_without_its_pass():
+    """``build_map(fuse=False)`` (stage-confusion, missions) skips the fusion pass only for the
+    mappings ``reads_fusion`` says never read it: their labels and probabilities are the same."""
+    from perception.evaluate3d import (
+        MAPPINGS,
+        load_refiners,
+        predictor_for,
+        reads_fusion,
+        survey_scene,
+        voxel_predictions,
+    )
+    from perception.mapping import build_map
+
+    frames = survey_scene(0).frames[::3]
+    predictor = predictor_for("ours")
+    fused, lifted_only = build_map(frames, predictor), build_map(frames, predictor, fuse=False)
+    unread = [m for m in MAPPINGS if not reads_fusion(m)]
+    assert set(unread) >= {"lifted", "refine3d"}
+    refiners = load_refiners(unread)
+    for mapping in unread:
+        a, b = (voxel_predictions(m, mapping, refiners.get(mapping)) for m in (fused, lifted_only))
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), mapping
+    # and the pass does matter to the mappings that read it
+    assert not np.array_equal(
+        voxel_predictions(fused, "fused")[1], voxel_predictions(lifted_only, "fused")[1]
+    )
+
+
 def test_refinement_rows_need_ours_and_known_mappings():
     from perception.evaluate3d import evaluate_rows
 
