@@ -246,3 +246,13 @@ def test_the_loop_runs_one_backend_by_default_and_eval2d_scores_torch():
     assert defaults.pop("privnav eval2d") == "torch"
     assert {"privnav navigate", "privnav demo", "privnav bench mission"} <= set(defaults)
     assert set(defaults.values()) == {LOOP_BACKEND} == {MissionConfig().backend, Mission.backend}
+
+
+def test_the_cli_lists_without_torch_are_the_libraries_lists():
+    """The CLI keeps the mappings and backends in its own module (so --help imports no torch):
+    they must be the ones perception runs."""
+    from envs.cli import common
+    from perception.evaluate3d import MAPPINGS
+    from perception.models.backend import BACKENDS
+
+    assert common.MAPPINGS == MAPPINGS and common.BACKENDS == BACKENDS

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from sim.scenes.config import STYLES
 
-#: the --mapping choices every command that maps a scene offers.
+#: the --mapping choices every command that maps a scene offers (perception.evaluate3d.MAPPINGS,
+#: kept here so --help needs no torch; a test holds the two lists together)
 MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
 MAPPING_HELP = "how frames become voxel labels (default: refine3d for ours, lifted for oracle, else fused)"
 #: the 2D models' inference backends (perception.models.backend; kept here so --help needs no torch)
