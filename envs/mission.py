@@ -28,6 +28,7 @@ start and scores; no stage reads it.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -228,12 +229,30 @@ def check_perception(name: str, models: str | None = None) -> None:
         return
     if name in PROTOCOLS:
         if models is not None:
+            from perception.checkpoints import REFINEMENT_3D, SEGMENTATION_2D
+
             refiner = REFINERS.get(default_mapping(name))
-            require_files(Path(models), [f"{PROTOCOLS[name][0]}.pt"] + ([refiner] if refiner else []))
+            files = [(f"{PROTOCOLS[name][0]}.pt", SEGMENTATION_2D)] + (
+                [(refiner, REFINEMENT_3D)] if refiner else []
+            )
+            require_files(Path(models), [f for f, _ in files])
+            for f, kind in files:  # a damaged file fails here, not at its first mission
+                path = Path(models) / f
+                st = path.stat()
+                _readable_checkpoint(str(path.resolve()), st.st_mtime_ns, st.st_size, kind)
         return
     if not Path(name).is_file():
         raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
     load_checkpoint(Path(name))  # ValueError: what the file is, and that a 2D checkpoint was expected
+
+
+@functools.lru_cache(maxsize=64)
+def _readable_checkpoint(path: str, mtime_ns: int, size: int, kind: str) -> None:
+    """``ValueError`` in one line unless the file is a checkpoint of ``kind``; cached by the
+    file's identity, since an experiment checks the same set once per mission it loads."""
+    from perception.checkpoints import read_checkpoint
+
+    read_checkpoint(path, kind)
 
 
 #: why a mission that gives its own min_confidence still needs the set's bars

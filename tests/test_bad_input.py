@@ -111,6 +111,14 @@ def files(tmp_path, checkpoint_bytes):
     # model sets (--models): without confidence bars, with a broken bars file, with no bar for
     # the refined mapping
     bars = {"mappings": {"fused": {"chosen": {"small": 0.5, "large": None, "large_size": None}}}}
+    f["set_damaged"] = tmp_path / "set_damaged"  # bars fine, its 2D checkpoint cut short
+    f["set_damaged"].mkdir()
+    (f["set_damaged"] / "ours.pt").write_bytes(ours[: len(ours) // 2])
+    (f["set_damaged"] / "refine3d.pt").write_bytes(refine3d)
+    shutil.copyfile(
+        Path(__file__).parents[1] / "docs" / "results" / "min_confidence.json",
+        f["set_damaged"] / "min_confidence.json",
+    )
     for name, text in {"set_nobars": None, "set_badbars": "{", "set_fusedbars": json.dumps(bars)}.items():
         f[name] = tmp_path / name
         f[name].mkdir()
@@ -301,6 +309,7 @@ CASES = [
     (_nav("--models", "{set_nobars}", "--min-confidence", "0"), "second look reads the set's own bar.*off"),
     (_nav("--models", "{set_badbars}"), "min_confidence.json is not a choose-confidence result"),
     (_nav("--models", "{set_fusedbars}"), "has no confidence bar for the refine3d mapping"),
+    (_nav("--models", "{set_damaged}"), "set_damaged/ours.pt is .*; expected a 2D segmentation checkpoint"),
     (_nav("--perception", "ourz"), "unknown model 'ourz'"),
     (_nav("--perception", "{ckpt_10k}"), f"truncated or damaged torch file .*; {TWO_D}"),
     (_nav("--perception", "{ckpt_1m}"), f"truncated or damaged torch file .*; {TWO_D}"),
@@ -416,6 +425,7 @@ CASES = [
     (["bench", "mission", "--load", "-1"], "--load: must be >= 0"),
     (["bench", "mission", "--models", "{folder}"], "--models: .*folder has no ours.pt, refine3d.pt"),
     (["bench", "mission", "--models", "{set_nobars}"], "set_nobars has no min_confidence.json"),
+    (["bench", "mission", "--models", "{set_damaged}"], "set_damaged/ours.pt is .*; expected a 2D"),
 ]
 
 
