@@ -31,7 +31,7 @@ def encode_voxels(centres: np.ndarray, voxel_size: float) -> str:
     index = np.floor(centres / voxel_size).astype(np.int64)
     if len(index) and np.abs(index).max() >= _INDEX_LIMIT:
         raise ValueError(f"a voxel index beyond +-{_INDEX_LIMIT} does not fit the record's int16")
-    index = index[np.lexsort(index.T[::-1])] if len(index) else index
+    index = index[np.lexsort(index.T[::-1])]  # rows by i, then j, then k
     return base64.b64encode(zlib.compress(index.astype("<i2").tobytes())).decode("ascii")
 
 
