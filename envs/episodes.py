@@ -183,6 +183,25 @@ def write_episodes(data: dict, path: Path) -> None:
     atomic_write_bytes(Path(path), gzip.compress(json.dumps(data).encode(), mtime=0))
 
 
+def _bad_fields(ep: dict) -> str:
+    """What is wrong with an episode's fields' types ("" when nothing)."""
+    from sim.classes import CLASS_NAMES
+
+    def number(v) -> bool:
+        return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+    seed, start = ep["scene_seed"], ep["start_position"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        return f"scene_seed must be a non-negative integer, got {seed!r}"
+    if not isinstance(start, list) or len(start) != 2 or not all(number(v) for v in start):
+        return f"start_position must be [x, y] in metres, got {start!r}"
+    if not number(ep["start_rotation"]):
+        return f"start_rotation must be a finite yaw in radians, got {ep['start_rotation']!r}"
+    if ep["object_category"] not in CLASS_NAMES:
+        return f"object_category: unknown class {ep['object_category']!r}"
+    return ""
+
+
 def load_episodes(path) -> list[dict]:
     """The episodes of a dataset file, checked for the fields the environments need."""
     path = Path(path)
@@ -207,6 +226,9 @@ def load_episodes(path) -> list[dict]:
         missing = [k for k in need if k not in ep]
         if missing:
             raise ValueError(f"{path}: episode {ep.get('episode_id')!r} lacks {', '.join(missing)}")
+        bad = _bad_fields(ep)
+        if bad:
+            raise ValueError(f"{path}: episode {ep['episode_id']!r}: {bad}")
     if not data["episodes"]:
         raise ValueError(f"{path}: no episodes")
     return data["episodes"]

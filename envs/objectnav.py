@@ -200,6 +200,7 @@ class ObjectNavEnv(gym.Env):
             self.action_space = spaces.Discrete(4)
         self._loaded_seed = None
         self._world = self._sensor = None
+        self.episode = None
 
     # ------------------------------------------------------------------ scene and episode
     def _load_scene(self, key, scene) -> None:
@@ -276,8 +277,10 @@ class ObjectNavEnv(gym.Env):
         (yaw) and ``object_category`` in the episode's scene."""
         if seed is not None and not _is_seed(seed):
             raise ValueError(f"reset seed must be None or a non-negative integer, got {seed!r}")
-        if options is not None and not isinstance(options, Mapping):
-            raise TypeError(f"reset options must be a mapping, got {type(options).__name__}")
+        overrides = self._checked_options(options)
+        # a reset that fails leaves no episode: step refuses until a reset succeeds, rather
+        # than step one scene's world with another's episode
+        self.episode = None
         super().reset(seed=seed)
         from envs.episodes import START_TRIES
 
@@ -300,32 +303,22 @@ class ObjectNavEnv(gym.Env):
                 self._scene_uses = self.scene_repeat
         else:
             raise RuntimeError(f"no scene with an episode in {START_TRIES} draws")
-        if seed is not None:
-            self._noise_rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
-        overrides = dict(options or {})
-        known = {"start_position", "start_rotation", "object_category"}
-        extra = sorted(set(overrides) - known)
-        if extra:
-            raise ValueError(f"unknown reset options {extra}; known: {sorted(known)}")
-        if "object_category" in overrides:
-            category = overrides["object_category"]
-            if category not in CLASS_NAMES:
-                raise ValueError(f"object_category: unknown class {category!r}")
-            if not scene.objects_of(category):
-                raise ValueError(f"the scene has no {category!r}")
+        if self.depth_noise:
+            # the noise's own stream, drawn from the episode's: a seeded reset repeats it, and
+            # neither the episode draws nor another worker's scene share it
+            self._noise_rng.bit_generator.state = np.random.default_rng(
+                int(self.np_random.integers(2**63))
+            ).bit_generator.state
+        category = overrides.get("object_category", ep["object_category"])
+        if not scene.objects_of(category):
+            raise ValueError(f"the scene has no {category!r}")
         if "start_position" in overrides:
             self._check_start(scene, overrides["start_position"])
-        if "start_rotation" in overrides:
-            rotation = overrides["start_rotation"]
-            if isinstance(rotation, bool) or not isinstance(rotation, int | float | np.number):
-                raise ValueError(f"start_rotation must be a yaw in radians, got {rotation!r}")
-            if not math.isfinite(rotation):
-                raise ValueError(f"start_rotation must be finite, got {rotation!r}")
-        self.episode = {**ep, **overrides}
+        episode = {**ep, **overrides}
         from sim.world import BasePose
 
         for _ in range(START_TRIES):
-            ep = self.episode
+            ep = episode
             x, y = ep["start_position"]
             try:
                 self._world.reset(BasePose(float(x), float(y), float(ep["start_rotation"])))
@@ -334,16 +327,42 @@ class ObjectNavEnv(gym.Env):
                 if not sampled or "start_position" in overrides:
                     raise  # a start the user or the episode file chose: say so
                 again = self._sample(self.np_random)
-                self.episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
+                episode = {**ep, **again, **overrides, "episode_id": ep["episode_id"]}
         else:
             raise RuntimeError(f"no collision-free start in {START_TRIES} draws")
+        start_distance = self._goals.distance_to(ep["object_category"], (x, y))
+        if not math.isfinite(start_distance):  # an episode file's or the user's start
+            raise ValueError(
+                f"episode {ep['episode_id']!r}: no {ep['object_category']} can be reached from its start"
+            )
+        self.episode = ep
         self._steps, self._path_length, self._collisions = 0, 0.0, 0
         self._start = (float(x), float(y), float(ep["start_rotation"]))
-        self._start_distance = self._distance_to_goal(x, y)
+        self._start_distance = start_distance
         self._last_distance = self._start_distance
         self._trajectory = [(float(x), float(y))]
         self._stopped = False
         return self._observation(), self._info()
+
+    @staticmethod
+    def _checked_options(options) -> dict:
+        """The reset options, checked as far as they can be without the episode's scene."""
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"reset options must be a mapping, got {type(options).__name__}")
+        overrides = dict(options or {})
+        known = {"start_position", "start_rotation", "object_category"}
+        extra = sorted(set(overrides) - known)
+        if extra:
+            raise ValueError(f"unknown reset options {extra}; known: {sorted(known)}")
+        if "object_category" in overrides and overrides["object_category"] not in CLASS_NAMES:
+            raise ValueError(f"object_category: unknown class {overrides['object_category']!r}")
+        if "start_rotation" in overrides:
+            rotation = overrides["start_rotation"]
+            if isinstance(rotation, bool) or not isinstance(rotation, int | float | np.number):
+                raise ValueError(f"start_rotation must be a yaw in radians, got {rotation!r}")
+            if not math.isfinite(rotation):
+                raise ValueError(f"start_rotation must be finite, got {rotation!r}")
+        return overrides
 
     def _sample(self, rng: np.random.Generator) -> dict:
         from envs.episodes import sample_episode
@@ -414,8 +433,8 @@ class ObjectNavEnv(gym.Env):
         self._drive(0.0, 0.0)
 
     def step(self, action):
-        if self._world is None:
-            raise RuntimeError("call reset() before step()")
+        if self._world is None or self.episode is None:
+            raise RuntimeError("call reset() before step() (and again after a reset that failed)")
         a = self._check_action(action)
         if self.continuous:
             stop = a[2] > 0.0
@@ -497,6 +516,8 @@ class ObjectNavEnv(gym.Env):
         camera's image)."""
         if self.render_mode != "rgb_array":
             return None
+        if self.episode is None:
+            raise RuntimeError("call reset() before render()")
         from PIL import Image, ImageDraw
 
         from sim.classes import colorize

@@ -57,14 +57,20 @@ def load_agent_config(path) -> dict:
     unknown = sorted(set(cfg) - CONFIG_KEYS)
     if unknown:
         raise ValueError(f"{path}: unknown keys {unknown}; known: {sorted(CONFIG_KEYS)}")
+    for key in ("env", "ppo"):
+        if cfg.get(key) is not None and not isinstance(cfg[key], dict):
+            raise ValueError(f"{path}: {key}: expected a mapping of keyword arguments, got {cfg[key]!r}")
     env = dict(cfg.get("env") or {})
     fixed = sorted(set(env) & RECIPE_ENV_KEYS)
     if fixed:
         raise ValueError(f"{path}: env: {fixed} are set by the recipe (use scenes: for the scenes)")
-    if "depth_size" in env:
-        env["depth_size"] = tuple(env["depth_size"])
-    if "targets" in env:
-        env["targets"] = tuple(env["targets"])
+    if env.get("continuous"):  # the policy acts through DiscreteGoal, its actions are 0..3
+        raise ValueError(f"{path}: env: continuous: the agents act in the discrete actions only")
+    for key in ("depth_size", "targets"):
+        if key in env:
+            if not isinstance(env[key], list):  # a bare "chair" would be read letter by letter
+                raise ValueError(f"{path}: env: {key}: expected a list, got {env[key]!r}")
+            env[key] = tuple(env[key])
     scenes = cfg.get("scenes")
     if not isinstance(scenes, dict) or "seeds" not in scenes or set(scenes) - {"seeds", "rooms"}:
         raise ValueError(f"{path}: scenes: give seeds (and optionally rooms)")
@@ -72,7 +78,11 @@ def load_agent_config(path) -> dict:
     seeds = parse_seeds(str(seeds), "scenes.seeds") if not isinstance(seeds, list) else seeds
     rooms = scenes.get("rooms")
     if rooms is not None:
-        rooms = [rooms] if isinstance(rooms, int) else list(rooms)
+        rooms = [rooms] if isinstance(rooms, int) and not isinstance(rooms, bool) else rooms
+        if not isinstance(rooms, list) or not all(
+            isinstance(r, int) and not isinstance(r, bool) for r in rooms
+        ):
+            raise ValueError(f"{path}: scenes: rooms: expected a room count or a list of them, got {rooms!r}")
         seeds = [s for s in seeds if rooms_for_seed(s) in rooms]
     if not seeds:
         raise ValueError(f"{path}: scenes: no seed with {rooms} rooms")
@@ -107,13 +117,19 @@ def agent_env(env_kwargs: dict):
     return DiscreteGoal(ObjectNavEnv(**env_kwargs))
 
 
-def _worker_env(env_kwargs: dict, seeds: list[int], seed: int):
+def _worker_env(env_kwargs: dict, seeds: list[int]):
     from perception.threads import configure_threads
 
     configure_threads()
-    env = agent_env({**env_kwargs, "scene_seeds": seeds})
-    env.reset(seed=seed)  # each worker its own stream of scenes and episodes
-    return env
+    return agent_env({**env_kwargs, "scene_seeds": seeds})
+
+
+def worker_seeds(seed: int, done: int, n_envs: int) -> list[int]:
+    """The seeds of the workers' first resets in a segment that starts ``done`` steps into a
+    run of ``seed`` (SB3's ``VecEnv.seed(s)`` gives worker i the seed s + i): each worker, each
+    run seed and each resumed segment its own stream of scenes and episodes (a resumed run
+    replayed the first segment's episodes otherwise)."""
+    return [seed * 1000 + done + i for i in range(n_envs)]
 
 
 def _checkpoints(out: Path) -> list[tuple[int, Path]]:
@@ -175,28 +191,34 @@ def train_agent(
         done, last = found[-1]
     elif (out / "model.zip").exists() or _checkpoints(out):
         raise ValueError(f"{out} holds a trained run: give another --out, or --resume")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(Path(config_path).read_text())
     configure_threads()
     envs = SubprocVecEnv(
-        [
-            functools.partial(_worker_env, cfg["env"], cfg["seeds"], seed * 1000 + done + i)
-            for i in range(cfg["n_envs"])
-        ],
+        [functools.partial(_worker_env, cfg["env"], cfg["seeds"]) for _ in range(cfg["n_envs"])],
         start_method="spawn",
     )
-    if resume:
-        for name in ("progress", "monitor"):
-            _keep_segment(out, name, done)
-    # VecMonitor gives SB3 its episode statistics and writes them to monitor.csv
-    envs = VecMonitor(envs, str(out / "monitor.csv"), info_keywords=("success",))
-    if resume:
-        model = PPO.load(last, env=envs, device="cpu")
-    else:
-        model = PPO("MultiInputPolicy", envs, seed=seed, device="cpu", verbose=0, **cfg["ppo"])
-    model.set_logger(configure(str(out), ["csv"]))
-    save = CheckpointCallback(max(1, cfg["save_every"] // cfg["n_envs"]), str(out / "checkpoints"), "ppo")
     try:
+        # the model first: PPO refuses some arguments (batch_size 1) and a resumed run whose
+        # config gives other spaces; nothing in the run folder has changed yet
+        try:
+            if resume:
+                model = PPO.load(last, env=envs, device="cpu")
+            else:
+                model = PPO("MultiInputPolicy", envs, seed=seed, device="cpu", verbose=0, **cfg["ppo"])
+        except (AssertionError, ValueError, TypeError) as e:
+            raise ValueError(f"{config_path}: PPO refuses this run: {e}") from None
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.yaml").write_text(Path(config_path).read_text())
+        if resume:
+            for name in ("progress", "monitor"):
+                _keep_segment(out, name, done)
+        # VecMonitor gives SB3 its episode statistics and writes them to monitor.csv
+        monitored = VecMonitor(envs, str(out / "monitor.csv"), info_keywords=("success", "scene_seed"))
+        model.set_env(monitored)
+        model.set_logger(configure(str(out), ["csv"]))
+        # after PPO's own seeding (``PPO(seed=)`` and ``load`` queue the seeds seed + i, the
+        # same for every segment): the workers' first resets in ``learn`` use these
+        monitored.seed(worker_seeds(seed, done, cfg["n_envs"])[0])
+        save = CheckpointCallback(max(1, cfg["save_every"] // cfg["n_envs"]), str(out / "checkpoints"), "ppo")
         model.learn(
             max(0, steps - done),
             callback=[save, _progress_callback()(steps, done, progress)],

@@ -21,6 +21,21 @@ class SemanticMapObservation(gym.ObservationWrapper):
         super().__init__(env)
         from envs.agents import ModularAgent
 
+        # the maps are built as the missions build them: metric depth at the camera's own
+        # 640x480 intrinsics and the 16x12 RGB image; any other mode would map garbage silently
+        base = env.unwrapped
+        mode = {
+            "depth_size": (getattr(base, "depth_size", None), (640, 480)),
+            "depth_format": (getattr(base, "depth_format", None), "float"),
+            "normalize_depth": (getattr(base, "normalize_depth", None), False),
+            "rgb_format": (getattr(base, "rgb_format", None), "image"),
+        }
+        off = [f"{k}={got!r}" for k, (got, want) in mode.items() if got != want]
+        if off:
+            raise ValueError(
+                "SemanticMapObservation needs the env's default observations (640x480 metric depth, "
+                f"16x12 RGB image), got {', '.join(off)}"
+            )
         self.size = size
         self._agent = ModularAgent(perception)
         self.observation_space = spaces.Dict(

@@ -78,6 +78,13 @@ def files(tmp_path, checkpoint_bytes):
         "agent_ppo": "scenes: {seeds: 4}\nppo: {n_step: 64}\n",
         "agent_noscenes": "env: {max_steps: 10}\n",
         "agent_ok": "scenes: {seeds: 4}\n",
+        "agent_env_list": "scenes: {seeds: 4}\nenv: [1, 2]\n",
+        "agent_ppo_list": "scenes: {seeds: 4}\nppo: [1]\n",
+        "agent_size": "scenes: {seeds: 4}\nenv: {depth_size: 5}\n",
+        "agent_targets": "scenes: {seeds: 4}\nenv: {targets: chair}\n",
+        "agent_rooms_str": "scenes: {seeds: 1-3, rooms: '1-2'}\n",
+        "agent_continuous": "scenes: {seeds: 4}\nenv: {continuous: true}\n",
+        "agent_batch": "scenes: {seeds: 4}\nn_envs: 1\nppo: {batch_size: 1}\n",
     }
     for name, text in texts.items():
         f[name] = tmp_path / FILE_NAMES.get(name, name)
@@ -133,8 +140,16 @@ def files(tmp_path, checkpoint_bytes):
         "start_rotation": 0.0,
         "object_category": "chair",
     }
-    f["episodes"] = tmp_path / "eps.json.gz"
-    f["episodes"].write_bytes(gzip.compress(json.dumps({"format": FORMAT, "episodes": [episode]}).encode()))
+    for name, changed in {
+        "episodes": {},
+        "eps_seed": {"scene_seed": "abc"},
+        "eps_start": {"start_position": [0.0, "x"]},
+        "eps_yaw": {"start_rotation": None},
+        "eps_class": {"object_category": "chiar"},
+    }.items():
+        f[name] = tmp_path / f"{name}.json.gz"
+        episodes = [{**episode, **changed}]
+        f[name].write_bytes(gzip.compress(json.dumps({"format": FORMAT, "episodes": episodes}).encode()))
     return f
 
 
@@ -355,6 +370,17 @@ CASES = [
     (_train("{agent_noscenes}"), "scenes: give seeds"),
     (_train("{agent_noscenes}", "--steps", "0"), "--steps: must be >= 1"),
     (_train("{agent_ok}", "--resume"), "--resume: no checkpoint in"),
+    (_train("{agent_env_list}"), "env: expected a mapping of keyword arguments"),
+    (_train("{agent_ppo_list}"), "ppo: expected a mapping of keyword arguments"),
+    (_train("{agent_size}"), "env: depth_size: expected a list, got 5"),
+    (_train("{agent_targets}"), "env: targets: expected a list, got 'chair'"),
+    (_train("{agent_rooms_str}"), "scenes: rooms: expected a room count or a list of them"),
+    (_train("{agent_continuous}"), "env: continuous: the agents act in the discrete actions only"),
+    (_train("{agent_batch}"), "PPO refuses this run"),
+    (["eval-agent", "--episodes", "{eps_seed}"], "episode '0': scene_seed must be a non-negative integer"),
+    (["eval-agent", "--episodes", "{eps_start}"], r"episode '0': start_position must be \[x, y\]"),
+    (["eval-agent", "--episodes", "{eps_yaw}"], "episode '0': start_rotation must be a finite yaw"),
+    (["eval-agent", "--episodes", "{eps_class}"], "episode '0': object_category: unknown class 'chiar'"),
     (["eval-agent", "--episodes", "{episodes}", "--agent", "sb3:"], "expected modular, random or sb3"),
     (["bench", "env", "--steps", "1"], "--steps: must be >= 2"),
     # privacy audit
@@ -552,6 +578,42 @@ def test_bad_reset_arguments_raise(kwargs, error, message, lab_env):
     with pytest.raises(error, match=message) as raised:
         lab_env.reset(**kwargs)
     assert "\n" not in str(raised.value)
+
+
+def test_a_failed_reset_leaves_no_episode_to_step(lab_env):
+    """Options refused on their own change nothing: the episode goes on. A reset refused once
+    its scene is drawn leaves nothing to step (it stepped the last episode's world with the
+    new episode, a reward from a stale distance)."""
+    _, info = lab_env.reset(seed=0)
+    with pytest.raises(ValueError, match="unknown reset options"):
+        lab_env.reset(options={"bogus": 1})
+    assert lab_env.step(1)[4]["episode_id"] == info["episode_id"]
+    with pytest.raises(ValueError, match="the scene has no 'bed'"):
+        lab_env.reset(options={"object_category": "bed"})
+    with pytest.raises(RuntimeError, match="call reset"):
+        lab_env.step(1)
+    obs, info = lab_env.reset(seed=0)
+    assert lab_env.observation_space.contains(obs) and lab_env.step(1)[4]["episode_id"] == info["episode_id"]
+
+
+def test_an_episode_whose_class_no_start_reaches_is_refused_at_reset(files, tmp_path):
+    """An episode file's class absent from its scene: refused at reset, not an infinite
+    distance and a NaN soft SPL."""
+    import gzip
+
+    from envs.episodes import FORMAT
+    from envs.objectnav import ObjectNavEnv
+    from sim.scenes import scene_for_seed
+
+    absent = next(c for c in ("toilet", "bed", "sofa", "table") if not scene_for_seed(1).objects_of(c))
+    ep = {"episode_id": "x", "scene_seed": 1, "start_position": [0.0, 0.0], "start_rotation": 0.0}
+    path = tmp_path / "absent.json.gz"
+    data = {"format": FORMAT, "episodes": [{**ep, "object_category": absent}]}
+    path.write_bytes(gzip.compress(json.dumps(data).encode()))
+    env = ObjectNavEnv(episodes=path)
+    with pytest.raises(ValueError, match=f"the scene has no {absent!r}"):
+        env.reset()
+    env.close()
 
 
 STEP_CASES = [

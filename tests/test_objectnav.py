@@ -223,6 +223,37 @@ def test_semantic_map_wrapper_adds_the_robots_maps():
     env.close()
 
 
+def test_semantic_map_wrapper_refuses_an_observation_mode_it_cannot_map():
+    from envs.wrappers import SemanticMapObservation
+
+    for mode in ({"depth_format": "uint8"}, {"depth_size": (160, 120)}, {"normalize_depth": True}):
+        env = gym.make("privnav/ObjectNav-v0", scene_seed=3, **mode)
+        with pytest.raises(ValueError, match="needs the env's default observations"):
+            SemanticMapObservation(env)
+        env.close()
+
+
+def test_depth_noise_repeats_for_a_seed_and_is_its_own_stream():
+    """The same seeded reset gives the same noise; the noise is not drawn from the episode's
+    own stream (it was the same generator state), nor restarted by every new scene."""
+    fixed = {"start_position": None, "start_rotation": 0.0}
+
+    def depth(env, seed):
+        obs, _ = env.reset(seed=seed, options=fixed)
+        return obs["depth"].copy()
+
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_noise=True).unwrapped
+    env.reset(seed=0)
+    fixed["start_position"] = list(env.episode["start_position"])
+    a, b, c = depth(env, 5), depth(env, 5), depth(env, 6)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    env.reset(seed=5, options=fixed)
+    drawn = env._noise_rng.random(8)  # the noise stream after a seeded reset ...
+    assert not np.allclose(drawn, np.random.default_rng(5).random(8))  # ... is not the episode's
+    env.close()
+
+
 def test_record_video_wrapper_writes_the_top_down_map(tmp_path):
     env = gym.make("privnav/ObjectNav-v0", scene_seed=3, render_mode="rgb_array")
     env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda k: True, disable_logger=True)

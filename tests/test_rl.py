@@ -134,6 +134,34 @@ def test_train_agent_refuses_a_trained_folder_and_resumes_from_its_last_checkpoi
     assert sum(int(r["l"]) for r in csv.DictReader(monitor)) <= 64
     with (copy / "progress.csv").open() as f:
         assert [int(r["time/total_timesteps"]) for r in csv.DictReader(f)] == [128, 192]
+    # each segment's first episode is the one its own worker seed draws: a resumed run does
+    # not replay the first segment's episodes (SB3's own seeding queued seed + i every time)
+    from envs.rl import agent_env, load_agent_config, worker_seeds
+
+    cfg = load_agent_config(config)
+    env = agent_env({**cfg["env"], "scene_seeds": cfg["seeds"]})
+    first = {done: env.reset(seed=worker_seeds(0, done, 1)[0])[1]["scene_seed"] for done in (0, 64)}
+    env.close()
+    assert first[0] != first[64]  # else this check could not tell the segments apart
+    for name, done in (("monitor.0.csv", 0), ("monitor.csv", 64)):
+        rows = [line for line in (copy / name).read_text().splitlines() if not line.startswith("#")]
+        assert int(next(csv.DictReader(rows))["scene_seed"]) == first[done], name
+
+
+def test_a_resume_that_ppo_refuses_leaves_the_run_folder_as_it_was(tiny_run, tmp_path):
+    import shutil
+
+    from envs.rl import train_agent
+
+    config, run, _ = tiny_run
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    before = {p: p.read_bytes() for p in copy.rglob("*") if p.is_file()}
+    other = tmp_path / "other.yaml"  # another observation mode: the checkpoint's spaces differ
+    other.write_text(config.read_text().replace("depth_format: uint8", "depth_format: float"))
+    with pytest.raises(ValueError, match="PPO refuses this run"):
+        train_agent(other, 192, copy, resume=True, progress=False)
+    assert {p: p.read_bytes() for p in copy.rglob("*") if p.is_file()} == before
 
 
 def test_eval_agent_plays_an_sb3_run_in_its_own_observation_mode(tiny_run, tmp_path, capsys):
