@@ -117,6 +117,7 @@ def evaluate(
         "model": model_name,
         "privacy_preserving": private,
         "miou": summary["miou"],
+        "miou_present": summary["miou_present"],
         "macc": summary["macc"],
         "per_class_iou": summary["per_class_iou"],
         "frames": n,

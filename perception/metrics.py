@@ -90,13 +90,18 @@ class ConfusionMatrix:
             return np.where(total > 0, tp / total, np.nan)
 
     def summary(self, class_names: Sequence[str] = CLASS_NAMES) -> dict:
-        """``miou``, ``macc`` (NaN-skipping means; None if no class has data),
+        """``miou``, ``miou_present`` (over the classes with ground-truth pixels only), ``macc``
+        (NaN-skipping means; None if no class has data),
         ``per_class_iou`` (name -> IoU or None where undefined) and ``pixels`` counted."""
         if len(class_names) != self.num_classes:
             raise ValueError(f"{len(class_names)} class names for {self.num_classes} classes")
         iou = self.iou()
+        present = self._counts.sum(axis=1) > 0
         return {
             "miou": _nanmean(iou),
+            # the same classes for every model: those the ground truth holds (a model's stray
+            # pixels of a class the split lacks give that class IoU 0 in ``miou``)
+            "miou_present": _nanmean(np.where(present, iou, np.nan)),
             "macc": _nanmean(self.accuracy()),
             "per_class_iou": {
                 name: None if np.isnan(v) else float(v) for name, v in zip(class_names, iou, strict=True)

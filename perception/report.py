@@ -60,6 +60,37 @@ def _split_text(results: dict, data: Path) -> tuple[str, str]:
     return text, gen
 
 
+def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) -> None:
+    """ValueError unless the table measures what it says: no checkpoint was trained or chosen
+    on a scene of the test (or zero-shot) split, and the zero-shot split holds the test split's
+    scenes and frames in a style no checkpoint was trained on."""
+    from perception.datasets import FrameDataset
+    from perception.models import ASSET_DIR, PROTOCOLS, load_checkpoint
+
+    test = FrameDataset(data)
+    splits = [("the test split", data, test)]
+    if zero_shot is not None:
+        shifted = FrameDataset(zero_shot)
+        if shifted.seeds != test.seeds or len(shifted) != len(test):
+            raise ValueError(
+                f"--zero-shot {zero_shot}: not the test split's scenes and frames ({len(shifted)} "
+                f"frames of seeds {shifted.seeds[:3]}..., against {len(test)} of {test.seeds[:3]}...)"
+            )
+        splits.append(("the zero-shot split", zero_shot, shifted))
+    for ckpt in sorted({c for c, _ in PROTOCOLS.values()}):
+        path = Path(models_dir or ASSET_DIR) / f"{ckpt}.pt"
+        seen = load_checkpoint(path)[1].get("data", {})
+        used = set(seen.get("train_seeds", [])) | set(seen.get("val_seeds", []))
+        for what, folder, ds in splits:
+            overlap = sorted(used & set(ds.seeds))
+            if overlap:
+                raise ValueError(
+                    f"{path}: trained or chosen on scenes of {what} {folder} (seeds {overlap[:5]})"
+                )
+        if zero_shot is not None and seen.get("style", "classic") == _style(zero_shot):
+            raise ValueError(f"{path}: trained on the zero-shot split's style {_style(zero_shot)!r}")
+
+
 def report2d(
     data: Path,
     out: Path,
@@ -79,6 +110,7 @@ def report2d(
             FrameDataset(d)
     if models_dir is not None:
         require_files(models_dir, (f"{c}.pt" for c, _ in PROTOCOLS.values()))
+    check_held_out(data, zero_shot, models_dir)
 
     def run(name: str, split: Path, fig: Path | None = None) -> dict:
         return evaluate(name, split, fig, models_dir=models_dir)
@@ -87,8 +119,9 @@ def report2d(
     shifted = {name: run(name, zero_shot) for name, *_ in ROWS} if zero_shot else None
     test_text, test_gen = _split_text(results, data)
     made_by = [test_gen]
-    header = "| model | input at test time | trained on | privacy-preserving | mIoU | mAcc |"
-    rule = "| --- | --- | --- | --- | ---: | ---: |"
+    header = "| model | input at test time | trained on | privacy-preserving | mIoU "
+    header += "| mIoU, classes in ground truth | mAcc |"
+    rule = "| --- | --- | --- | --- | ---: | ---: | ---: |"
     intro = f"Held-out test split: {test_text}"
     if shifted is not None:
         zs_text, zs_gen = _split_text(shifted, zero_shot)
@@ -104,7 +137,9 @@ def report2d(
         "# 2D semantic segmentation: the testbed's Table I",
         "",
         f"{intro}; 480x640, ScanNet 20-class protocol (ignore label skipped; classes absent from "
-        "ground truth and prediction left out of the mean); checkpoints from "
+        "ground truth and prediction left out of the mean; a class absent from ground truth that a "
+        "model predicts counts as 0, so the second column also gives the mean over the classes "
+        "the split's ground truth holds, the same classes for every model); checkpoints from "
         f"`{models_dir or 'assets/models'}`. Made by:",
         "",
         "```",
@@ -118,7 +153,10 @@ def report2d(
     for name, inp, trained, private in ROWS:
         r = results[name]
         flag = "yes" if private else "**no** (reference)"
-        row = f"| `{name}` | {inp} | {trained} | {flag} | {100 * r['miou']:.1f} | {100 * r['macc']:.1f} |"
+        row = (
+            f"| `{name}` | {inp} | {trained} | {flag} | {100 * r['miou']:.1f} | "
+            f"{100 * r['miou_present']:.1f} | {100 * r['macc']:.1f} |"
+        )
         if shifted is not None:
             row += f" {100 * shifted[name]['miou']:.1f} | {100 * shifted[name]['macc']:.1f} |"
         lines.append(row)
@@ -136,7 +174,10 @@ def report2d(
             cells.append("-" if v is None else f"{100 * v:.1f}")
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
     atomic_write_bytes(out, ("\n".join(lines) + "\n").encode())
-    summary = {name: {"miou": r["miou"], "macc": r["macc"]} for name, r in results.items()}
+    summary = {
+        name: {"miou": r["miou"], "miou_present": r["miou_present"], "macc": r["macc"]}
+        for name, r in results.items()
+    }
     if shifted is not None:
         for name, r in shifted.items():
             summary[name] |= {"zero_shot_miou": r["miou"], "zero_shot_macc": r["macc"]}

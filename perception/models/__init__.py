@@ -77,7 +77,10 @@ def resolve(name_or_path: str, models_dir: Path | None = None) -> tuple[Segmenta
     ones of ``ASSET_DIR``) or a checkpoint path -> (model, metadata, feed_hr)."""
     if name_or_path in PROTOCOLS:
         ckpt, feed_hr = PROTOCOLS[name_or_path]
-        model, meta = load_checkpoint(Path(models_dir or ASSET_DIR) / f"{ckpt}.pt")
+        path = Path(models_dir or ASSET_DIR) / f"{ckpt}.pt"
+        model, meta = load_checkpoint(path)
+        if model.name != ckpt:  # a misnamed file would be scored, silently, in another's row
+            raise ValueError(f"{path}: holds a {model.name} model, not {ckpt}")
         return model, meta, feed_hr
     path = Path(name_or_path)
     if path.suffix == ".pt" or path.exists():

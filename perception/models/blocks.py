@@ -141,13 +141,15 @@ class SRBranch(nn.Module):
         self.head = nn.Conv2d(3, width, 3, 1, 1)
         self.trunk = nn.ModuleList(RRDB(width) for _ in range(trunk))
         half = width // 2
-        last = (
+        # upsampling: 12x16 -> 24x32 -> 48x64 -> out_size, built in this order: a seed gives the
+        # same initial weights as the code the shipped ``ours`` was trained with
+        ups = [nn.Conv2d(width, width, 3, 1, 1), nn.Conv2d(width, half, 3, 1, 1)]
+        ups.append(
             nn.Sequential(nn.Conv2d(half, half, 3, 1, 1, groups=half), nn.Conv2d(half, half, 1))
             if separable
             else nn.Conv2d(half, half, 3, 1, 1)
         )
-        # upsampling: 12x16 -> 24x32 -> 48x64 -> out_size
-        self.ups = nn.ModuleList([nn.Conv2d(width, width, 3, 1, 1), nn.Conv2d(width, half, 3, 1, 1), last])
+        self.ups = nn.ModuleList(ups)
         self.tail = NarrowConv(width // 2, 3, 3, 1)
         self.conditioned = cond_channels is not None
         if self.conditioned:

@@ -59,6 +59,8 @@ def test_iou_and_accuracy_hand_computed(cm):
 def test_summary(cm):
     s = cm.summary(NAMES)
     assert s["miou"] == pytest.approx((0.5 + 1 / 3) / 4)
+    # class d is predicted but absent from ground truth: left out of the present-class mean
+    assert s["miou_present"] == pytest.approx((0.5 + 1 / 3) / 3)
     assert s["macc"] == pytest.approx((2 / 3 + 0.5) / 3)
     assert s["per_class_iou"] == pytest.approx({"a": 0.5, "b": 1 / 3, "c": 0.0, "d": 0.0, "e": None})
     assert s["pixels"] == 7
@@ -70,7 +72,7 @@ def test_defaults_and_empty_summary():
     cm = ConfusionMatrix()
     assert cm.matrix.shape == (NUM_CLASSES, NUM_CLASSES)
     s = cm.summary()
-    assert s["miou"] is None and s["macc"] is None and s["pixels"] == 0
+    assert s["miou"] is None and s["miou_present"] is None and s["macc"] is None and s["pixels"] == 0
     assert list(s["per_class_iou"]) == list(CLASS_NAMES)
     assert all(v is None for v in s["per_class_iou"].values())
 

@@ -249,35 +249,82 @@ def test_batchnorm_recalibration_gives_the_statistics_of_the_frames(tiny_dataset
     assert all(float(m.running_var.mean()) != 50.0 for m in norms)
 
 
-def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_dataset):
-    from envs.datagen import generate_dataset
-    from perception.report import ROWS, report2d
-
-    shifted = generate_dataset(tmp_path / "shifted", [520], 2, "test", style="shifted", progress=False)["out"]
-    out = tmp_path / "table.md"
+def _model_set(folder: Path, ours_noise: float = 0.0, ours_data: dict | None = None) -> Path:
+    """A --models folder of the shipped checkpoints, its ``ours`` with its weights jittered
+    (so that a row that read the shipped file scores otherwise) and its data record changed."""
     import shutil
 
-    from perception.models import ASSET_DIR, TRAINABLE
+    from perception.models import ASSET_DIR, PROTOCOLS
 
-    models = tmp_path / "models"  # one set in which every model is the shipped depth_only
-    models.mkdir()
-    for name in TRAINABLE:
-        shutil.copyfile(ASSET_DIR / "depth_only.pt", models / f"{name}.pt")
+    folder.mkdir()
+    for ckpt in {c for c, _ in PROTOCOLS.values()}:
+        shutil.copyfile(ASSET_DIR / f"{ckpt}.pt", folder / f"{ckpt}.pt")
+    ck = torch.load(folder / "ours.pt", weights_only=True)
+    g = torch.Generator().manual_seed(0)
+    for k, v in ck["state_dict"].items():
+        if v.is_floating_point() and ours_noise:
+            ck["state_dict"][k] = v + ours_noise * v.abs().mean() * torch.randn(v.shape, generator=g).to(
+                v.dtype
+            )
+    ck["data"] |= ours_data or {}
+    torch.save(ck, folder / "ours.pt")
+    return folder
+
+
+def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_dataset):
+    from envs.datagen import generate_dataset
+    from perception.evaluate import evaluate
+    from perception.report import ROWS, report2d
+
+    # the test split's viewpoints in the style no model was trained on
+    shifted = generate_dataset(tmp_path / "shifted", [500, 501], 3, "test", style="shifted", progress=False)[
+        "out"
+    ]
+    out = tmp_path / "table.md"
+    models = _model_set(tmp_path / "models", ours_noise=0.5)
     summary = report2d(tiny_dataset, out, zero_shot=Path(shifted), models_dir=models)
     text = out.read_text()
     assert f"checkpoints from `{models}`" in text and f"--models {models}" in text
-    # every row ran the folder's checkpoint, not the shipped one of its name
-    assert len({(r["miou"], r["zero_shot_miou"]) for r in summary.values()}) == 1
+    # the ours row ran the folder's checkpoint, not the shipped one of its name
+    assert summary["ours"]["miou"] == evaluate(str(models / "ours.pt"), tiny_dataset)["miou"]
+    assert summary["ours"]["miou"] != evaluate("ours", tiny_dataset)["miou"]
     assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `classic`" in text
     assert f"--zero-shot {shifted}" in text and "--style shifted" in text
     for name, *_ in ROWS:
-        assert 0.0 <= summary[name]["zero_shot_miou"] <= 1.0
+        r = summary[name]
+        assert 0.0 <= r["zero_shot_miou"] <= 1.0 and r["miou"] <= r["miou_present"]
         row = next(line for line in text.splitlines() if line.startswith(f"| `{name}` |"))
-        assert row.endswith(
-            f" {100 * summary[name]['zero_shot_miou']:.1f} | {100 * summary[name]['zero_shot_macc']:.1f} |"
-        )
+        assert f"| {100 * r['miou']:.1f} | {100 * r['miou_present']:.1f} | {100 * r['macc']:.1f} |" in row
+        assert row.endswith(f" {100 * r['zero_shot_miou']:.1f} | {100 * r['zero_shot_macc']:.1f} |")
     # the columns are two measurements: a split unlike training scores otherwise
     assert any(summary[n]["zero_shot_miou"] != summary[n]["miou"] for n, *_ in ROWS)
+
+
+def test_table_one_refuses_splits_it_would_not_measure_held_out(tmp_path, tiny_dataset):
+    """Before any model runs: a checkpoint trained on a test scene, a zero-shot split in a
+    checkpoint's own style or of other scenes, and a file that holds another model."""
+    import shutil
+
+    from perception.evaluate import evaluate
+    from perception.models import ASSET_DIR
+    from perception.report import report2d
+
+    seen = _model_set(tmp_path / "seen", ours_data={"train_seeds": [3, 501]})
+    with pytest.raises(ValueError, match=r"ours.pt: trained or chosen on scenes of the test split .*\[501\]"):
+        report2d(tiny_dataset, tmp_path / "t.md", models_dir=seen)
+    shipped = _model_set(tmp_path / "shipped")
+    with pytest.raises(ValueError, match="trained on the zero-shot split's style 'classic'"):
+        report2d(tiny_dataset, tmp_path / "t.md", zero_shot=tiny_dataset, models_dir=shipped)
+    fewer = tmp_path / "fewer"
+    from envs.datagen import generate_dataset
+
+    generate_dataset(fewer, [500], 3, "test", style="shifted", progress=False)
+    with pytest.raises(ValueError, match="not the test split's scenes and frames"):
+        report2d(tiny_dataset, tmp_path / "t.md", zero_shot=fewer, models_dir=shipped)
+    assert not (tmp_path / "t.md").exists()
+    shutil.copyfile(ASSET_DIR / "depth_only.pt", shipped / "ours.pt")  # misnamed
+    with pytest.raises(ValueError, match="ours.pt: holds a depth_only model, not ours"):
+        evaluate("ours", tiny_dataset, models_dir=shipped)
 
 
 def test_class_weights_lift_rare_classes_by_the_power_of_their_rarity():
@@ -473,3 +520,16 @@ def test_curves2d_refuses_bad_runs_before_writing(tmp_path):
     with pytest.raises(ValueError, match="1 labels for 2 runs"):
         plot_curves([good, good], out, ["one"])
     assert not out.exists()
+
+
+def test_a_seed_gives_the_initial_weights_the_shipped_runs_started_from():
+    """The modules are built in the order the shipped ``ours`` was trained with (round 21's
+    separable option had moved the SR branch's last conv first, and the seed no longer gave
+    those weights): a fingerprint of seed 0's initial parameters, recorded from the code
+    before that change (commit c763379's parent)."""
+    recorded = {"ours": 2560550.652468646, "ulr_only": 813306.599774717, "rgbd_fusion": 766843.3723130635}
+    for name, fingerprint in recorded.items():
+        torch.manual_seed(0)
+        params = build(name).named_parameters()
+        got = sum((i + 1) * float(p.detach().double().abs().sum()) for i, (_, p) in enumerate(params))
+        assert got == pytest.approx(fingerprint, rel=1e-12), name

@@ -39,12 +39,12 @@ def main() -> None:
     ap.add_argument("after", type=Path)
     ap.add_argument("--what", default="")
     a = ap.parse_args()
-    sums = {k: json.loads((getattr(a, k) / "summary.json").read_text())["models"] for k in ("before", "after")}
+    sums = {
+        k: json.loads((getattr(a, k) / "summary.json").read_text())["models"] for k in ("before", "after")
+    }
     rows = {}
     for row in sums["before"]:
-        rows[row] = {
-            k: {x: round(sums[k][row][x], 4) for x in KEYS} for k in ("before", "after")
-        }
+        rows[row] = {k: {x: round(sums[k][row][x], 4) for x in KEYS} for k in ("before", "after")}
     before, after = _missions(a.before), _missions(a.after)
     changed = []
     pinned = {"before": 0, "after": 0}
@@ -60,8 +60,12 @@ def main() -> None:
 
         if brief(b) != brief(f) or abs(b["spl"] - f["spl"]) > 1e-9:
             diff = [
-                {"class": x[0], "before": {"verdict": x[1], "status": x[2]}, "after": {"verdict": y[1], "status": y[2]}}
-                for x, y in zip(brief(b), brief(f))
+                {
+                    "class": x[0],
+                    "before": {"verdict": x[1], "status": x[2]},
+                    "after": {"verdict": y[1], "status": y[2]},
+                }
+                for x, y in zip(brief(b), brief(f), strict=False)  # counts differ: see "candidates"
                 if x != y
             ]
             changed.append(
