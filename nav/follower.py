@@ -22,9 +22,7 @@ class FollowerConfig:
     """lookahead: pure-pursuit distance (m). speed: cruise speed (m/s). turn_gain: angular
     command per rad of heading error. goal_tolerance: stop this close to the end (m).
     stuck_steps, stuck_progress: stuck if what is left of the path (from its point nearest the
-    base) shrinks by less than this over that many steps. max_steps: give up after this many control steps.
-    start_contact_m: a base touching the scene when a drive starts is not stopped by contact
-    until it is this far (m) from its start; ``navigate.back_off`` moves it as far (0.1 m)."""
+    base) shrinks by less than this over that many steps. max_steps: give up after this many control steps."""
 
     lookahead: float = 0.35
     speed: float = 0.5
@@ -33,7 +31,6 @@ class FollowerConfig:
     stuck_steps: int = 30
     stuck_progress: float = 0.05
     max_steps: int = 1500
-    start_contact_m: float = 0.1
 
 
 @dataclass
@@ -63,10 +60,7 @@ def follow_path(
     stop_on_collision: bool = True,
 ) -> FollowResult:
     """Drive ``world``'s base along ``path`` (N, 2+) world xy; ``on_step`` is called after
-    every control step (e.g. to sense and map). With ``stop_on_collision`` a bump ends the
-    drive, except while a base that was touching the scene when the drive started is still
-    within ``config.start_contact_m`` of its start (the contact it was left in: turning away
-    from a wall, the base brushes it again)."""
+    every control step (e.g. to sense and map)."""
     c = config or FollowerConfig()
     path = np.asarray(path, dtype=np.float64)[:, :2]
     if len(path) == 0:
@@ -77,11 +71,6 @@ def follow_path(
     traj, driven, collisions = [], 0.0, 0
     progress_hist: list[float] = []
     last = world.pose
-    # a base a bump left touching the scene would otherwise end every drive on its first step,
-    # whichever way the path leads (test scene 8010, round 22: the oracle's next two drives
-    # ended so after 3 and 5 mm, and back_off had not cleared the contact)
-    pressed = world.in_collision()
-    x0, y0 = last.x, last.y
     for step in range(c.max_steps):
         p = world.pose
         here = np.array([p.x, p.y])
@@ -109,8 +98,7 @@ def follow_path(
         traj.append((now.x, now.y, now.yaw))
         if on_step is not None:
             on_step(world)
-        pressed = pressed and math.hypot(now.x - x0, now.y - y0) < c.start_contact_m
-        if touched and stop_on_collision and not pressed:
+        if touched and stop_on_collision:
             return FollowResult("collision", step + 1, driven, collisions, np.array(traj))
         progress_hist.append(left)
         if len(progress_hist) > c.stuck_steps:

@@ -911,35 +911,6 @@ def test_the_follower_drives_a_detour_that_first_leads_away_from_its_end():
     assert result.distance > 3.0
 
 
-def test_a_drive_that_starts_touching_the_scene_is_not_ended_by_that_contact(lab_scene):
-    """A bump leaves the base touching a wall; the next drive leads straight back from it. The
-    contact it starts in does not end the drive; without ``start_contact_m`` it ended every
-    such drive on its first step."""
-    world = World(lab_scene)
-    rng = np.random.default_rng(3)
-    for _ in range(100):  # a straight run into something, with room behind
-        x, y = lab_scene.sample_free_position(rng)
-        world.reset(BasePose(x, y, float(rng.uniform(-np.pi, np.pi))))
-        trajectory = [(x, y)]
-        for _ in range(400):
-            if world.step(0.3, 0.0):
-                break
-            trajectory.append((world.pose.x, world.pose.y))
-        if world.in_collision() and np.hypot(*np.subtract(trajectory[-1], trajectory[0])) > 0.6:
-            break
-    else:
-        pytest.fail("no straight run ends touching the scene")
-    state = world.get_state()
-    back = np.array(trajectory[::-1])
-    back = back[np.linspace(0, len(back) - 1, 10).round().astype(int)]
-    result = follow_path(world, back, FollowerConfig())
-    assert result.reached, (result.status, result.steps)
-    # without the allowance the same drive ends on its first step, in the contact it began in
-    world.set_state(state)
-    result = follow_path(world, back, FollowerConfig(start_contact_m=0.0))
-    assert (result.status, result.steps) == ("collision", 1)
-
-
 def _straight_run(scene, world: World, metres: float = 1.0) -> np.ndarray:
     """Put the base where it can drive ``metres`` straight without touching anything, drive
     it there, and return its trajectory (N, 3)."""
