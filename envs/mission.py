@@ -3,7 +3,7 @@
 Each stage is a function of its own inputs and outputs, sharing the ``Robot`` (its body, its
 camera, the maps it builds from its own frames), so that a user can swap one:
 
-1. ``explore`` (``EXPLORERS``): from a start drawn as episode starts are (``start_pose``),
+1. ``explore`` (``EXPLORERS``): from a start drawn over the largest free space (``start_pose``),
    frontier exploration on the robot's own nav map, looking around (``headings`` frames) at
    every viewpoint it chooses, until no reachable frontier is left or the budget is spent:
    the default, which uses nothing the robot could not sense. ``survey`` is the PRIVILEGED
@@ -357,10 +357,12 @@ def _stands(scene, headings: int) -> list[tuple[float, float]]:
 
 
 def start_pose(scene, config: MissionConfig, goals=None) -> BasePose:
-    """Where the robot is put down. ``frontier`` exploration: a start drawn as episode starts
-    are (a free cell with the base's clearance, uniform over the apartment's largest connected
-    free space, a uniform yaw; seeded by ``config.seed``), so the robot starts with no
-    knowledge; the base is put down again elsewhere if the physics rejects the cell.
+    """Where the robot is put down (episode setup, not the robot: it reads the answer key's free
+    space as Habitat puts a start on its navmesh). ``frontier`` exploration: a free cell with
+    the base's clearance, uniform over the apartment's largest connected free space (no rule
+    on its distance to the goals, unlike an episode's), a uniform yaw; seeded by
+    ``config.seed``, so the robot starts with no knowledge; the base is put down again
+    elsewhere if the physics rejects the cell.
     ``survey`` (PRIVILEGED): the first scripted stand, facing -x."""
     from envs.episodes import START_TRIES
     from envs.scoring import SceneGoals
@@ -984,15 +986,16 @@ def score_mission(
         # Habitat's episode ends at the query's first stop: a second drive (``go_again``)
         # comes after every other goal and counts for grounding only
         stop, status, driven = (None, None, 0.0) if first is None else records[first].episode
-        shortest = goals.distance_to(cls, start[:2])
+        # rounded as recorded, and SPL from the recorded values: a record rescores exactly
+        shortest, driven = round(goals.distance_to(cls, start[:2]), 3), round(driven, 3)
         ok = query_success(goals, cls, stop, status)
         per_query.append(
             {
                 "class": cls,
                 "success": float(ok),
                 "spl": spl(ok, shortest, driven),
-                "shortest": round(shortest, 3),
-                "driven": round(driven, 3),
+                "shortest": shortest,
+                "driven": driven,
                 "start": [round(v, 3) for v in start],
             }
         )

@@ -397,15 +397,35 @@ def run_one(mission: Mission) -> dict:
 
 
 def read_results(path: Path) -> list[dict]:
-    """The finished missions of a results.jsonl (a torn last line, from a kill, is dropped)."""
+    """The finished missions of a results.jsonl (a torn last line, from a kill, is dropped),
+    with SPL as ``envs.scoring.spl`` defines it now (``rescored_spl``)."""
     out = []
     if Path(path).exists():
         for line in Path(path).read_text().splitlines():
             try:
-                out.append(json.loads(line))
+                out.append(rescored_spl(json.loads(line)))
             except json.JSONDecodeError:
                 continue
     return out
+
+
+def rescored_spl(record):
+    """A mission record with each query's SPL recomputed from its recorded success, shortest
+    path and drive, and the mission's as their mean: a record written before round 23's
+    correction of SPL (a query that began in a goal region scored 1 whatever it drove) reads
+    as a new one does, so ``--resume`` re-summarises a finished run without running it."""
+    from envs.scoring import spl
+
+    queries = record.get("per_query") if isinstance(record, dict) else None
+    if not isinstance(queries, list) or not all(
+        isinstance(q, dict) and {"success", "shortest", "driven"} <= set(q) for q in queries
+    ):
+        return record  # not a mission record: the callers say so
+    for q in queries:
+        q["spl"] = spl(bool(q["success"]), q["shortest"], q["driven"])
+    if queries:
+        record["spl"] = sum(q["spl"] for q in queries) / len(queries)
+    return record
 
 
 def _append(path: Path, record: dict) -> None:
@@ -575,7 +595,8 @@ def summarize(name: str, results: list[dict], targets: tuple[str, ...] | None = 
     """Per row (perception model, with depth noise or not), pooled over its missions: per
     class and total counts, precision (identity-checked and stop rule), recall, the chance
     reference (a random stop's stop precision, weighted as the candidates are), success and
-    SPL over every query, mean exploration coverage and path, and the dropped clusters' reasons.
+    SPL over every query (and over the queries begun outside a goal region), mean exploration
+    coverage and path, and the dropped clusters' reasons.
 
     ``targets``: the experiment's queried classes; a class outside them is counted nowhere,
     so a summary never reports a class its experiment did not query."""
@@ -632,6 +653,11 @@ def summarize(name: str, results: list[dict], targets: tuple[str, ...] | None = 
             "stop_recall": ratio("stop_covered", tot["gt"]),
             "success": mean("success"),
             "spl": mean("spl"),
+            # the queries that began in a goal region of their class (shortest path 0: any
+            # drive scores SPL 0), and SPL over the others, the episodes Habitat's own
+            # datasets hold (its starts lie at least 1 m from the goals)
+            "queries_started_in_goal": sum(q.get("shortest", 1.0) <= 0 for q in s["queries"]),
+            "spl_started_outside": mean("spl", [q for q in s["queries"] if q.get("shortest", 0.0) > 0]),
             "coverage": sum(s["coverage"]) / len(s["coverage"]) if s["coverage"] else None,
             "explore_path_m": sum(s["path"]) / len(s["path"]) if s["path"] else None,
             "dropped": dict(sorted(s["dropped"].items())),
@@ -652,12 +678,14 @@ def summarize(name: str, results: list[dict], targets: tuple[str, ...] | None = 
 
 def summary_markdown(summary: dict) -> str:
     """The navigation table of a summary as markdown: per model, valid / generated, the stop
-    rule, chance, claimed / instances, success and SPL over every query, and the classes."""
+    rule, chance, claimed / instances, success and SPL over every query, SPL over those begun
+    outside a goal region (their count), and the classes."""
     head = (
         "| perception | missions | precision (valid / generated) | stop precision | chance "
-        "| recall (claimed / instances) | success | SPL | duplicates | wrong object | coverage |"
+        "| recall (claimed / instances) | success | SPL | SPL, queries begun outside a goal region "
+        "| duplicates | wrong object | coverage |"
     )
-    lines = [head, "| --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: |"]
+    lines = [head, "| --- | ---: | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for model, s in summary["models"].items():
         tot = {k: sum(c[k] for c in s["per_class"].values()) for k in COUNTS}
         spl = "-" if s["spl"] is None else f"{s['spl']:.3f}"
@@ -670,6 +698,9 @@ def summary_markdown(summary: dict) -> str:
             f"{tot['covered']}/{tot['gt']} = {_pct(s['grounding_recall'])}%",
             f"{_pct(s['success'])}%",
             spl,
+            "-"
+            if s.get("spl_started_outside") is None
+            else f"{s['spl_started_outside']:.3f} ({s['queries'] - s['queries_started_in_goal']})",
             str(tot["duplicates"]),
             str(tot["wrong_object"]),
             f"{_pct(s.get('coverage'))}%",

@@ -320,12 +320,14 @@ def chance_stop_precision(goals: SceneGoals, cls: str, explored: np.ndarray) -> 
 
 
 def spl(success: bool, shortest: float, driven: float) -> float:
-    """Habitat's success weighted by path length for one episode."""
+    """Habitat's success weighted by path length for one episode, S l / max(l, p): a query
+    that begins in a goal region (l = 0) scores 1 only if the robot stopped without driving,
+    and 0 for any drive (before round 23 it scored 1 whatever the drive; in a mission the
+    next class's query often begins beside it, 178 of the test range's 490 queries)."""
     if not success:
         return 0.0
-    if shortest <= 0:
-        return 1.0
-    return float(shortest / max(shortest, driven))
+    longest = max(shortest, driven)
+    return 1.0 if longest <= 0 else float(shortest / longest)
 
 
 def query_success(goals: SceneGoals, cls: str, stop, status: str | None) -> bool:

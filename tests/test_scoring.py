@@ -3,6 +3,8 @@ Habitat's success over every query. On the lab preset, with candidates made by h
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from shapely.geometry import Point
@@ -181,6 +183,30 @@ def test_spl_follows_habitat():
     assert spl(True, 4.0, 5.0) == pytest.approx(0.8)
     assert spl(True, 4.0, 3.0) == 1.0
     assert spl(False, 4.0, 4.0) == 0.0
+    # a query that begins in a goal region: the shortest path is 0, so any drive scores 0
+    assert spl(True, 0.0, 2.9) == 0.0
+    assert spl(True, 0.0, 0.0) == 1.0  # it stopped where it stood
+    assert spl(False, 0.0, 0.0) == 0.0
+
+
+def test_stored_records_are_read_with_the_current_spl(tmp_path):
+    """A record written before the correction (SPL 1 for a query that began in a goal region
+    and drove 2.9 m) reads with SPL 0 there; the others' values are kept, the mission's is
+    their mean, and a line that is not a mission record is passed on as it is."""
+    from envs.runner import read_results
+
+    queries = [
+        {"class": "chair", "success": 1.0, "spl": 1.0, "shortest": 0.0, "driven": 2.9},
+        {"class": "table", "success": 1.0, "spl": 0.8, "shortest": 4.0, "driven": 5.0},
+        {"class": "bed", "success": 0.0, "spl": 0.0, "shortest": 3.0, "driven": 1.0},
+    ]
+    old = {"key": "m", "spl": 0.6, "per_query": queries}
+    path = tmp_path / "results.jsonl"
+    path.write_text(json.dumps(old) + "\n" + json.dumps({"a": 1}) + "\n")
+    record, other = read_results(path)
+    assert [q["spl"] for q in record["per_query"]] == [0.0, pytest.approx(0.8), 0.0]
+    assert record["spl"] == pytest.approx(0.8 / 3)
+    assert other == {"a": 1}
 
 
 def test_a_candidate_for_a_class_not_queried_is_refused(lab):

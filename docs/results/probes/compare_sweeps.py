@@ -17,11 +17,9 @@ KEYS = ("grounding_precision", "grounding_recall", "success", "spl")
 
 
 def _missions(folder: Path) -> dict:
-    out = {}
-    for line in (folder / "results.jsonl").read_text().splitlines():
-        m = json.loads(line)
-        out[(m["scene"], m["row"])] = m
-    return out
+    from envs.runner import read_results  # SPL as scored now
+
+    return {(m["scene"], m["row"]): m for m in read_results(folder / "results.jsonl")}
 
 
 def _pinned(m: dict) -> int:
