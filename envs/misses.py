@@ -58,7 +58,13 @@ def instance_misses(record: dict, scene) -> list[dict]:
         if inst.instance_id in claimed:
             continue
         own = [c for c in record["candidates"] if c["cluster_instance"] == inst.instance_id]
-        drops = [d for d in record["dropped"] if d.get("cluster_instance") == inst.instance_id]
+        # a cluster of another class is not this instance's miss (records before round 23
+        # named the instance of any queried class a dropped cluster was made of)
+        drops = [
+            d
+            for d in record["dropped"]
+            if d.get("cluster_instance") == inst.instance_id and d.get("class") == inst.cls
+        ]
         entry = {"scene": record["scene"], "class": inst.cls, "instance": inst.instance_id}
         if own:
             best = max(own, key=lambda c: c["confidence"])

@@ -913,13 +913,15 @@ def dropped_clusters(scene, dropped: list, centres: np.ndarray, targets: list[st
     out = []
     for g in dropped:
         points = centres[g.voxels]
+        # of its own class's instances, as a candidate's: a sofa cluster is no chair's
+        own = [i for i in instances if i.cls == g.cls]
         out.append(
             {
                 "class": g.cls,
                 "reason": g.dropped,
                 "size": g.size,
                 "confidence": round(g.confidence, 3),
-                "cluster_instance": cluster_instance(points, instances),
+                "cluster_instance": cluster_instance(points, own),
                 "cluster_bbox": [round(float(v), 3) for v in (*points.min(0), *points.max(0))],
             }
         )

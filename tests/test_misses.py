@@ -28,6 +28,9 @@ def _record(scene, scene_seed: int = 1003) -> tuple[dict, list]:
 
     cls_of = {i.instance_id: i.cls for i in instances}
 
+    def other_than(cls: str) -> str:
+        return next(t for t in TARGETS if t != cls)
+
     def cand(inst, confidence, size, verdict):
         return {
             "class": cls_of[inst],
@@ -50,10 +53,31 @@ def _record(scene, scene_seed: int = 1003) -> tuple[dict, list]:
             cand(c, 0.70, 300, "stop_outside"),  # over the large clusters' 0.6: navigation
         ],
         "dropped": [
-            {"cluster_instance": d, "reason": "too_small", "size": 12, "confidence": 0.5},
-            {"cluster_instance": d, "reason": "low_confidence", "size": 60, "confidence": 0.4},
-            {"cluster_instance": e, "reason": "no_reachable_goal", "size": 90, "confidence": 0.99},
-            {"cluster_instance": None, "reason": "too_small", "size": 3, "confidence": 0.2},
+            {"class": cls_of[d], "cluster_instance": d, "reason": "too_small", "size": 12, "confidence": 0.5},
+            {
+                "class": cls_of[d],
+                "cluster_instance": d,
+                "reason": "low_confidence",
+                "size": 60,
+                "confidence": 0.4,
+            },
+            {
+                "class": cls_of[e],
+                "cluster_instance": e,
+                "reason": "no_reachable_goal",
+                "size": 90,
+                "confidence": 0.99,
+            },
+            {"class": "sofa", "cluster_instance": None, "reason": "too_small", "size": 3, "confidence": 0.2},
+            # a cluster of another class over f (records before round 23 named it so): f was
+            # never mapped as its own class
+            {
+                "class": other_than(cls_of[f]),
+                "cluster_instance": f,
+                "reason": "low_confidence",
+                "size": 69,
+                "confidence": 0.65,
+            },
         ],
     }
     return record, [a, b, c, d, e, f]
