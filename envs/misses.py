@@ -111,7 +111,9 @@ def row_misses(out: Path, row: str) -> dict:
         raise ValueError(
             f"{out} is not a sweep `privnav run` wrote: unreadable results.jsonl or run.json"
         ) from None
-    if not records or not all("per_class" in r for r in records):
+    if not records or not all(
+        {"per_class", "row", "candidates", "dropped", "scene"} <= set(r) for r in records
+    ):
         raise ValueError(f"{results} holds no mission records of the experiment in {run}")
     rows = sorted({r["row"] for r in records})
     if row not in rows:

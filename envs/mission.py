@@ -319,6 +319,7 @@ class CandidateRecord:
     instance: int | None = None
     cluster_instance: int | None = None
     cluster_bbox: list[float] | None = None
+    stop_in_region: bool | None = None
 
     @property
     def valid(self) -> bool:
@@ -870,6 +871,7 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
                 "instance": r.instance,
                 "cluster_instance": r.cluster_instance,
                 "cluster_bbox": r.cluster_bbox,
+                "stop_in_region": r.stop_in_region,
                 "cluster_voxels": encode_voxels(r.points, robot.smap.voxel_size),
                 "status": r.status,
                 "size": r.size,
@@ -969,11 +971,12 @@ def score_mission(
         targets,
     )
     for r, s in zip(records, score.pop("scored"), strict=True):
-        r.verdict, r.instance, r.cluster_instance, r.cluster_bbox = (
+        r.verdict, r.instance, r.cluster_instance, r.cluster_bbox, r.stop_in_region = (
             s.verdict,
             s.instance,
             s.cluster_instance,
             s.cluster_bbox,
+            s.in_region,
         )
     explored = explored_cells(navmap, goals.spec)
     absent = [c for c in targets if not scene.objects_of(c)]

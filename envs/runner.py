@@ -214,6 +214,10 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     models = spec.get("models")
     if models is not None and not (isinstance(models, str) and Path(models).is_dir()):
         raise ValueError(f"{path}: models must be a checkpoint folder, got {models!r}")
+    from perception.models import ASSET_DIR
+
+    if models is not None and Path(models).resolve() == ASSET_DIR.resolve():
+        models = None  # the shipped set, named: its bars are MIN_CONFIDENCE, as by default
     tight = spec.get("tight_margin", Mission.tight_margin)  # null: off
     if tight is not None and not (
         isinstance(tight, int | float) and not isinstance(tight, bool) and 0.0 <= tight <= 0.5
@@ -247,16 +251,18 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         raise ValueError(f"{path}: exploration must be one of {', '.join(EXPLORATIONS)}, got {exploration!r}")
     noise = spec.get("depth_noise", False)
     noise = noise if isinstance(noise, list) else [noise]
-    if not noise or not all(isinstance(n, bool) for n in noise):
+    if not noise or not all(isinstance(n, bool) for n in noise) or len(set(noise)) < len(noise):
         raise ValueError(
-            f"{path}: depth_noise must be true, false or a list of them, got {spec['depth_noise']!r}"
+            f"{path}: depth_noise must be true, false or a list of both, got {spec['depth_noise']!r}"
         )
     plan_seed = spec.get("plan_seed", 0)
     if isinstance(plan_seed, bool) or not isinstance(plan_seed, int) or plan_seed < 0:
         raise ValueError(f"{path}: plan_seed must be a non-negative integer, got {plan_seed!r}")
     min_confidence = spec.get("min_confidence")
     if min_confidence is not None and not (
-        isinstance(min_confidence, int | float) and 0.0 <= min_confidence <= 1.0
+        isinstance(min_confidence, int | float)
+        and not isinstance(min_confidence, bool)
+        and 0.0 <= min_confidence <= 1.0
     ):
         raise ValueError(f"{path}: min_confidence must be a number in [0, 1], got {min_confidence!r}")
     from perception.models.backend import BACKENDS
@@ -267,6 +273,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     depth_filter = spec.get("depth_filter", Mission.depth_filter)
     if not isinstance(depth_filter, bool):
         raise ValueError(f"{path}: depth_filter must be true or false, got {depth_filter!r}")
+    if models is not None and (min_confidence is None or second_look is not None):
+        from envs.mission import confidence_bars
+
+        try:  # the set's bars, read by grounding (no min_confidence) and by the second look
+            confidence_bars(models)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
     missions = [
         Mission(
             s,
@@ -298,6 +311,9 @@ def _names(path: Path, spec: dict, key: str, default: list, kind: type = str) ->
     value = spec.get(key) or default
     if not isinstance(value, list) or not all(isinstance(v, kind) for v in value):
         raise ValueError(f"{path}: {key} must be a list of {kind.__name__} values, got {value!r}")
+    twice = sorted({v for v in value if value.count(v) > 1}, key=str)
+    if twice:  # the same mission twice: one key, counted twice in the summary
+        raise ValueError(f"{path}: {key} lists {', '.join(map(str, twice))} more than once")
     return value
 
 
@@ -334,24 +350,24 @@ def run_one(mission: Mission) -> dict:
     from envs.mission import MissionConfig, run_mission
     from nav.planner import PlannerConfig
 
-    scene = mission_scene(mission.scene, mission.style)
-    config = MissionConfig(
-        perception=mission.perception,
-        targets=mission.targets,
-        exploration=mission.exploration,
-        seed=mission.plan_seed,
-        min_confidence=mission.min_confidence,
-        backend=mission.backend,
-        depth_noise=mission.depth_noise,
-        depth_filter=mission.depth_filter,
-        models=mission.models,
-        tight_margin=mission.tight_margin,
-        second_look=mission.second_look,
-        look_back=mission.look_back,
-        go_again=mission.go_again,
-        planner=PlannerConfig(planner=mission.planner),
-    )
     try:
+        scene = mission_scene(mission.scene, mission.style)
+        config = MissionConfig(
+            perception=mission.perception,
+            targets=mission.targets,
+            exploration=mission.exploration,
+            seed=mission.plan_seed,
+            min_confidence=mission.min_confidence,
+            backend=mission.backend,
+            depth_noise=mission.depth_noise,
+            depth_filter=mission.depth_filter,
+            models=mission.models,
+            tight_margin=mission.tight_margin,
+            second_look=mission.second_look,
+            look_back=mission.look_back,
+            go_again=mission.go_again,
+            planner=PlannerConfig(planner=mission.planner),
+        )
         m = run_mission(scene, config, progress=False).metrics
     except Exception as e:
         # a fault inside a mission is not bad input: say which mission, so that it can be
@@ -491,12 +507,17 @@ def run_experiment(
     )
     failed: list[dict] = []  # one fault does not stop the sweep: recorded, and run again on --resume
 
-    def finish(get) -> None:
+    def finish(get, key: str | None = None) -> None:
         try:
             _append(results_path, get())
         except MissionFailed as e:
             failed.append({"key": e.key, "error": e.cause})
             bar.write(f"privnav: {e}")
+        except Exception as e:  # noqa: BLE001 (a worker that died: its pool answers every task so)
+            if key is None:
+                raise
+            failed.append({"key": key, "error": f"{type(e).__name__}: {e}"})
+            bar.write(f"privnav: mission {key} failed: {type(e).__name__}: {e}")
         bar.update()
 
     try:
@@ -512,9 +533,9 @@ def run_experiment(
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
             with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-                futures = [pool.submit(run_one, m) for m in todo]
+                futures = {pool.submit(run_one, m): m.key for m in todo}
                 for f in as_completed(futures):
-                    finish(f.result)
+                    finish(f.result, futures[f])
     finally:  # also on Ctrl-C: the bar ends its line, so the message after it has its own
         bar.close()
     keys = {m.key for m in missions}
@@ -878,15 +899,24 @@ def regress(baseline: dict, current: dict, tolerances: dict[str, float]):
     """Rows (model, metric, baseline, current, tolerance) where ``current`` fell below
     ``baseline`` by more than the metric's tolerance (absolute; ``DEFAULT_TOLERANCES`` for
     those not given), or lost a model."""
+    for name, doc in (("baseline", baseline), ("current", current)):
+        for model, entry in doc["models"].items():
+            if not isinstance(entry, dict) or any(
+                not (entry.get(m) is None or isinstance(entry[m], int | float)) for m in METRICS
+            ):
+                raise ValueError(f"{name}: model {model!r} is not a summary row of {', '.join(METRICS)}")
     failures = []
     for model, b in baseline["models"].items():
         c = current["models"].get(model)
         for metric in METRICS:
             tol = tolerances.get(metric, DEFAULT_TOLERANCES[metric])
-            bv = b.get(metric)
+            if metric not in b:
+                raise ValueError(f"baseline: model {model!r} has no {metric}")
+            bv = b[metric]
             cv = None if c is None else c.get(metric)
-            if bv is None:
+            if bv is None:  # undefined in the baseline (no query, no candidate): nothing to hold
                 continue
-            if cv is None or cv < bv - tol:
+            # a drop of exactly the tolerance passes (floating point: 0.40 - 0.35 > 0.05)
+            if cv is None or bv - cv > tol + 1e-9:
                 failures.append((model, metric, bv, cv, tol))
     return failures

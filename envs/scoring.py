@@ -224,12 +224,15 @@ class SceneGoals:
 @dataclass
 class Scored:
     """One candidate as scored: ``instance`` by its stop (the stop rule), ``cluster_instance``
-    by its voxels, and its verdict (one of ``VERDICTS``)."""
+    by its voxels, its verdict (one of ``VERDICTS``), and whether its stop lies in its cluster
+    instance's goal region (``in_region``; None without both): a ``duplicate`` is judged
+    before the stop, so a replay that drops the earlier claim needs it."""
 
     instance: int | None
     cluster_instance: int | None
     cluster_bbox: list[float] | None
     verdict: str
+    in_region: bool | None = None
 
 
 @dataclass
@@ -275,13 +278,14 @@ def grounding(candidates: list[CandidateView], goals: SceneGoals, classes: list[
         if by_stop is not None:
             s["stop_valid"] += 1
             stop_hits[cand.cls].add(by_stop)
+        inside = None if cand.stop is None or by_cluster is None else goals.in_region(cand.stop, by_cluster)
         if cand.stop is None:
             verdict = "no_stop"
         elif by_cluster is None:
             verdict = "wrong_object"
         elif by_cluster in claimed:
             verdict = "duplicate"
-        elif not goals.in_region(cand.stop, by_cluster):
+        elif not inside:
             verdict = "stop_outside"
         else:
             verdict = "valid"
@@ -291,7 +295,7 @@ def grounding(candidates: list[CandidateView], goals: SceneGoals, classes: list[
         s["wrong_object"] += verdict == "wrong_object"
         pts = np.asarray(cand.points, float).reshape(-1, 3)
         bbox = None if len(pts) == 0 else [round(float(v), 3) for v in (*pts.min(0), *pts.max(0))]
-        scored.append(Scored(by_stop, by_cluster, bbox, verdict))
+        scored.append(Scored(by_stop, by_cluster, bbox, verdict, inside))
     for c, s in per.items():
         s["covered"] = sum(i.instance_id in claimed for i in instances if i.cls == c)
         s["stop_covered"] = len(stop_hits[c])

@@ -35,7 +35,11 @@ def _counts(candidates: list[dict], bar) -> tuple[int, int, int]:
         if c["confidence"] < bar(c["size"], c["class"]):
             continue
         generated += 1
-        if c["verdict"] in ("valid", "duplicate") and (c["class"], c["cluster_instance"]) not in claimed:
+        # a duplicate counts once the claim before it is barred, if its own stop was in the
+        # region (``stop_in_region``; records before round 23 lack it: every duplicate of
+        # theirs that was checked had its stop inside)
+        right = c["verdict"] == "valid" or (c["verdict"] == "duplicate" and c.get("stop_in_region", True))
+        if right and (c["class"], c["cluster_instance"]) not in claimed:
             claimed.add((c["class"], c["cluster_instance"]))
             valid += 1
     return generated, valid, len(claimed)

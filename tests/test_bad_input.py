@@ -67,6 +67,13 @@ def files(tmp_path, checkpoint_bytes):
         "look_exp": "scenes: {presets: [lab]}\nsecond_look: yes\n",
         "look_back_exp": "scenes: {presets: [lab]}\nlook_back: 1\n",
         "go_again_exp": "scenes: {presets: [lab]}\ngo_again: yes please\n",
+        "bool_bar_exp": "scenes: {presets: [lab]}\nmin_confidence: true\n",
+        "twice_seed_exp": "scenes: {seeds: [5, 5]}\n",
+        "twice_model_exp": "scenes: {presets: [lab]}\nperception: [ours, ours]\n",
+        "twice_noise_exp": "scenes: {presets: [lab]}\ndepth_noise: [false, false]\n",
+        "twice_target_exp": "scenes: {presets: [lab]}\ntargets: [chair, chair]\n",
+        "queries_only": '{"per_class": {}}\n',
+        "bad_row_summary": json.dumps({"name": "s", "missions": 0, "models": {"ours": 3}}),
         "summary": json.dumps({"name": "s", "missions": 0, "models": {}}),
         "records": '{"a": 1}\n',
         "ckpt_text": "hello world\n",
@@ -89,6 +96,8 @@ def files(tmp_path, checkpoint_bytes):
     for name, text in texts.items():
         f[name] = tmp_path / FILE_NAMES.get(name, name)
         f[name].write_text(text)
+    f["nobars_exp"] = tmp_path / "nobars_exp.yaml"  # a set without its bars, read by grounding
+    f["nobars_exp"].write_text(f"scenes: {{presets: [lab]}}\nmodels: {tmp_path / 'set_nobars'}\n")
     f["text_exp"] = tmp_path / "text_exp.yaml"
     f["text_exp"].write_text(f"scenes: {{presets: [lab]}}\nperception: [{f['ckpt_text']}]\n")
     for name, data in {
@@ -428,6 +437,18 @@ CASES = [
     (["choose-confidence", "{tmp}/none.jsonl"], "no results file"),
     (["choose-confidence", "{binary}"], "is a binary file; expected a run's results.jsonl"),
     (["choose-confidence", "{records}"], "holds no mission records"),
+    (["choose-confidence", "{queries_only}"], "holds no mission records"),
+    (_run_exp("{bool_bar_exp}"), "min_confidence must be a number in \\[0, 1\\], got True"),
+    (_run_exp("{twice_seed_exp}"), "seeds lists 5 more than once"),
+    (_run_exp("{twice_model_exp}"), "perception lists ours more than once"),
+    (_run_exp("{twice_noise_exp}"), "depth_noise must be true, false or a list of both"),
+    (_run_exp("{twice_target_exp}"), "targets lists chair more than once"),
+    (_run_exp("{nobars_exp}"), "set_nobars has no min_confidence.json"),
+    (["run", "{twice_seed_exp}", "--out", "{ckpt_text}/sub"], "is a file, not a folder"),
+    (
+        ["regress", "--baseline", "{bad_row_summary}", "--current", "{summary}"],
+        "model 'ours' is not a summary row",
+    ),
     (["choose-confidence", "{records}", "--out", "{folder}"], "--out .* is a folder"),
     (
         ["regress", "--baseline", "{summary}", "--current", "{not_json}"],

@@ -168,6 +168,20 @@ def test_regress_fails_on_a_lowered_metric_and_passes_on_an_equal_one(tmp_path):
     assert main(["regress", "--baseline", str(b), "--current", str(c)]) == 1
     loose = ["--tolerance", "grounding_recall=0.3"]
     assert main(["regress", "--baseline", str(b), "--current", str(c), *loose]) == 0
+    # a drop of exactly the tolerance passes (0.40 - 0.35 is 0.05000000000000004 in floats)
+    at, edge = json.loads(json.dumps(base)), json.loads(json.dumps(base))
+    at["models"]["ours"]["grounding_precision"], edge["models"]["ours"]["grounding_precision"] = 0.40, 0.35
+    assert regress(at, edge, {}) == []
+    # failed missions are left out of the current table: they fail the check
+    c.write_text(json.dumps(base | {"failed": [{"key": "k", "error": "RuntimeError: x"}]}))
+    assert main(["regress", "--baseline", str(b), "--current", str(c)]) == 1
+    # a baseline row without a metric, or not a row at all, is bad input
+    with pytest.raises(ValueError, match="has no spl"):
+        regress(
+            {"models": {"ours": {k: v for k, v in base["models"]["ours"].items() if k != "spl"}}}, base, {}
+        )
+    with pytest.raises(ValueError, match="is not a summary row"):
+        regress({"models": {"ours": 3}}, base, {})
 
 
 def test_the_regression_experiment_holds_its_baseline(tmp_path):
@@ -314,6 +328,12 @@ def test_the_confidence_replay_revives_a_duplicate_whose_claimer_is_dropped():
     assert replay(result, 0.0) == (4, 1, 1)
     assert replay(result, 0.4) == (2, 1, 1)
     assert replay(result, 0.6) == (1, 1, 1)
+    # a duplicate whose own stop lay outside its instance's region stays invalid without its
+    # claimer: it would have scored stop_outside at the bar
+    outside = dict(result, candidates=[dict(c) for c in result["candidates"]])
+    outside["candidates"][1]["stop_in_region"] = False
+    assert replay(outside, 0.0) == (4, 1, 1)
+    assert replay(outside, 0.4) == (2, 0, 0)
     choice = choose_min_confidence([result])["mappings"]["fused"]
     assert choice["chosen"] == 0.55  # precision 1, recall 1/2: the lowest bar that drops the fragment
     with pytest.raises(ValueError, match="without a bar"):

@@ -94,6 +94,13 @@ def test_a_second_candidate_on_a_claimed_chair_is_a_duplicate(lab):
     assert (c["generated"], c["valid"], c["covered"], c["duplicates"]) == (4, 2, 2, 1)
     assert s["grounding_precision"] == 0.5 and s["grounding_recall"] == 2 / c["gt"]
     assert s["stop_precision"] == 0.75  # the stop rule counts the duplicate
+    assert [x.in_region for x in s["scored"]] == [True, True, True, None]
+    # a duplicate whose stop lies at the other chair: judged a duplicate first, but its stop
+    # is outside its own instance's region, which a replay without the claimer reads
+    cands[1] = CandidateView("chair", _view_point(goals, b.instance_id), _inside(a, seed=2))
+    s = grounding(cands, goals, ["chair"])
+    assert s["scored"][1].verdict == "duplicate" and s["scored"][1].in_region is False
+    assert grounding(cands[1:2], goals, ["chair"])["scored"][0].verdict == "stop_outside"
 
 
 def test_a_right_cluster_with_a_stop_at_another_instance_is_stop_outside(lab):

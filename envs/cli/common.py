@@ -79,6 +79,9 @@ def out_dir(path, flag: str = "--out") -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise ValueError(f"{flag} {out} is an existing file; give a folder")
+    above = next((p for p in out.parents if p.exists()), None)
+    if above is not None and not above.is_dir():  # FILE/sub: no folder can be made there
+        raise ValueError(f"{flag} {out}: {above} is a file, not a folder")
     return out
 
 

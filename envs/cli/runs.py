@@ -43,8 +43,19 @@ def cmd_choose_confidence(args: argparse.Namespace) -> dict:
         results = read_results(Path(args.results))
     except UnicodeDecodeError:
         raise ValueError(f"{args.results} is a binary file; expected a run's results.jsonl") from None
-    if not results or not all(isinstance(r, dict) and "per_class" in r for r in results):
+    need = {"per_class", "candidates", "scene", "perception", "min_confidence"}
+    if not results or not all(isinstance(r, dict) and need <= set(r) for r in results):
         raise ValueError(f"{args.results} holds no mission records; expected a run's results.jsonl")
+    # as the summary: the missions of the experiment the run last ran (run.json beside the
+    # file; a resumed, edited run keeps older results), each once
+    run = Path(args.results).with_name("run.json")
+    if run.is_file():
+        try:
+            current = set(json.loads(run.read_text())["missions"])
+        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError):
+            raise ValueError(f"{run} is not the run.json `privnav run` writes") from None
+        results = [r for r in results if r.get("key") in current]
+    results = list({r.get("key", id(r)): r for r in results}.values())
     result = choose_min_confidence(results)
     if args.out:
         atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
@@ -85,6 +96,9 @@ def cmd_regress(args: argparse.Namespace) -> dict:
             raise ValueError(f"{flag}: {p} is not a run's summary.json (no 'models')")
         docs.append(doc)
     failures = regress(docs[0], docs[1], tolerances)
+    failed = docs[1].get("failed") or []
+    if failed:  # missions left out of the current table: nothing says they would have held
+        failures.append(("(sweep)", "failed missions", 0.0, float(len(failed)), 0.0))
     if failures:
         print(f"{'model':<16}{'metric':<22}{'baseline':>10}{'current':>10}{'tolerance':>11}", file=sys.stderr)
         for model, metric, b, c, tol in failures:
