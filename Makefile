@@ -130,10 +130,14 @@ models3d: setup
 	.venv/bin/privnav export3d --run $(RUNS)/refine3d --out assets/models/refine3d.pt
 	.venv/bin/privnav export3d --run $(RUNS)/refine3d_nolift --out assets/models/refine3d_nolift.pt
 
-# The testbed's Table I: every model on the held-out test split (20 scenes).
+# The testbed's Table I: every model on the held-out test split (20 scenes), and the same
+# viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
 table2d: setup
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --out $(DATA)/test
-	.venv/bin/privnav report2d --data $(DATA)/test --out docs/perception2d.md --figures docs/img/perception2d
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style shifted \
+	  --out $(DATA)/test_shifted
+	.venv/bin/privnav report2d --data $(DATA)/test --zero-shot $(DATA)/test_shifted --out docs/perception2d.md \
+	  --figures docs/img/perception2d
 
 # The testbed's Table II and its ablation: 12 held-out scenes, surveyed and mapped.
 table3d: setup
