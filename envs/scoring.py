@@ -33,7 +33,7 @@ from shapely.geometry import Polygon
 from sim.scenes.navigability import visible_cells
 
 SUCCESS_DISTANCE = 1.0
-#: a stop counts as in free space if a base this much slimmer fits there: the physics never lets
+#: a stop counts as in free space if a base of a radius this much smaller fits there: the physics never lets
 #: the base overlap furniture, so a base that brushed a table edge still stopped beside it
 FREE_SPACE_SLACK = 0.08
 #: a cluster is made of an instance when at least this share of its voxels lies in the
