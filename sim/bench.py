@@ -31,7 +31,7 @@ def bench_sensors(
     x, y = scene.sample_free_position(np.random.default_rng(seed))
     world.reset(BasePose(x, y, 0.0))
     with Sensor(world, SensorConfig(backend=backend)) as sensor:
-        renderer = sensor.renderer  # the bare renderer is the reference
+        renderer = sensor.privileged_renderer  # the bare renderer is the reference
         poses = []
         for k in range(frames):
             world.reset(BasePose(x, y, 2 * np.pi * k / frames))
@@ -71,7 +71,7 @@ def render_fps(world: World, camera, frames: int) -> dict[str, float]:
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
     with Sensor(world, SensorConfig(camera=camera)) as sensor:
-        renderer = sensor.renderer
+        renderer = sensor.privileged_renderer
         pose = world.camera_pose()
         renderer.render(pose)  # warm-up: the first frame uploads textures
         renderer.render_depth(pose)

@@ -273,9 +273,9 @@ class Sensor:
         return PyrenderRenderer(self.world.scene, camera)
 
     @property
-    def renderer(self):
-        """The backend renderer (internal to ``sim``: it can return HR RGB; benchmarks use it
-        as the bare-render reference)."""
+    def privileged_renderer(self):
+        """PRIVILEGED: the backend renderer, which returns HR RGB (internal to ``sim``;
+        benchmarks use it as the bare-render reference, tests to tamper with the colour)."""
         return self._renderer
 
     def observe(self, pose: np.ndarray | None = None) -> Observation:

@@ -132,7 +132,7 @@ def test_env_frames_for_videos_never_come_from_the_camera_image():
         env = gym.make("privnav/ObjectNav-v0", scene_seed=3, render_mode="rgb_array")
         env.reset(seed=0)
         if scramble:
-            renderer = env.unwrapped._sensor.renderer
+            renderer = env.unwrapped._sensor.privileged_renderer
             render = renderer.render
             noise = np.random.default_rng(0)
 
@@ -194,6 +194,22 @@ ALLOWED = {
 }
 
 
+def test_no_hr_frame_stays_in_the_renderer_after_an_observation():
+    """The renderer reads each frame into a buffer it keeps; the HR colour leaves it with the
+    copy the sensor integrates to 16x12, and the buffer holds nothing an agent could read."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the env ids)
+
+    env = gym.make("privnav/ObjectNav-v0", scene_seed=3)
+    obs, _ = env.reset(seed=0)
+    renderer = env.unwrapped._sensor.privileged_renderer
+    if hasattr(renderer, "_rgb"):  # the MuJoCo backend (pyrender returns fresh arrays)
+        assert not renderer._rgb.any()
+    assert obs["rgb"].shape == (12, 16, 3) and obs["rgb"].any()
+    env.close()
+
+
 def test_the_privileged_call_is_the_only_way_to_hr_rgb():
     from sim.sensors import Observation, Sensor
 
@@ -201,8 +217,8 @@ def test_the_privileged_call_is_the_only_way_to_hr_rgb():
         Observation(np.zeros((480, 640), np.float32), np.zeros((48, 64, 3), np.uint8), np.eye(4), np.eye(3))
     public = {n for n in dir(Sensor) if not n.startswith("_")}
     # observe_depth: depth alone (no colour at all)
-    assert public == {"observe", "observe_depth", "privileged_ground_truth", "renderer", "close"}
-    pattern = re.compile(r"privileged_ground_truth\(|\.renderer\b|rgb_hr")
+    assert public == {"observe", "observe_depth", "privileged_ground_truth", "privileged_renderer", "close"}
+    pattern = re.compile(r"privileged_ground_truth\(|\.privileged_renderer\b|\._renderer\b|\._rgb\b|rgb_hr")
     offenders = []
     for path in [
         *ROOT.glob("sim/**/*.py"),

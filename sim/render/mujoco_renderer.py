@@ -97,7 +97,9 @@ class MujocoRenderer:
     def render(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         self._prepare(pose, segment=False)
         mujoco.mjr_readPixels(self._rgb, self._depth, self._rect, self._con)
-        return self._rgb[::-1].copy(), self._metric(self._depth)
+        rgb = self._rgb[::-1].copy()
+        self._rgb.fill(0)  # the HR frame leaves with the caller only, not in a buffer kept here
+        return rgb, self._metric(self._depth)
 
     def render_depth(self, pose: np.ndarray) -> np.ndarray:
         """Metric depth alone, from a flat-coloured (segmentation) pass: the same geometry

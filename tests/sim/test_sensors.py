@@ -90,7 +90,7 @@ def test_depth_pass_equals_the_shaded_pass_depth():
     world = World(scene)
     rng = np.random.default_rng(0)
     with Sensor(world) as sensor:
-        renderer = sensor.renderer
+        renderer = sensor.privileged_renderer
         for k in range(12):
             x, y = scene.sample_free_position(rng)
             world.reset(BasePose(x, y, 2 * np.pi * k / 12))
