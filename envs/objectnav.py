@@ -212,7 +212,7 @@ class ObjectNavEnv(gym.Env):
         if self._loaded_seed == key:
             return
         self.close()
-        self.scene = scene
+        self._scene = scene  # the answer key: private, as the world and the sensor are
         self._world = World(scene)
         noise = DepthNoiseConfig() if self.depth_noise else None
         smooth = DepthFilterConfig() if noise and self.depth_filter else None  # as missions read depth
@@ -270,7 +270,7 @@ class ObjectNavEnv(gym.Env):
     def _scene_for(self, key, make):
         """The loaded scene when ``key`` names it (a reset in the same scene generates nothing),
         else ``make()``."""
-        return self.scene if key == self._loaded_seed else make()
+        return self._scene if key == self._loaded_seed else make()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode; ``options`` may fix its ``start_position`` [x, y], ``start_rotation``
@@ -524,7 +524,7 @@ class ObjectNavEnv(gym.Env):
         from sim.scenes.export import topdown_labels
 
         if not hasattr(self, "_topdown"):
-            self._topdown = topdown_labels(self.scene, resolution=self._spec.resolution)
+            self._topdown = topdown_labels(self._scene, resolution=self._spec.resolution)
         labels, origin = self._topdown
         img = colorize(labels).copy()
         region = self._region(self.episode["object_category"])[0][::-1]

@@ -194,9 +194,11 @@ ALLOWED = {
 }
 
 
-def test_no_hr_frame_stays_in_the_renderer_after_an_observation():
+def test_no_hr_frame_stays_in_the_renderer_and_no_public_attribute_holds_the_answer_key():
     """The renderer reads each frame into a buffer it keeps; the HR colour leaves it with the
-    copy the sensor integrates to 16x12, and the buffer holds nothing an agent could read."""
+    copy the sensor integrates to 16x12, and the buffer holds nothing an agent could read. The
+    env's scene (the answer key), world and sensor are private attributes (``env.scene`` was
+    public: a scene's textures hold the private text at 512x512)."""
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the env ids)
@@ -207,6 +209,18 @@ def test_no_hr_frame_stays_in_the_renderer_after_an_observation():
     if hasattr(renderer, "_rgb"):  # the MuJoCo backend (pyrender returns fresh arrays)
         assert not renderer._rgb.any()
     assert obs["rgb"].shape == (12, 16, 3) and obs["rgb"].any()
+    # nor does any public attribute of the env hold the answer key, the world or the sensor
+    from sim.scenes import Scene
+    from sim.sensors import Sensor
+    from sim.world import World
+
+    base = env.unwrapped
+    public = {
+        n: getattr(base, n)
+        for n in dir(base)
+        if not n.startswith("_") and n not in ("np_random", "unwrapped")
+    }
+    assert not [n for n, v in public.items() if isinstance(v, Scene | World | Sensor)]
     env.close()
 
 
