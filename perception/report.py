@@ -64,8 +64,9 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
     """ValueError unless the table measures what it says: no checkpoint was trained or chosen
     on a scene of the test (or zero-shot) split, and the zero-shot split holds the test split's
     scenes and frames in a style no checkpoint was trained on."""
+    from perception.checkpoints import SEGMENTATION_2D, read_checkpoint
     from perception.datasets import FrameDataset
-    from perception.models import ASSET_DIR, PROTOCOLS, load_checkpoint
+    from perception.models import ASSET_DIR, PROTOCOLS
 
     test = FrameDataset(data)
     splits = [("the test split", data, test)]
@@ -77,9 +78,11 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
                 f"frames of seeds {shifted.seeds[:3]}..., against {len(test)} of {test.seeds[:3]}...)"
             )
         splits.append(("the zero-shot split", zero_shot, shifted))
+        unseen_style = shifted.manifest.settings.get("style", "classic")
     for ckpt in sorted({c for c, _ in PROTOCOLS.values()}):
         path = Path(models_dir or ASSET_DIR) / f"{ckpt}.pt"
-        seen = load_checkpoint(path)[1].get("data", {})
+        # the record alone: ``evaluate`` builds each model once, later
+        seen = read_checkpoint(path, SEGMENTATION_2D).get("data", {})
         used = set(seen.get("train_seeds", [])) | set(seen.get("val_seeds", []))
         for what, folder, ds in splits:
             overlap = sorted(used & set(ds.seeds))
@@ -87,8 +90,8 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
                 raise ValueError(
                     f"{path}: trained or chosen on scenes of {what} {folder} (seeds {overlap[:5]})"
                 )
-        if zero_shot is not None and seen.get("style", "classic") == _style(zero_shot):
-            raise ValueError(f"{path}: trained on the zero-shot split's style {_style(zero_shot)!r}")
+        if zero_shot is not None and seen.get("style", "classic") == unseen_style:
+            raise ValueError(f"{path}: trained on the zero-shot split's style {unseen_style!r}")
 
 
 def report2d(
