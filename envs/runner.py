@@ -859,7 +859,7 @@ def experiment_html(summary: dict) -> str:
     """Tables per model and class, and a precision / recall plot (inline SVG)."""
     rows, points = [], []
     for model, s in summary["models"].items():
-        cells = [s["missions"]] + [_pct(s[k]) for k in TABLE_COLUMNS]
+        cells = [s["missions"]] + [_pct(s[k]) for k in TABLE_COLUMNS] + [_pct(s.get("spl_started_outside"))]
         rows.append(f"<tr><td>{html.escape(model)}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         if s["grounding_precision"] is not None and s["grounding_recall"] is not None:
             points.append((model, s["grounding_recall"], s["grounding_precision"]))
@@ -884,7 +884,8 @@ td, th {{ border: 1px solid #bbb; padding: 3px 8px; }}
 table {{ border-collapse: collapse; margin-bottom: 16px; }}</style></head><body>
 <h1>Experiment {html.escape(summary["name"])}: {summary["missions"]} missions</h1>
 <h2>Per model (%)</h2><table><tr><th>perception</th><th>missions</th><th>precision</th>
-<th>stop precision</th><th>chance</th><th>recall</th><th>success</th><th>SPL</th></tr>{"".join(rows)}</table>
+<th>stop precision</th><th>chance</th><th>recall</th><th>success</th><th>SPL</th>
+<th>SPL, queries begun outside a goal region</th></tr>{"".join(rows)}</table>
 <h2>Per class: valid/generated (covered/gt)</h2><table><tr><th>perception</th>{head}</tr>{cls_rows}</table>
 <h2>Grounding precision and recall</h2>{svg}{_failed_html(summary)}</body></html>
 """

@@ -601,3 +601,11 @@ def test_a_failed_mission_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatc
     assert [c[1] for c in calls] == ["depth_only"]
     summary = json.loads((out / "summary.json").read_text())
     assert sorted(summary["models"]) == ["depth_only", "oracle"] and summary["failed"] == []
+
+
+def test_the_report_shows_spl_over_the_queries_begun_outside_a_goal_region():
+    mission = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "survey", 0)
+    summary = summarize("s", [_fake_result(mission)])
+    summary["models"]["ours"]["spl_started_outside"] = 0.5
+    page = runner.experiment_html(summary)
+    assert "<th>SPL, queries begun outside a goal region</th>" in page and "<td>50.0</td>" in page
