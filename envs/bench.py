@@ -137,6 +137,33 @@ def _mission_run(seed: int, config) -> dict:
     return run_mission(scene_for_seed(seed), config, progress=False).metrics
 
 
+#: the machine reference of ``bench mission`` on round 23's machine (``machine_reference``;
+#: ``docs/results/bench_perception_round23.json`` and ``bench_env_round23.json``), the kind of
+#: 2-core machine the mission target (15 s) was set on: eager torch 74.3 ms, render 5.82 ms
+ROUND23_REFERENCE_MS = 80.1
+
+
+def machine_reference(frames: int = 10) -> dict[str, float]:
+    """One surveyed frame's work as the code before the speed work did it, timed here: the
+    eager-torch ``ours`` at the full 480x640 frame (``bench perception``'s reference, on its
+    synthetic frame) and a bare 640x480 shaded render of bench scene 1 (``sim.bench.render_fps``),
+    medians over ``frames``. A mission's seconds divided by it compare machines: a wall time
+    alone says as much about the CPU as about the code."""
+    from perception.evaluate import reference_predict_ms
+    from sim.bench import render_fps
+    from sim.camera import CameraConfig
+    from sim.scenes import scene_for_seed
+    from sim.world import BasePose, World
+
+    torch_ms = reference_predict_ms(frames)
+    scene = scene_for_seed(MISSION_SEEDS[0])
+    world = World(scene)
+    x, y = scene.sample_free_position(np.random.default_rng(0))
+    world.reset(BasePose(x, y, 0.0))
+    render_ms = 1000 / render_fps(world, CameraConfig(), frames)["render_fps"]
+    return {"torch_2d_ms": round(torch_ms, 2), "render_ms": round(render_ms, 2), "ms": round(torch_ms + render_ms, 2)}
+
+
 def bench_mission(
     seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx", models: str | None = None
 ) -> dict:
@@ -162,7 +189,10 @@ def bench_mission(
             results.append({k: v for k, v in m.items() if k not in TIMING_FIELDS})
         return seconds, stages, results
 
+    before = machine_reference()
     quiet, stages, results = measure()
+    after = machine_reference()  # either side of the missions: the machine may change under them
+    reference = {k: round((before[k] + after[k]) / 2, 2) for k in before}
     total = sum(stages.values())
     out = {
         "benchmark": "mission",
@@ -175,6 +205,11 @@ def bench_mission(
         "stage_seconds": {k: round(v, 2) for k, v in stages.items()},
         "stage_share": {k: round(v / total, 3) for k, v in stages.items()},
         "targets": {"median_s": 15.0, "loaded_ratio": 2.5},
+        # the median in units of this machine's reference frame, and what that comes to on the
+        # machine the target was set on (round 23's)
+        "reference": reference,
+        "median_in_references": round(float(np.median(quiet)) * 1000 / reference["ms"], 1),
+        "median_s_round23_machine": round(float(np.median(quiet)) * ROUND23_REFERENCE_MS / reference["ms"], 2),
     }
     if load:
         with busy_load(load):

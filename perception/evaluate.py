@@ -140,6 +140,42 @@ def evaluate(
     return result
 
 
+def _bench_model(model_name: str):
+    """(model, which weights) to time: the shipped checkpoint, or random weights where none is
+    shipped (the time does not depend on them)."""
+    from perception.models import build
+
+    if (ASSET_DIR / f"{model_name}.pt").exists():
+        return resolve(model_name)[0], "shipped"
+    return build(model_name), "random-init (no shipped checkpoint)"
+
+
+def _bench_frame() -> tuple[np.ndarray, np.ndarray]:
+    """The synthetic frame the benchmarks time the 2D model on: 480x640 depth, 16x12 colour."""
+    rng = np.random.default_rng(0)
+    depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
+    rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
+    return depth, rgb
+
+
+def reference_predict_ms(frames: int = 10) -> float:
+    """Median ms of eager-torch ``ours`` predicting the full 480x640 benchmark frame on this
+    machine, one thread (``bench perception``'s reference, after one warm-up call): a yardstick
+    of the CPU that other benchmarks divide by."""
+    configure_threads()
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    model, _ = _bench_model("ours")
+    depth, rgb = _bench_frame()
+    model.predict(depth, rgb)
+    times = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        model.predict(depth, rgb)
+        times.append(time.perf_counter() - t)
+    return 1000 * float(np.median(times))
+
+
 def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool = False) -> dict:
     """Median wall time of ``predict`` on this CPU, per backend (``perception.models.backend``)
     and output resolution: the full 480x640 frame (eval2d, fused maps) and every third pixel
@@ -153,17 +189,10 @@ def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool
     configure_threads()
     if separable and model_name != "ours":
         raise ValueError(f"--separable: only ours has the separable variant, not {model_name!r}")
-    path = ASSET_DIR / f"{model_name}.pt"
-    if path.exists():
-        model, _, _ = resolve(model_name)
-        weights = "shipped"
-    else:  # timing does not depend on the weights
-        model, weights = build(model_name), "random-init (no shipped checkpoint)"
+    model, weights = _bench_model(model_name)
     if frames < 1:
         raise ValueError(f"--frames must be >= 1, got {frames}")
-    rng = np.random.default_rng(0)
-    depth = rng.uniform(0.5, 6.0, (480, 640)).astype(np.float32)
-    rgb = rng.integers(0, 256, (12, 16, 3), dtype=np.uint8)
+    depth, rgb = _bench_frame()
     nets = {"": model}
     if separable:
         torch.manual_seed(0)

@@ -19,3 +19,14 @@ def test_bench_env_reports_both_action_conventions_against_the_render():
 def test_bench_env_refuses_too_few_steps():
     with pytest.raises(ValueError, match="steps"):
         bench_env(steps=1)
+
+
+def test_machine_reference_times_the_2d_model_and_a_render():
+    """bench mission's yardstick: both parts timed, and the whole is their sum."""
+    from envs.bench import machine_reference
+
+    r = machine_reference(frames=2)
+    assert r["torch_2d_ms"] > 0 and r["render_ms"] > 0
+    assert r["ms"] == pytest.approx(r["torch_2d_ms"] + r["render_ms"], abs=0.011)
+    with pytest.raises(ValueError, match="frames"):
+        machine_reference(frames=0)
