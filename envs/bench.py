@@ -161,7 +161,8 @@ def machine_reference(frames: int = 10) -> dict[str, float]:
     x, y = scene.sample_free_position(np.random.default_rng(0))
     world.reset(BasePose(x, y, 0.0))
     render_ms = 1000 / render_fps(world, CameraConfig(), frames)["render_fps"]
-    return {"torch_2d_ms": round(torch_ms, 2), "render_ms": round(render_ms, 2), "ms": round(torch_ms + render_ms, 2)}
+    ms = torch_ms + render_ms
+    return {"torch_2d_ms": round(torch_ms, 2), "render_ms": round(render_ms, 2), "ms": round(ms, 2)}
 
 
 def bench_mission(
@@ -193,6 +194,7 @@ def bench_mission(
     quiet, stages, results = measure()
     after = machine_reference()  # either side of the missions: the machine may change under them
     reference = {k: round((before[k] + after[k]) / 2, 2) for k in before}
+    median = float(np.median(quiet))
     total = sum(stages.values())
     out = {
         "benchmark": "mission",
@@ -201,15 +203,15 @@ def bench_mission(
         "backend": backend,
         "models": models or "assets/models",
         "seconds": [round(s, 2) for s in quiet],
-        "median_s": round(float(np.median(quiet)), 2),
+        "median_s": round(median, 2),
         "stage_seconds": {k: round(v, 2) for k, v in stages.items()},
         "stage_share": {k: round(v / total, 3) for k, v in stages.items()},
         "targets": {"median_s": 15.0, "loaded_ratio": 2.5},
         # the median in units of this machine's reference frame, and what that comes to on the
         # machine the target was set on (round 23's)
         "reference": reference,
-        "median_in_references": round(float(np.median(quiet)) * 1000 / reference["ms"], 1),
-        "median_s_round23_machine": round(float(np.median(quiet)) * ROUND23_REFERENCE_MS / reference["ms"], 2),
+        "median_in_references": round(median * 1000 / reference["ms"], 1),
+        "median_s_round23_machine": round(median * ROUND23_REFERENCE_MS / reference["ms"], 2),
     }
     if load:
         with busy_load(load):
