@@ -76,6 +76,55 @@ def _bars_digest(models: str | None, perception: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
+def _checkpoint_files(models: str | None, perception: str) -> list[Path]:
+    """The checkpoint files a mission of ``perception`` with the model set ``models`` reads:
+    its 2D model and, where its mapping has one, the 3D refinement (none for the oracle)."""
+    from perception.evaluate3d import REFINERS, default_mapping
+    from perception.models import ASSET_DIR, PROTOCOLS
+
+    folder = Path(models) if models is not None else ASSET_DIR
+    if perception == "oracle":
+        files = []
+    elif perception in PROTOCOLS:
+        files = [folder / f"{PROTOCOLS[perception][0]}.pt"]
+    else:  # a checkpoint file given as the perception
+        files = [Path(perception)]
+    refiner = REFINERS.get(default_mapping(perception))
+    return files + ([folder / refiner] if refiner else [])
+
+
+def checkpoint_digests(missions) -> dict[str, str]:
+    """For each (model set, perception) of ``missions``, 12 hex digits of the sha256 of the
+    checkpoint files it reads ("missing" for a file not there: such a mission fails when it
+    runs, naming it). ``run.json`` records them, so that ``--resume`` never mixes missions run
+    on a retrained checkpoint with missions run on the one before (the mission key names
+    the model, not its weights)."""
+    out = {}
+    for models, perception in sorted({(m.models, m.perception) for m in missions}, key=str):
+        h = hashlib.sha256()
+        for f in _checkpoint_files(models, perception):
+            h.update(f.name.encode())
+            h.update(f.read_bytes() if f.is_file() else b"missing")
+        out[f"{models or 'shipped'}|{perception}"] = h.hexdigest()[:12]
+    return out
+
+
+def _check_checkpoints(before: dict | None, now: dict[str, str], missions, done: set, out: Path) -> None:
+    """``ValueError`` when a checkpoint that finished missions of this run read has changed
+    since (a run from before ``run.json`` recorded them is not checked)."""
+    was = (before or {}).get("checkpoints")
+    if not isinstance(was, dict):
+        return
+    ran = {f"{m.models or 'shipped'}|{m.perception}" for m in missions if m.key in done}
+    changed = sorted(k for k in ran if k in was and was[k] != now[k])
+    if changed:
+        models, perception = changed[0].split("|", 1)
+        raise ValueError(
+            f"{out}: the checkpoints of {perception} ({models}) changed since its missions ran "
+            f"({len(changed)} model(s) in all): give a new --out, or remove their results"
+        )
+
+
 @dataclass(frozen=True)
 class Mission:
     """One cell of the sweep; ``key`` names it in results.jsonl."""
@@ -489,12 +538,15 @@ def run_experiment(
             f"{len(left_out)} earlier results left out of the summary",
             file=sys.stderr,
         )
+    checkpoints = checkpoint_digests(missions)
+    _check_checkpoints(before, checkpoints, missions, done, out)
     out.mkdir(parents=True, exist_ok=True)
     if results_path.exists():  # drop a line torn by a kill before appending after it
         atomic_write_bytes(results_path, "".join(json.dumps(r) + "\n" for r in finished).encode())
     record = {
         "experiment": str(experiment),
         "experiment_sha256": digest,
+        "checkpoints": checkpoints,
         "missions": [m.key for m in missions],
     }
     atomic_write_bytes(out / "run.json", (json.dumps(record, indent=1) + "\n").encode())

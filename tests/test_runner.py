@@ -609,3 +609,34 @@ def test_the_report_shows_spl_over_the_queries_begun_outside_a_goal_region():
     summary["models"]["ours"]["spl_started_outside"] = 0.5
     page = runner.experiment_html(summary)
     assert "<th>SPL, queries begun outside a goal region</th>" in page and "<td>50.0</td>" in page
+
+
+def test_resume_refuses_results_of_a_checkpoint_retrained_since(tmp_path, monkeypatch):
+    """A mission key names the model, not its weights: run.json records a digest of each
+    model's checkpoint files, and a resume after one of them changed refuses, in one line,
+    rather than mixing missions of the old and the new weights in one table."""
+    import shutil
+
+    folder = tmp_path / "set"
+    folder.mkdir()
+    shutil.copy(ASSETS / "models" / "depth_only.pt", folder / "depth_only.pt")
+    bars = {"mappings": {"fused": {"chosen": {"small": 0.6}}}}
+    (folder / "min_confidence.json").write_text(json.dumps(bars))
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(
+        f"name: t\nscenes: {{seeds: [1, 2]}}\nperception: [oracle, depth_only]\nmodels: {folder}\n"
+    )
+    monkeypatch.setattr(runner, "run_one", _fake_result)
+    run_experiment(exp, tmp_path / "out", progress=False)
+    recorded = json.loads((tmp_path / "out" / "run.json").read_text())["checkpoints"]
+    assert set(recorded) == {f"{folder}|oracle", f"{folder}|depth_only"}
+    run_experiment(exp, tmp_path / "out", resume=True, progress=False)  # the same weights: resumes
+    shutil.copy(ASSETS / "models" / "home" / "depth_only.pt", folder / "depth_only.pt")  # retrained
+    with pytest.raises(ValueError, match="checkpoints of depth_only .* changed.*new --out"):
+        run_experiment(exp, tmp_path / "out", resume=True, progress=False)
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["checkpoints"] == recorded  # untouched
+    run_experiment(exp, tmp_path / "new", progress=False)  # a new folder runs on the new weights
+    legacy = json.loads((tmp_path / "out" / "run.json").read_text())
+    del legacy["checkpoints"]  # a run from before run.json recorded them: not checked
+    (tmp_path / "out" / "run.json").write_text(json.dumps(legacy))
+    run_experiment(exp, tmp_path / "out", resume=True, progress=False)
