@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from perception.evaluate import evaluate
 from sim.classes import CLASS_NAMES
 from sim.scenes.export import atomic_write_bytes
@@ -60,6 +62,15 @@ def _split_text(results: dict, data: Path) -> tuple[str, str]:
     return text, gen
 
 
+def _poses(ds) -> np.ndarray:
+    """Every frame's camera pose (N, 4, 4), read from the shards without their images."""
+    poses = []
+    for shard in ds.manifest.shards:
+        with np.load(ds.dir / shard["file"]) as z:
+            poses.append(z["pose"])
+    return np.concatenate(poses)
+
+
 def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) -> None:
     """ValueError unless the table measures what it says: no checkpoint was trained or chosen
     on a scene of the test (or zero-shot) split, and the zero-shot split holds the test split's
@@ -77,12 +88,16 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
                 f"--zero-shot {zero_shot}: not the test split's scenes and frames ({len(shifted)} "
                 f"frames of seeds {shifted.seeds[:3]}..., against {len(test)} of {test.seeds[:3]}...)"
             )
+        if not np.allclose(_poses(shifted), _poses(test), atol=1e-5):
+            raise ValueError(f"--zero-shot {zero_shot}: the test split's scenes, but not its viewpoints")
         splits.append(("the zero-shot split", zero_shot, shifted))
         unseen_style = shifted.manifest.settings.get("style", "classic")
     for ckpt in sorted({c for c, _ in PROTOCOLS.values()}):
         path = Path(models_dir or ASSET_DIR) / f"{ckpt}.pt"
         # the record alone: ``evaluate`` builds each model once, later
-        seen = read_checkpoint(path, SEGMENTATION_2D).get("data", {})
+        seen = read_checkpoint(path, SEGMENTATION_2D).get("data")
+        if not isinstance(seen, dict) or "train_seeds" not in seen:
+            raise ValueError(f"{path}: records no training scenes, so it cannot be shown held out")
         used = set(seen.get("train_seeds", [])) | set(seen.get("val_seeds", []))
         for what, folder, ds in splits:
             overlap = sorted(used & set(ds.seeds))

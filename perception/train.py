@@ -459,7 +459,15 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
 
     best = Path(run_dir) / "best.pt"
     final = read_checkpoint(Path(run_dir) / "last.pt", SEGMENTATION_2D)
+    # a run still training (or killed) would ship a half-trained model as if it had finished
+    if not final.get("stopped") and final["epoch"] + 1 < final["args"]["epochs"]:
+        raise ValueError(
+            f"{run_dir}: the run has not finished (epoch {final['epoch'] + 1} of at most "
+            f"{final['args']['epochs']}, no plateau stop): resume it with its train2d command first"
+        )
     ckpt = read_checkpoint(best, SEGMENTATION_2D) if best.exists() else final
+    if ckpt["args"] != final["args"] or ckpt["history"] != final["history"][: len(ckpt["history"])]:
+        raise ValueError(f"{best}: not an epoch of the run in {run_dir} (its arguments or history differ)")
     slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator", "plateau")}
     slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
     dest = Path(dest)

@@ -178,6 +178,19 @@ def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_pat
     record = export_checkpoint(tmp_path / "run", tmp_path / "m.pt")
     assert record["epochs"] == 1 and record["epochs_trained"] == 4 and record["train_style"] == "classic"
     assert train(args, progress=False)["epoch"] == 4  # resuming a stopped run trains nothing
+    # a run not yet stopped (killed, or still training) is refused, and so is a best.pt of another run
+    running = tmp_path / "running"
+    running.mkdir()
+    ck = torch.load(tmp_path / "run" / "last.pt", weights_only=False)
+    torch.save({**ck, "stopped": False, "epoch": 2, "history": ck["history"][:3]}, running / "last.pt")
+    with pytest.raises(ValueError, match="has not finished .*epoch 3 of at most 10"):
+        export_checkpoint(running, tmp_path / "x.pt")
+    torch.save(ck, running / "last.pt")
+    best = torch.load(tmp_path / "run" / "best.pt", weights_only=False)
+    torch.save({**best, "args": {**best["args"], "lr": 1e-3}}, running / "best.pt")
+    with pytest.raises(ValueError, match="best.pt: not an epoch of the run"):
+        export_checkpoint(running, tmp_path / "x.pt")
+    assert not (tmp_path / "x.pt").exists()
     with pytest.raises(ValueError, match="validation set"):
         TrainArgs(model="depth_only", data="d", out="o", patience=2)
 
@@ -321,6 +334,22 @@ def test_table_one_refuses_splits_it_would_not_measure_held_out(tmp_path, tiny_d
     generate_dataset(fewer, [500], 3, "test", style="shifted", progress=False)
     with pytest.raises(ValueError, match="not the test split's scenes and frames"):
         report2d(tiny_dataset, tmp_path / "t.md", zero_shot=fewer, models_dir=shipped)
+    same = tmp_path / "same"
+    generate_dataset(same, [500, 501], 3, "train", style="shifted", progress=False)
+    elsewhere = tmp_path / "elsewhere"  # the same scenes and frame count, other viewpoints
+    shutil.copytree(same, elsewhere)
+    shard = next(elsewhere.glob("*.npz"))
+    with np.load(shard) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["pose"][:, 0, 3] += 0.5
+    np.savez(shard, **arrays)
+    with pytest.raises(ValueError, match="the test split's scenes, but not its viewpoints"):
+        report2d(tiny_dataset, tmp_path / "t.md", zero_shot=elsewhere, models_dir=shipped)
+    unrecorded = _model_set(tmp_path / "unrecorded")
+    ck = torch.load(unrecorded / "depth_only.pt", weights_only=True)
+    torch.save({k: v for k, v in ck.items() if k != "data"}, unrecorded / "depth_only.pt")
+    with pytest.raises(ValueError, match="depth_only.pt: records no training scenes"):
+        report2d(tiny_dataset, tmp_path / "t.md", zero_shot=same, models_dir=unrecorded)
     assert not (tmp_path / "t.md").exists()
     shutil.copyfile(ASSET_DIR / "depth_only.pt", shipped / "ours.pt")  # misnamed
     with pytest.raises(ValueError, match="ours.pt: holds a depth_only model, not ours"):
