@@ -105,8 +105,9 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
                 raise ValueError(
                     f"{path}: trained or chosen on scenes of {what} {folder} (seeds {overlap[:5]})"
                 )
-        if zero_shot is not None and seen.get("style", "classic") == unseen_style:
-            raise ValueError(f"{path}: trained on the zero-shot split's style {unseen_style!r}")
+        trained = seen.get("style", "classic")
+        if zero_shot is not None and unseen_style in (trained, seen.get("val_style") or trained):
+            raise ValueError(f"{path}: trained or chosen on the zero-shot split's style {unseen_style!r}")
 
 
 def report2d(

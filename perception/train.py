@@ -9,7 +9,9 @@ validation mIoU per epoch in ``log.csv``.
 from __future__ import annotations
 
 import csv
+import functools
 import io
+import subprocess
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -316,6 +318,11 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     val_ds = FrameDataset(Path(args.val), privileged=needs_hr) if args.val else None
     if val_ds is not None:
         check_disjoint(train_ds, val_ds)
+        styles = [ds.manifest.settings.get("style", "classic") for ds in (train_ds, val_ds)]
+        if styles[0] != styles[1]:  # epochs chosen on another style than trained on: not held out
+            raise ValueError(
+                f"--val {args.val} is in style {styles[1]!r}, the training data in {styles[0]!r}"
+            )
     torch.manual_seed(args.seed)
     model = build(args.model, args.separable)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
@@ -427,7 +434,9 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
                 "val_seeds": val_ds.seeds if val_ds else [],
                 "train_frames": n,
                 "style": train_ds.manifest.settings.get("style", "classic"),
+                "val_style": val_ds.manifest.settings.get("style", "classic") if val_ds else None,
             },
+            "code_commit": code_commit(),
         }
         _save(ckpt, out / f"epoch_{epoch + 1:03d}.pt")
         if improved:
@@ -438,6 +447,28 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
         if stop:
             break
     return history[-1]
+
+
+@functools.cache
+def code_commit() -> str | None:
+    """The git commit of the checkout training runs in (with ``+dirty`` when tracked files
+    differ from it), so that a checkpoint says which code, and so which recipe, wrote it (a
+    resumed run: the last process's); None outside a git checkout."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
 def _train_style(ckpt: dict) -> str | None:
@@ -466,7 +497,9 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
             f"{final['args']['epochs']}, no plateau stop): resume it with its train2d command first"
         )
     ckpt = read_checkpoint(best, SEGMENTATION_2D) if best.exists() else final
-    if ckpt["args"] != final["args"] or ckpt["history"] != final["history"][: len(ckpt["history"])]:
+    # the epoch cap aside: a plateau run resumed under a higher one goes on as the same run
+    same_args = {**ckpt["args"], "epochs": 0} == {**final["args"], "epochs": 0}
+    if not same_args or ckpt["history"] != final["history"][: len(ckpt["history"])]:
         raise ValueError(f"{best}: not an epoch of the run in {run_dir} (its arguments or history differ)")
     slim = {k: v for k, v in ckpt.items() if k not in ("optimizer", "scheduler", "generator", "plateau")}
     slim["state_dict"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()}
@@ -486,6 +519,7 @@ def export_checkpoint(run_dir: Path, dest: Path) -> dict:
         ),
         "train_frames": ckpt["data"]["train_frames"],
         "train_style": _train_style(ckpt),
+        "code_commit": ckpt.get("code_commit"),
         "val_miou": last.get("val_miou"),
         "epochs_trained": len(final["history"]),
         "train_minutes": round(sum(h["seconds"] for h in final["history"]) / 60, 1),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -178,6 +179,12 @@ def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_pat
     record = export_checkpoint(tmp_path / "run", tmp_path / "m.pt")
     assert record["epochs"] == 1 and record["epochs_trained"] == 4 and record["train_style"] == "classic"
     assert train(args, progress=False)["epoch"] == 4  # resuming a stopped run trains nothing
+    ck = torch.load(tmp_path / "run" / "last.pt", weights_only=False)
+    assert ck["data"]["val_style"] == "classic" and record["code_commit"] == ck["code_commit"]
+    assert ck["code_commit"] is None or len(ck["code_commit"].split("+")[0]) == 40
+    home_val = generate_dataset(tmp_path / "home_val", [511], 2, "val", style="home", progress=False)["out"]
+    with pytest.raises(ValueError, match="style 'home', the training data in 'classic'"):
+        train(dataclasses.replace(args, val=home_val, out=str(tmp_path / "mixed")), progress=False)
     # a run not yet stopped (killed, or still training) is refused, and so is a best.pt of another run
     running = tmp_path / "running"
     running.mkdir()
@@ -326,7 +333,7 @@ def test_table_one_refuses_splits_it_would_not_measure_held_out(tmp_path, tiny_d
     with pytest.raises(ValueError, match=r"ours.pt: trained or chosen on scenes of the test split .*\[501\]"):
         report2d(tiny_dataset, tmp_path / "t.md", models_dir=seen)
     shipped = _model_set(tmp_path / "shipped")
-    with pytest.raises(ValueError, match="trained on the zero-shot split's style 'classic'"):
+    with pytest.raises(ValueError, match="trained or chosen on the zero-shot split's style 'classic'"):
         report2d(tiny_dataset, tmp_path / "t.md", zero_shot=tiny_dataset, models_dir=shipped)
     fewer = tmp_path / "fewer"
     from envs.datagen import generate_dataset
@@ -345,6 +352,11 @@ def test_table_one_refuses_splits_it_would_not_measure_held_out(tmp_path, tiny_d
     np.savez(shard, **arrays)
     with pytest.raises(ValueError, match="the test split's scenes, but not its viewpoints"):
         report2d(tiny_dataset, tmp_path / "t.md", zero_shot=elsewhere, models_dir=shipped)
+    chosen = _model_set(tmp_path / "chosen", ours_data={"val_style": "shifted"})  # epochs chosen on it
+    with pytest.raises(
+        ValueError, match="ours.pt: trained or chosen on the zero-shot split's style 'shifted'"
+    ):
+        report2d(tiny_dataset, tmp_path / "t.md", zero_shot=same, models_dir=chosen)
     unrecorded = _model_set(tmp_path / "unrecorded")
     ck = torch.load(unrecorded / "depth_only.pt", weights_only=True)
     torch.save({k: v for k, v in ck.items() if k != "data"}, unrecorded / "depth_only.pt")
