@@ -50,23 +50,20 @@ test: setup lint
 test-slow: setup
 	$(PY) -m pytest -q -m slow || [ $$? -eq 5 ]  # 5: no test is marked slow yet
 
-# The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model
-# (two queues in parallel, one torch thread each: faster than one queue on 2 cores),
-# strip optimiser state, store fp16. About 4 h on a 2-core CPU (`ours` the longest), then models3d (about 25 min:
-# the 3D refinements are trained on the new `ours`).
+# The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model on the
+# same plateau recipe (AdamW, a rate cut on each validation plateau, a stop on the third; depth
+# noise on half the frames, class-balanced CE; two queues in parallel, one torch thread each:
+# faster than one queue on 2 cores), strip optimiser state, store fp16. About 2.5 h on round
+# 24's 2-core machine (each run 25-30 epochs of 100-160 s), twice that on round 23's; then
+# models3d (about 25 min: the 3D refinements are trained on the new `ours`). The runs resume.
 DATA  := out/data
 RUNS  := out/runs
-TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 6 --batch-size 8 \
-         --lr 2e-3 --seed 0 --threads 1
-# `ours` on the plateau recipe of the home-style set (stopped on validation plateaus: 23
-# epochs, about 3.5 h on one core); the baselines are still on 6 epochs, until their runs on
-# the same recipe finish (README, "In progress")
-TRAINP := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 40 --batch-size 8 \
-          --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
+TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 40 --batch-size 8 \
+         --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
 models: setup
 	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --out $(DATA)/train
 	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --out $(DATA)/val
-	( $(TRAINP) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & p1=$$!; \
+	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & p1=$$!; \
 	( $(TRAIN) --model depth_only --out $(RUNS)/depth_only && $(TRAIN) --model rgbd_fusion --out $(RUNS)/rgbd_fusion \
 	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
