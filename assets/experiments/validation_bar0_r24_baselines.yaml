@@ -7,7 +7,7 @@
 name: validation_bar0_r24_baselines
 scenes: {seeds: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008, 1009, 1010, 1011, 1012, 1013, 1014, 1015, 1016, 1017, 1018, 1019, 1020, 1021, 1022, 1023]}
 targets: [chair, sofa, table, bed, toilet, door]
-perception: [rgbd_fusion, depth_only]
+perception: [rgbd_fusion, depth_only, ulr_only]
 planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
