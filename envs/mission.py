@@ -222,28 +222,40 @@ def check_perception(name: str, models: str | None = None) -> None:
     wait for a mission to fail)."""
     from pathlib import Path
 
-    from perception.evaluate3d import REFINERS, default_mapping
     from perception.models import PROTOCOLS, load_checkpoint, require_files
 
     if name == "oracle":
         return
     if name in PROTOCOLS:
         if models is not None:
-            from perception.checkpoints import REFINEMENT_3D, SEGMENTATION_2D
-
-            refiner = REFINERS.get(default_mapping(name))
-            files = [(f"{PROTOCOLS[name][0]}.pt", SEGMENTATION_2D)] + (
-                [(refiner, REFINEMENT_3D)] if refiner else []
-            )
-            require_files(Path(models), [f for f, _ in files])
-            for f, kind in files:  # a damaged file fails here, not at its first mission
-                path = Path(models) / f
+            files = checkpoint_files(name, models)
+            require_files(Path(models), [path.name for path, _ in files])
+            for path, kind in files:  # a damaged file fails here, not at its first mission
                 st = path.stat()
                 _readable_checkpoint(str(path.resolve()), st.st_mtime_ns, st.st_size, kind)
         return
     if not Path(name).is_file():
         raise ValueError(f"perception: unknown model {name!r}; known: oracle, {', '.join(PROTOCOLS)}")
     load_checkpoint(Path(name))  # ValueError: what the file is, and that a 2D checkpoint was expected
+
+
+def checkpoint_files(name: str, models: str | None = None) -> list:
+    """(path, checkpoint kind) of each checkpoint file a mission of perception ``name`` reads
+    from the model set ``models`` (default: the shipped one): its 2D model and, where its
+    mapping has one, the 3D refinement; none for the oracle; a checkpoint file given as the
+    perception is itself."""
+    from pathlib import Path
+
+    from perception.checkpoints import REFINEMENT_3D, SEGMENTATION_2D
+    from perception.evaluate3d import REFINERS, default_mapping
+    from perception.models import ASSET_DIR, PROTOCOLS
+
+    if name == "oracle":
+        return []
+    folder = Path(models) if models is not None else ASSET_DIR
+    model = folder / f"{PROTOCOLS[name][0]}.pt" if name in PROTOCOLS else Path(name)
+    refiner = REFINERS.get(default_mapping(name))
+    return [(model, SEGMENTATION_2D)] + ([(folder / refiner, REFINEMENT_3D)] if refiner else [])
 
 
 @functools.lru_cache(maxsize=64)

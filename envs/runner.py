@@ -76,33 +76,18 @@ def _bars_digest(models: str | None, perception: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
-def _checkpoint_files(models: str | None, perception: str) -> list[Path]:
-    """The checkpoint files a mission of ``perception`` with the model set ``models`` reads:
-    its 2D model and, where its mapping has one, the 3D refinement (none for the oracle)."""
-    from perception.evaluate3d import REFINERS, default_mapping
-    from perception.models import ASSET_DIR, PROTOCOLS
-
-    folder = Path(models) if models is not None else ASSET_DIR
-    if perception == "oracle":
-        files = []
-    elif perception in PROTOCOLS:
-        files = [folder / f"{PROTOCOLS[perception][0]}.pt"]
-    else:  # a checkpoint file given as the perception
-        files = [Path(perception)]
-    refiner = REFINERS.get(default_mapping(perception))
-    return files + ([folder / refiner] if refiner else [])
-
-
 def checkpoint_digests(missions) -> dict[str, str]:
     """For each (model set, perception) of ``missions``, 12 hex digits of the sha256 of the
     checkpoint files it reads ("missing" for a file not there: such a mission fails when it
     runs, naming it). ``run.json`` records them, so that ``--resume`` never mixes missions run
     on a retrained checkpoint with missions run on the one before (the mission key names
     the model, not its weights)."""
+    from envs.mission import checkpoint_files
+
     out = {}
     for models, perception in sorted({(m.models, m.perception) for m in missions}, key=str):
         h = hashlib.sha256()
-        for f in _checkpoint_files(models, perception):
+        for f, _ in checkpoint_files(perception, models):
             h.update(f.name.encode())
             h.update(f.read_bytes() if f.is_file() else b"missing")
         out[f"{models or 'shipped'}|{perception}"] = h.hexdigest()[:12]
