@@ -61,8 +61,9 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: exploration and thin-margin fallback by ``privnav choose-confidence`` (best F1 of the
 #: identity-checked grounding precision and recall; docs/results/min_confidence.json): the
 #: paper's refined maps and the oracle's lifted ones from
-#: assets/experiments/validation_bar0_r20.yaml, the baselines' fused maps (pooled over the
-#: three) from validation_bar0_r20_baselines.yaml, each with bars of a class's own (round 20).
+#: assets/experiments/validation_bar0_r20.yaml (round 20), the baselines' fused maps (pooled
+#: over the three plateau-recipe checkpoints) from validation_bar0_r24_baselines.yaml (round
+#: 24), each with bars of a class's own.
 #: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
 #: bars come from its own folder (``confidence_bars``).
 _REFINE3D = ConfidenceBar(
@@ -79,15 +80,16 @@ _REFINE3D = ConfidenceBar(
 MIN_CONFIDENCE = {
     "lifted": ConfidenceBar(0.0),
     "fused": ConfidenceBar(
-        0.7,
-        0.4,
-        100,
+        0.75,
+        0.45,
+        200,
         (
-            ("bed", ConfidenceBar(0.55, 0.4, 1000)),
-            ("chair", ConfidenceBar(0.8, 0.4, 100)),
-            ("door", ConfidenceBar(0.7, 0.5, 300)),
-            ("sofa", ConfidenceBar(0.7, 0.4, 500)),
-            ("table", ConfidenceBar(0.65, 0.45, 200)),
+            ("bed", ConfidenceBar(0.7, 0.5, 500)),
+            ("chair", ConfidenceBar(0.95, 0.5, 100)),
+            ("door", ConfidenceBar(0.8, 0.45, 300)),
+            ("sofa", ConfidenceBar(0.85, 0.6, 500)),
+            ("table", ConfidenceBar(0.7, 0.6, 300)),
+            ("toilet", ConfidenceBar(0.6, 0.5, 300)),
         ),
     ),
     "refine3d": _REFINE3D,
