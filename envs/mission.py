@@ -480,8 +480,9 @@ class Robot:
             if self.fusion:
                 self.smap.fuse_view(obs.depth, obs.K, obs.pose, probs)
         with self.clock("navmap"):
-            self.navmap.integrate(obs.depth, obs.K, obs.pose)
-            self.looked.integrate(obs.depth, obs.K, obs.pose)
+            seen = self.navmap.frame_points(obs.depth, obs.K, obs.pose)  # the maps share a config
+            self.navmap.mark_frame(seen)
+            self.looked.mark_frame(seen)
         self.frames.append(SurveyFrame(obs.depth, obs.rgb, obs.pose, obs.K, None, None))
 
     def voxel_predictions(self) -> tuple[np.ndarray, np.ndarray]:

@@ -28,8 +28,15 @@ def frontier_regions(navmap: NavMap, min_cells: int = 8) -> list[np.ndarray]:
     near_unknown = ndimage.binary_dilation(grid == UNKNOWN, structure=np.ones((3, 3)))
     frontier = (grid == FREE) & near_unknown
     labels, n = ndimage.label(frontier, structure=np.ones((3, 3)))
-    regions = [np.argwhere(labels == k) for k in range(1, n + 1)]
-    return [r for r in regions if len(r) >= min_cells]
+    return [r for r in _label_cells(labels, n) if len(r) >= min_cells]
+
+
+def _label_cells(labels: np.ndarray, n: int) -> list[np.ndarray]:
+    """The cells of each label 1..n of ``ndimage.label``, each as ``np.argwhere(labels == k)``
+    gives them (row-major, the same layout), from one pass over the grid rather than one per
+    label."""
+    cells = ndimage.value_indices(labels, ignore_value=0)
+    return [np.transpose(cells[k]) for k in range(1, n + 1)]
 
 
 def unlooked_regions(
@@ -49,8 +56,7 @@ def unlooked_regions(
     patches = np.isin(labels, big[big > 0])
     edge = (looked.grid == FREE) & ndimage.binary_dilation(patches, structure=np.ones((3, 3)))
     labels, n = ndimage.label(edge, structure=np.ones((3, 3)))
-    regions = [np.argwhere(labels == k) for k in range(1, n + 1)]
-    return [r for r in regions if len(r) >= min_cells]
+    return [r for r in _label_cells(labels, n) if len(r) >= min_cells]
 
 
 def next_frontier(

@@ -172,9 +172,10 @@ def cluster_voxels(coords: np.ndarray, link: int = 2) -> np.ndarray:
         return np.zeros(0, np.int64)
     index = SparseIndex(coords)
     src, dst = [], []
-    for offset in itertools.product(range(-link, link + 1), repeat=3):
-        if offset == (0, 0, 0):
-            continue
+    # offset -o links the same voxels as o, and the components are the undirected graph's:
+    # the offsets before (0, 0, 0) find every link, in half the lookups
+    offsets = list(itertools.product(range(-link, link + 1), repeat=3))
+    for offset in offsets[: len(offsets) // 2]:
         j = index.lookup(coords + np.asarray(offset))
         hit = np.flatnonzero(j >= 0)
         src.append(hit)
@@ -352,6 +353,14 @@ class _Approach:
             self.reachable = self.reachable_unknown = np.zeros(navmap.spec.shape, bool)
         self.fallbacks = {}  # fallback_margins' rung -> its reachable cells, computed when first needed
         self.cell_xy = navmap.spec.cell_centres()
+        self._robot_distance = None  # ``robot_distance``, computed for the first object asked about
+
+    def robot_distance(self) -> np.ndarray:
+        """Each cell centre's distance (m) to the robot (the same for every object asked about)."""
+        if self._robot_distance is None:
+            (x, y), cell_xy = self.robot_xy, self.cell_xy
+            self._robot_distance = np.hypot(cell_xy[..., 0] - x, cell_xy[..., 1] - y)
+        return self._robot_distance
 
     def rungs(self, dist):
         """The cells each rung offers, ``dist`` (m) from the footprint."""
@@ -377,13 +386,22 @@ class _Approach:
         footprint[cells[inside, 0], cells[inside, 1]] = True
         if not footprint.any():
             return None
-        dist = ndimage.distance_transform_edt(~footprint) * spec.resolution
+        # the distance to the footprint on the window round it that every rung lies in (all
+        # the footprint is in there, so the same distances): the whole map's transform per
+        # object was most of this function's time; infinite beyond, which no rung takes
+        pad = int(math.ceil((self.approach + FARTHER) / spec.resolution)) + 1
+        rows, cols = cells[inside, 0], cells[inside, 1]
+        window = np.s_[
+            max(int(rows.min()) - pad, 0) : int(rows.max()) + pad + 1,
+            max(int(cols.min()) - pad, 0) : int(cols.max()) + pad + 1,
+        ]
+        dist = np.full(spec.shape, np.inf)
+        dist[window] = ndimage.distance_transform_edt(~footprint[window]) * spec.resolution
         ok = _first_in_sight(self.rungs(dist), self.navmap, footprint)
         if not ok.any():
             return None
         cell_xy = self.cell_xy
-        r_xy = np.hypot(cell_xy[..., 0] - self.robot_xy[0], cell_xy[..., 1] - self.robot_xy[1])
-        score = np.where(ok, dist + 0.05 * r_xy, np.inf)
+        score = np.where(ok, dist + 0.05 * self.robot_distance(), np.inf)
         r, col = np.unravel_index(int(np.argmin(score)), score.shape)
         x, y = cell_xy[r, col]
         centre = points.mean(0)

@@ -153,6 +153,15 @@ class NavMap:
         """Add one depth frame (H, W) m with intrinsics K and camera-to-world pose; or, with
         ``stride``, only every stride-th row and column of such a frame (``Sensor.observe_depth``
         with a stride), which must divide ``row_step`` and ``column_step``."""
+        self.mark_frame(self.frame_points(depth, K, pose, stride))
+
+    def frame_points(
+        self, depth: np.ndarray, K: np.ndarray, pose: np.ndarray, stride: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """What ``integrate`` marks for a frame: the world xy (N, 2) it frees and the xy (M, 2)
+        it marks occupied. They depend on the config and the floor height only, never on the
+        grid, so a frame for several maps of one config (a mission's nav map and its ``looked``
+        map) is lifted once and marked on each (``mark_frame``)."""
         c = self.config
         if stride < 1 or c.row_step % stride or c.column_step % stride:
             raise ValueError(
@@ -177,11 +186,22 @@ class NavMap:
         direction = (ray @ pose[:3, :3].T)[:, :2]
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
         # the points along each column's azimuth up to its reach, and only those (a column's
-        # whole range, then a mask, was most of this function's time)
+        # whole range, then a mask, was most of this function's time): the steps within reach
+        # are a prefix of the ascending steps, so each column's are its first ``count`` steps,
+        # laid out column by column as ``np.nonzero`` of the mask would give them, by
+        # ``np.repeat`` rather than fancy indexing (half the time)
         steps = np.arange(0.0, c.max_range, c.resolution / 2)
-        column, step = np.nonzero(steps[None, :] <= reach[:, None])
-        self._mark(origin[:2] + direction[column] * steps[step, None], FREE)
-        self._mark(world[..., :2][band], OCCUPIED)
+        count = (steps[None, :] <= reach[:, None]).sum(1)
+        step = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        free = origin[:2] + np.repeat(direction, count, axis=0) * steps[step, None]
+        return free, world[..., :2][band]
+
+    def mark_frame(self, points: tuple[np.ndarray, np.ndarray]) -> None:
+        """Mark a frame's ``frame_points`` (of a map with this config and floor height): the
+        free ones, then the occupied ones."""
+        free, occupied = points
+        self._mark(free, FREE)
+        self._mark(occupied, OCCUPIED)
 
     def _pixel_rays(
         self, shape: tuple[int, int], K: np.ndarray, stride: int

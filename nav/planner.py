@@ -285,8 +285,10 @@ def _grid_motion_validator_class():
     """``ob.MotionValidator`` subclass that checks a straight SE2 segment at the same points as
     OMPL's DiscreteMotionValidator (``validSegmentCount`` steps, x and y interpolated as OMPL
     does), but in one numpy call: the default validator calls the Python state checker once
-    per point (every 5 mm), which was a third of a mission's time. Identical answers, so
-    identical paths for a seed. (Built on first use: ompl is imported lazily.)"""
+    per point (every 5 mm), which was a third of a mission's time. A few of the points are
+    looked at first in plain Python (``MOTION_PROBES``), which rejects most blocked motions
+    without numpy's per-call cost. Identical answers, so identical paths for a seed. (Built on
+    first use: ompl is imported lazily.)"""
     from ompl import base as ob
 
     class GridMotionValidator(ob.MotionValidator):
@@ -311,6 +313,7 @@ def _grid_motion_validator_class():
             border = np.minimum.outer(np.minimum(r, r[::-1]), np.minimum(c, c[::-1]))
             self._clearance = np.minimum(np.pad(inner, 1), border)
             self._fractions: dict[int, np.ndarray] = {}  # validSegmentCount -> the inner t
+            self._free = self._padded.tobytes()  # row-major, for the probes' scalar lookups
 
         def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
             if last_valid:  # the (lastValid) overload: none of PLANNERS calls it on SE2
@@ -331,6 +334,20 @@ def _grid_motion_validator_class():
             if clearance[r1, c1] > reach or clearance[r2, c2] > reach:
                 return True
             n = self._space.validSegmentCount(s1, s2)
+            inside = 0 < r1 < rows - 1 and 0 < c1 < cols - 1 and 0 < r2 < rows - 1 and 0 < c2 < cols - 1
+            if inside:
+                # most motions left are long ones that a planner rejects, as they cross a wall
+                # somewhere: a few inner points in plain Python (OMPL's point i of n, as the
+                # numpy check below computes it) find most walls at a fraction of numpy's
+                # per-call cost (the same answer: a blocked inner point is a failed check)
+                free = self._free
+                for j in range(1, MOTION_PROBES + 1):
+                    i = n * j // (MOTION_PROBES + 1)
+                    if i:
+                        f = i / n
+                        r = math.floor((y1 + (y2 - y1) * f - oy) / res) + 1
+                        if not free[r * cols + math.floor((x1 + (x2 - x1) * f - ox) / res) + 1]:
+                            return False
             t = self._fractions.get(n)
             if t is None:
                 t = self._fractions[n] = np.arange(1, n, dtype=np.float64) / n
@@ -339,7 +356,7 @@ def _grid_motion_validator_class():
             r = np.floor((y1 + (y2 - y1) * t - oy) / res).astype(np.intp)
             c += 1
             r += 1
-            if not (0 < r1 < rows - 1 and 0 < c1 < cols - 1 and 0 < r2 < rows - 1 and 0 < c2 < cols - 1):
+            if not inside:
                 # an end off the map's bounds (no planner's state is): clamp onto the border;
                 # the ufuncs, not np.clip, whose Python wrapper cost more than the check itself
                 c = np.minimum(np.maximum(c, 0), cols - 1)
@@ -353,6 +370,10 @@ def _grid_motion_validator_class():
 #: how far (m) the motion validator's clearance is measured: beyond it, a segment's points are
 #: checked one by one (the same answer, more slowly)
 CLEARANCE_CAP_M = 2.0
+
+#: inner points of a motion, evenly spaced, that the validator looks at one by one before it
+#: checks all of them (15: 0.3x the validator's time on a mission's motions; 7 and 31: 0.34x)
+MOTION_PROBES = 15
 
 #: cells added to a segment's length for its points' cells to lie within the start cell's
 #: clearance: a cell diagonal (sqrt 2), rounded up against floating point

@@ -59,7 +59,7 @@ def voxel_predictions(m, mapping: str, refiner=None) -> tuple[np.ndarray, np.nda
     if refiner is None:
         raise ValueError(f"mapping {mapping!r} needs its refinement network")
     probs = refine(refiner, m)
-    held = m.statistics()["valid"]
+    held = m.observed()
     return np.where(held, probs.argmax(1), IGNORE).astype(np.uint8), probs
 
 

@@ -73,6 +73,13 @@ def _argmax0(x: np.ndarray) -> np.ndarray:
     return arg
 
 
+def _take_columns(x: np.ndarray, columns: torch.Tensor) -> np.ndarray:
+    """``np.take(x, columns, axis=1)`` of a 2D array, C-contiguous as that is (the sums over
+    classes below depend on the layout): torch's ``index_select``, in 0.7x the time (numpy's
+    fancy indexing is faster still, but lays the result out column-major)."""
+    return torch.from_numpy(np.ascontiguousarray(x)).index_select(1, columns).numpy()
+
+
 class SemanticMap:
     """Sparse voxel map of semantic observations (world frame, z up, metres).
 
@@ -217,13 +224,14 @@ class SemanticMap:
         def seg(x: np.ndarray) -> np.ndarray:  # (k, M) per pixel -> (k, U) per voxel
             return np.add.reduceat(x, starts, axis=1)
 
-        p = np.take(probs.reshape(c, -1), flat, axis=1).astype(np.float32, copy=False)  # take: 3x [:, flat]
+        columns = torch.from_numpy(flat)
+        p = _take_columns(probs.reshape(c, -1), columns).astype(np.float32, copy=False)
         votes = np.bincount(voxel * c + _argmax0(p), minlength=len(starts) * c).reshape(-1, c).T
         entropy = torch.special.entr(torch.from_numpy(p)).sum(0).numpy()
         if features is None:
             feat = np.zeros((2 * self.feature_dim, len(starts)), np.float32)
         else:
-            f = np.take(features.reshape(self.feature_dim, -1), flat, axis=1).astype(np.float32, copy=False)
+            f = _take_columns(features.reshape(self.feature_dim, -1), columns).astype(np.float32, copy=False)
             feat = np.concatenate([seg(f), seg(f * f)])
         if rgb_ulr is None:
             colour = np.zeros((3, len(starts)), np.float32)
@@ -367,6 +375,11 @@ class SemanticMap:
         """(N, 3) mean observed surface point per voxel (world)."""
         return self._mean("point")
 
+    def observed(self) -> np.ndarray:
+        """(N,) whether each voxel holds a lifted observation: the statistics' ``valid``, for
+        callers that need no other statistic."""
+        return self._f["count"][:, 0].numpy() > 0
+
     def statistics(self) -> dict[str, np.ndarray]:
         """Per-voxel statistics of the lifted observations."""
         count = self._f["count"][:, 0].numpy()
@@ -384,7 +397,7 @@ class SemanticMap:
             "normal": normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9),
             "height": self.points()[:, 2] - self.floor_z,
             "color": self._mean("color"),
-            "valid": count > 0,
+            "valid": self.observed(),
         }
 
     def query(self, cls: int, source: str = "lifted") -> np.ndarray:

@@ -39,14 +39,25 @@ class SparseIndex:
 
 
 def kernel_maps(index: SparseIndex, kernel_size: int = 3) -> list[tuple[torch.Tensor, torch.Tensor]]:
-    """For each kernel offset (x-major order), the (input rows, output rows) it connects."""
+    """For each kernel offset (x-major order), the (input rows, output rows) it connects, the
+    output rows ascending.
+
+    Offset -o links the same pairs of sites as o, the other way round, and comes as many places
+    from the end of the order as o from the start: the second half is the first half's pairs
+    swapped and sorted, half the lookups' time for the same arrays."""
     r = kernel_size // 2
-    maps = []
-    for offset in itertools.product(range(-r, r + 1), repeat=3):
+    offsets = list(itertools.product(range(-r, r + 1), repeat=3))
+    maps: list[tuple[np.ndarray, np.ndarray]] = []
+    for k, offset in enumerate(offsets):
+        if k > len(offsets) // 2:
+            src, out = maps[len(offsets) - 1 - k]  # each input row once per offset
+            order = np.argsort(src)
+            maps.append((out[order], src[order]))
+            continue
         src = index.lookup(index.coords + np.asarray(offset))
         out = np.flatnonzero(src >= 0)
-        maps.append((torch.from_numpy(src[out]), torch.from_numpy(out)))
-    return maps
+        maps.append((src[out], out))
+    return [(torch.from_numpy(src), torch.from_numpy(out)) for src, out in maps]
 
 
 class SubMConv3d(nn.Module):
@@ -64,8 +75,11 @@ class SubMConv3d(nn.Module):
         if len(maps) != self.kernel_size**3:
             raise ValueError(f"expected {self.kernel_size**3} kernel maps, got {len(maps)}")
         out = x.new_zeros(x.shape[0], self.weight.shape[2])
-        for w, (src, dst) in zip(self.weight, maps, strict=True):
-            if len(src):
+        centre = len(maps) // 2  # kernel_maps' offset (0, 0, 0): every site to itself, in order
+        for k, (w, (src, dst)) in enumerate(zip(self.weight, maps, strict=True)):
+            if k == centre:  # the same sums without gathering and scattering every row
+                out += x @ w
+            elif len(src):
                 out.index_add_(0, dst, x.index_select(0, src) @ w)
         return out if self.bias is None else out + self.bias
 

@@ -184,6 +184,8 @@ def visible_cells(
     seen = np.zeros(len(cells), bool)
     if len(targets) == 0 or len(cells) == 0:
         return np.zeros(candidates.shape, bool)
+    rows, cols = spec.shape
+    flat_blockers = np.ascontiguousarray(blockers).reshape(rows * cols)  # blockers are on spec
     d_all = np.hypot(xy[:, None, 0] - targets[None, :, 0], xy[:, None, 1] - targets[None, :, 1])
     order = np.argsort(d_all, axis=1)
     for k in range(len(targets)):
@@ -197,11 +199,14 @@ def visible_cells(
         f = np.linspace(0.0, 1.0, n)
         px = a[:, None, 0] + (t[:, None, 0] - a[:, None, 0]) * f[None]
         py = a[:, None, 1] + (t[:, None, 1] - a[:, None, 1]) * f[None]
-        rc = spec.to_cell(np.stack([px, py], -1))
-        on = spec.contains(rc)
-        hit = np.zeros(on.shape, bool)
-        hit[on] = blockers[rc[on][:, 0], rc[on][:, 1]]
-        hit |= ~on
+        # ``spec.to_cell`` and ``spec.contains`` inlined (the same arithmetic), and the blockers
+        # read at flat indices (0 off the grid, where a ray is blocked anyway): stacking the
+        # points and gathering the on-grid ones cost more than the marching
+        c = np.floor((px - spec.origin[0]) / spec.resolution).astype(int)
+        r = np.floor((py - spec.origin[1]) / spec.resolution).astype(int)
+        on = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+        hit = ~on
+        hit |= flat_blockers[np.where(on, r * cols + c, 0)]
         seen[todo[~hit.any(1)]] = True
     out = np.zeros(candidates.shape, bool)
     out[cells[seen, 0], cells[seen, 1]] = True
