@@ -60,20 +60,21 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: shipped model set. Chosen on validation scenes 1000-1023 with the default (frontier)
 #: exploration and thin-margin fallback by ``privnav choose-confidence`` (best F1 of the
 #: identity-checked grounding precision and recall; docs/results/min_confidence.json): the
-#: paper's refined maps and the oracle's lifted ones from
-#: assets/experiments/validation_bar0_r20.yaml (round 20), the baselines' fused maps (pooled
-#: over the three plateau-recipe checkpoints) from validation_bar0_r24_baselines.yaml (round
-#: 24), each with bars of a class's own.
+#: paper's refined maps from validation_r25_bar0.yaml then validation_r25_bar0_look.yaml
+#: (round 25, the re-run `ours`: the second look reads the bar, so it is chosen in two passes),
+#: the oracle's lifted ones from assets/experiments/validation_bar0_r20.yaml (round 20), the
+#: baselines' fused maps (pooled over the three plateau-recipe checkpoints) from
+#: validation_bar0_r24_baselines.yaml (round 24), each with bars of a class's own.
 #: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
 #: bars come from its own folder (``confidence_bars``).
 _REFINE3D = ConfidenceBar(
     0.95,
-    0.7,
-    200,
+    0.65,
+    100,
     (
-        ("chair", ConfidenceBar(0.95, 0.9, 200)),
-        ("door", ConfidenceBar(0.85, 0.7, 300)),
-        ("table", ConfidenceBar(0.85)),
+        ("door", ConfidenceBar(0.8, 0.65, 300)),
+        ("sofa", ConfidenceBar(0.8)),
+        ("table", ConfidenceBar(0.8)),
         ("toilet", ConfidenceBar(0.0)),
     ),
 )
