@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from envs.mission import MIN_CONFIDENCE
+from envs.mission import MIN_CONFIDENCE, bar_for
 from envs.objectnav import (
     AGENT_MODE,
     FORWARD_STEP,
@@ -108,7 +108,7 @@ class ModularAgent:
         # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
         self._predict = predictor_for(perception, backend, 1 if self.fusion else SemanticMap().stride)
         self._refiner = load_refiners([self.mapping]).get(self.mapping)
-        self.min_confidence = MIN_CONFIDENCE[self.mapping]
+        self.min_confidence = bar_for(MIN_CONFIDENCE, self.mapping, perception)
         self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
         self.stall_steps, self.near, self.seed = stall_steps, near, seed
         self.tight_margin = tight_margin

@@ -64,7 +64,9 @@ TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
 #: (round 25, the re-run `ours`: the second look reads the bar, so it is chosen in two passes),
 #: the oracle's lifted ones from assets/experiments/validation_bar0_r20.yaml (round 20), the
 #: baselines' fused maps (pooled over the three plateau-recipe checkpoints) from
-#: validation_bar0_r24_baselines.yaml (round 24), each with bars of a class's own.
+#: validation_bar0_r24_baselines.yaml (round 24), each with bars of a class's own; and each
+#: baseline's own fused bar (``"fused:<model>"``, ``bar_for``), chosen on its missions of that
+#: sweep alone (round 25): the pooled bar cost ``depth_only`` 0.865 against 0.921 validation F1.
 #: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
 #: bars come from its own folder (``confidence_bars``).
 _REFINE3D = ConfidenceBar(
@@ -93,6 +95,40 @@ MIN_CONFIDENCE = {
             ("toilet", ConfidenceBar(0.6, 0.5, 300)),
         ),
     ),
+    "fused:depth_only": ConfidenceBar(
+        0.75,
+        0.7,
+        200,
+        (
+            ("chair", ConfidenceBar(0.8, 0.55, 100)),
+            ("door", ConfidenceBar(0.8, 0.7, 300)),
+            ("sofa", ConfidenceBar(0.85, 0.75, 500)),
+            ("table", ConfidenceBar(0.7, 0.65, 300)),
+            ("toilet", ConfidenceBar(0.75, 0.6, 100)),
+        ),
+    ),
+    "fused:rgbd_fusion": ConfidenceBar(
+        0.7,
+        0.55,
+        200,
+        (
+            ("chair", ConfidenceBar(0.9, 0.55, 100)),
+            ("door", ConfidenceBar(0.7, 0.55, 300)),
+            ("toilet", ConfidenceBar(0.65)),
+        ),
+    ),
+    "fused:ulr_only": ConfidenceBar(
+        0.7,
+        0.45,
+        100,
+        (
+            ("bed", ConfidenceBar(0.7, 0.5, 500)),
+            ("door", ConfidenceBar(0.75, 0.4, 200)),
+            ("sofa", ConfidenceBar(0.7, 0.6, 500)),
+            ("table", ConfidenceBar(0.75, 0.6, 300)),
+            ("toilet", ConfidenceBar(0.7, 0.5, 300)),
+        ),
+    ),
     "refine3d": _REFINE3D,
     "refine3d_nolift": _REFINE3D,
 }
@@ -105,7 +141,7 @@ class MissionConfig:
     oracle, fusion otherwise).
     targets: queried classes. headings: frames per look-around. max_candidates: per class.
     min_confidence: clusters less sure than this give no candidate, one bar for every size
-    (None: ``MIN_CONFIDENCE`` of the mapping, a ``ConfidenceBar`` by cluster size).
+    (None: the model set's bar for the model, ``bar_for``: a ``ConfidenceBar`` by cluster size).
     sense_every: control steps between nav-map updates while driving.
     exploration: ``frontier`` (the default: the robot's own maps only) or ``survey``
     (PRIVILEGED: the scripted stand points). max_frontiers, max_explore_m: the frontier
@@ -272,6 +308,15 @@ def _readable_checkpoint(path: str, mtime_ns: int, size: int, kind: str) -> None
 
 #: why a mission that gives its own min_confidence still needs the set's bars
 _NEEDS_BARS = " (the second look reads the set's own bar even with min_confidence given: turn it off)"
+
+
+def bar_for(bars: dict[str, ConfidenceBar], mapping: str, perception: str) -> ConfidenceBar:
+    """The bar a model grounds with in a set's ``bars`` (``confidence_bars``): its own
+    (``"<mapping>:<perception>"``, where several models share the mapping and each had its bar
+    chosen on its own validation missions), else its mapping's; ``KeyError`` where the set has
+    neither."""
+    own = bars.get(f"{mapping}:{perception}")
+    return own if own is not None else bars[mapping]
 
 
 def confidence_bars(models: str | None = None) -> dict[str, ConfidenceBar]:
@@ -832,7 +877,8 @@ def run_mission(scene, config: MissionConfig, progress: bool = True, explorer=No
         own = config.min_confidence
         # the set's own bar, where grounding or the second look reads it (a set whose bars are
         # still to be chosen runs with a bar given and the second look off)
-        shipped = confidence_bars(config.models)[robot.mapping] if config.reads_set_bar else None
+        bars = confidence_bars(config.models) if config.reads_set_bar else None
+        shipped = bar_for(bars, robot.mapping, config.perception) if bars is not None else None
         min_confidence = shipped if own is None else confidence_bar(own)
         # the clusters looked at again are those the model set's own bar would drop, whatever
         # bar this mission grounds with: a sweep with no bar (``privnav choose-confidence``)

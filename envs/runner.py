@@ -62,16 +62,18 @@ TABLE_COLUMNS = (
 
 
 def _bars_digest(models: str | None, perception: str) -> str:
-    """8 hex digits of the confidence bar that the model set ``models`` holds for the mapping
-    ``perception`` grounds with ("none" where the set has none: such a mission fails when it
-    runs, naming the missing file)."""
-    from envs.mission import confidence_bars
+    """8 hex digits of the confidence bar that the model set ``models`` holds for ``perception``
+    (``bar_for``: its own, else its mapping's; "none" where the set has none: such a mission
+    fails when it runs, naming the missing file)."""
+    from envs.mission import bar_for, confidence_bars
     from perception.evaluate3d import default_mapping
 
     try:
-        bar = confidence_bars(models).get(default_mapping(perception))
+        bar = bar_for(confidence_bars(models), default_mapping(perception), perception)
     except ValueError:
         return "none"
+    except KeyError:
+        bar = None
     text = json.dumps(None if bar is None else bar.as_json(), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:8]
 

@@ -108,6 +108,36 @@ def _own_bars(rs: list[dict], gt: int, base, bars, large_sizes) -> tuple:
     return tuple((cls, own[cls]) for cls in classes if cls in own and own[cls] != base)
 
 
+def _choose(rs: list[dict], bars, large_sizes) -> dict:
+    """``choose_min_confidence``'s choice and scores on the missions ``rs``."""
+    from nav.goals import ConfidenceBar
+
+    gt = sum(c["gt"] for r in rs for c in r["per_class"].values())
+    rows = [{"bar": bar, **_score(rs, gt, bar)} for bar in bars]
+    best, best_key, by_size = None, None, []
+    for bar, tie in _candidate_bars(bars, large_sizes):
+        row = {"bar": bar.as_json(), **_score(rs, gt, bar)}
+        if bar.large_size is not None:
+            by_size.append(row)
+        key = (round(row["f1"], 9), *tie)
+        if best_key is None or key > best_key:
+            best, best_key = bar, key
+    top = sorted(by_size, key=lambda row: -row["f1"])[:10]
+    size_rule = {"bar": best.as_json(), **_score(rs, gt, best)}
+    own = _own_bars(rs, gt, best, bars, large_sizes)
+    best = ConfidenceBar(best.small, best.large, best.large_size, own)
+    chosen = {"bar": best.as_json(), **_score(rs, gt, best)}
+    return {
+        "models": sorted({r["perception"] for r in rs}),
+        "missions": len(rs),
+        "chosen": best.as_json(),
+        "chosen_score": chosen,
+        "without_classes": size_rule,
+        "bars": rows,
+        "best_by_size": top,
+    }
+
+
 def choose_min_confidence(results: list[dict], bars=BARS, large_sizes=LARGE_SIZES) -> dict:
     """Per mapping (results pooled over its models and scenes): precision, recall and F1 at
     every flat bar (``bars``), and the chosen bar: the best F1 over the flat bars and the
@@ -115,8 +145,10 @@ def choose_min_confidence(results: list[dict], bars=BARS, large_sizes=LARGE_SIZE
     from ``large_sizes``). Ties go to the flat bar (and among flat bars to the lower), then to
     the lower ``small``, the higher ``large`` and the larger ``large_size``: the by-size rule
     that departs least from a flat bar. Then each class's own bar where one scores a strictly
-    better F1 (``ConfidenceBar.classes``; the same candidates and ties)."""
-    from nav.goals import ConfidenceBar
+    better F1 (``ConfidenceBar.classes``; the same candidates and ties). Where several models
+    share a mapping (the baselines' fused maps), each model also gets a bar of its own, chosen
+    the same way on its missions alone, under ``"<mapping>:<model>"`` (``bar_for``): one pooled
+    bar suits one model's confidences and not another's."""
     from perception.evaluate3d import default_mapping
 
     if not results:
@@ -128,28 +160,9 @@ def choose_min_confidence(results: list[dict], bars=BARS, large_sizes=LARGE_SIZE
         by_mapping.setdefault(default_mapping(r["perception"]), []).append(r)
     out = {}
     for mapping, rs in sorted(by_mapping.items()):
-        gt = sum(c["gt"] for r in rs for c in r["per_class"].values())
-        rows = [{"bar": bar, **_score(rs, gt, bar)} for bar in bars]
-        best, best_key, by_size = None, None, []
-        for bar, tie in _candidate_bars(bars, large_sizes):
-            row = {"bar": bar.as_json(), **_score(rs, gt, bar)}
-            if bar.large_size is not None:
-                by_size.append(row)
-            key = (round(row["f1"], 9), *tie)
-            if best_key is None or key > best_key:
-                best, best_key = bar, key
-        top = sorted(by_size, key=lambda row: -row["f1"])[:10]
-        size_rule = {"bar": best.as_json(), **_score(rs, gt, best)}
-        own = _own_bars(rs, gt, best, bars, large_sizes)
-        best = ConfidenceBar(best.small, best.large, best.large_size, own)
-        chosen = {"bar": best.as_json(), **_score(rs, gt, best)}
-        out[mapping] = {
-            "models": sorted({r["perception"] for r in rs}),
-            "missions": len(rs),
-            "chosen": best.as_json(),
-            "chosen_score": chosen,
-            "without_classes": size_rule,
-            "bars": rows,
-            "best_by_size": top,
-        }
+        out[mapping] = _choose(rs, bars, large_sizes)
+        models = sorted({r["perception"] for r in rs})
+        for model in models if len(models) > 1 else ():
+            mine = [r for r in rs if r["perception"] == model]
+            out[f"{mapping}:{model}"] = _choose(mine, bars, large_sizes)
     return {"scenes": sorted({r["scene"] for r in results}), "mappings": out}

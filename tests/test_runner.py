@@ -401,6 +401,46 @@ def test_a_class_gets_a_bar_of_its_own_only_where_it_scores_strictly_better():
     assert choice["chosen"] == 0.0 and "classes" not in str(choice["chosen"])
 
 
+def test_models_that_share_a_mapping_each_get_a_bar_chosen_on_their_own_missions():
+    """The baselines share the fused mapping, and their confidences differ: each gets its own
+    bar (``fused:<model>``) beside the pooled one, and a mission reads its own (``bar_for``)."""
+    from envs.mission import MIN_CONFIDENCE, bar_for
+    from envs.tuning import choose_min_confidence
+    from nav.goals import ConfidenceBar
+
+    def result(model, candidates):
+        return {
+            "scene": "seed:1000",
+            "perception": model,
+            "min_confidence": 0.0,
+            "per_class": {"chair": {"gt": 2}},
+            "candidates": candidates,
+        }
+
+    sure = result(  # right clusters sure, a wrong one at 0.8
+        "depth_only",
+        [_candidate("chair", 0.95, "valid", 1), _candidate("chair", 0.9, "valid", 2)]
+        + [_candidate("chair", 0.8, "wrong_object", None)],
+    )
+    unsure = result(  # right clusters at 0.5-0.6, nothing wrong
+        "ulr_only", [_candidate("chair", 0.6, "valid", 1), _candidate("chair", 0.5, "valid", 2)]
+    )
+    mappings = choose_min_confidence([sure, unsure])["mappings"]
+    assert set(mappings) == {"fused", "fused:depth_only", "fused:ulr_only"}
+    assert mappings["fused:depth_only"]["chosen"] == 0.85 and mappings["fused:ulr_only"]["chosen"] == 0.0
+    assert mappings["fused:depth_only"]["models"] == ["depth_only"]
+    assert mappings["fused:depth_only"]["chosen_score"]["f1"] == 1.0
+    assert mappings["fused"]["chosen_score"]["f1"] < 1.0  # no one bar serves both
+    # one model per mapping: no bar of its own, the mapping's is its
+    assert set(choose_min_confidence([sure])["mappings"]) == {"fused"}
+    bars = {"fused": ConfidenceBar(0.5), "fused:depth_only": ConfidenceBar(0.85)}
+    assert bar_for(bars, "fused", "depth_only") == ConfidenceBar(0.85)
+    assert bar_for(bars, "fused", "rgbd_fusion") == ConfidenceBar(0.5)
+    with pytest.raises(KeyError):
+        bar_for(bars, "refine3d", "ours")
+    assert bar_for(MIN_CONFIDENCE, "fused", "depth_only") is MIN_CONFIDENCE["fused:depth_only"]
+
+
 def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch, capsys):
     exp = tmp_path / "exp.yaml"
     exp.write_text("name: t\nscenes: {seeds: [1, 2]}\nperception: [ours]\ntargets: [chair, bed]\n")
