@@ -194,7 +194,8 @@ class NavMap:
         count = (steps[None, :] <= reach[:, None]).sum(1)
         step = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
         free = origin[:2] + np.repeat(direction, count, axis=0) * steps[step, None]
-        return free, world[..., :2][band]
+        # the band's points by flat index: the same rows as a boolean mask's gather, faster
+        return free, np.take(world.reshape(-1, 3), np.flatnonzero(band), axis=0)[:, :2]
 
     def mark_frame(self, points: tuple[np.ndarray, np.ndarray]) -> None:
         """Mark a frame's ``frame_points`` (of a map with this config and floor height): the

@@ -42,8 +42,9 @@ def unpack(keys: np.ndarray) -> np.ndarray:
 
 
 def depth_normals(depth: np.ndarray, rays: np.ndarray, valid: np.ndarray, K: np.ndarray, step: int = 1):
-    """Unit camera-frame normals (M, 3) at the ``valid`` pixels of a depth grid, facing the
-    camera. ``rays`` (H, W, 3) are the grid's z = 1 rays, ``step`` its pixel spacing.
+    """Unit camera-frame normals (M, 3) at the ``valid`` pixels of a depth grid (a boolean
+    mask, or the mask's flat indices in ascending order), facing the camera. ``rays``
+    (H, W, 3) are the grid's z = 1 rays, ``step`` its pixel spacing.
 
     P = z r with r = ((u - cx) / fx, (v - cy) / fy, 1), so dP/du = z_u r + z (1/fx, 0, 0)
     and dP/dv = z_v r + z (0, 1/fy, 0): the normal is their cross product, from two
@@ -51,8 +52,11 @@ def depth_normals(depth: np.ndarray, rays: np.ndarray, valid: np.ndarray, K: np.
     evaluated only where needed, instead of gradients of a 3-channel point image.
     """
     z_v, z_u = np.gradient(depth)
-    z, zu, zv = depth[valid], z_u[valid] / step, z_v[valid] / step
-    rx, ry = rays[..., 0][valid], rays[..., 1][valid]
+    idx = np.flatnonzero(valid) if valid.dtype == bool else valid
+    # gathers by flat index: a boolean mask's gather is several times slower (the same values)
+    z, zu, zv = np.take(depth, idx), np.take(z_u, idx) / step, np.take(z_v, idx) / step
+    r = np.take(rays.reshape(-1, 3), idx, axis=0)
+    rx, ry = r[:, 0], r[:, 1]
     a = (zu * rx + z / np.float32(K[0, 0]), zu * ry, zu)  # dP/du
     b = (zv * rx, zv * ry + z / np.float32(K[1, 1]), zv)  # dP/dv
     n = np.stack([b[1] * a[2] - b[2] * a[1], b[2] * a[0] - b[0] * a[2], b[0] * a[1] - b[1] * a[0]], 1)
@@ -214,11 +218,12 @@ class SemanticMap:
         # channel-major rows), and only then add the few thousand voxel rows to the map:
         # building a pixels x fields matrix instead costs several times more memory traffic.
         order = np.argsort(keys)  # grouping only: no need for a stable sort
-        sorted_keys = keys[order]
+        sorted_keys = np.take(keys, order)  # np.take rather than fancy indexing: the same, faster
         starts = np.flatnonzero(np.r_[True, sorted_keys[1:] != sorted_keys[:-1]])
         voxel = np.cumsum(np.r_[0, sorted_keys[1:] != sorted_keys[:-1]])  # per sorted pixel
         rows = self._rows(sorted_keys[starts])
-        flat = (v * w + u)[order] if grid == (h, w) else ((v // s) * grid[1] + u // s)[order]
+        v, u = np.take(v, order), np.take(u, order)
+        flat = v * w + u if grid == (h, w) else (v // s) * grid[1] + u // s
         c, m = self.num_classes, len(keys)
 
         def seg(x: np.ndarray) -> np.ndarray:  # (k, M) per pixel -> (k, U) per voxel
@@ -237,8 +242,9 @@ class SemanticMap:
             colour = np.zeros((3, len(starts)), np.float32)
         else:
             by, bx = h // rgb_ulr.shape[0], w // rgb_ulr.shape[1]
-            colour = seg(rgb_ulr[v[order] // by, u[order] // bx].T.astype(np.float32) / 255.0)
-        cam, normals = cam[order], normals[order]
+            cell = (v // by) * rgb_ulr.shape[1] + u // bx
+            colour = seg(np.take(rgb_ulr.reshape(-1, 3), cell, axis=0).T.astype(np.float32) / 255.0)
+        cam, normals = np.take(cam, order, axis=0), np.take(normals, order, axis=0)
         ray_len = np.sqrt(np.einsum("ij,ij->i", cam, cam))
         geometry = np.concatenate(
             [
@@ -256,7 +262,7 @@ class SemanticMap:
                 feat,
                 seg(geometry),
                 colour,
-                seg(world[order].T),
+                seg(np.take(world, order, axis=0).T),
             ]
         )
         self._data[:, : self._lifted_width].index_add_(0, torch.from_numpy(rows), torch.from_numpy(sums.T))
@@ -269,14 +275,16 @@ class SemanticMap:
         d = depth[::s, ::s].astype(np.float32)
         rays, v_img, u_img = self._rays(depth.shape, K)
         cam_img = rays * d[..., None]
-        valid = (d > 0) & (d < self.max_depth)
-        if not valid.any():
+        # the valid pixels' flat indices, gathered with np.take: the same values as a boolean
+        # mask's gather, in a fifth of the time
+        valid = np.flatnonzero((d > 0) & (d < self.max_depth))
+        if len(valid) == 0:
             return None
-        cam = cam_img[valid]
+        cam = np.take(cam_img.reshape(-1, 3), valid, axis=0)
         rot, t = pose[:3, :3].astype(np.float32), pose[:3, 3].astype(np.float32)
         world = cam @ rot.T + t
         keys = pack(np.floor(world / self.voxel_size))
-        v, u = v_img[valid].astype(np.int64), u_img[valid].astype(np.int64)
+        v, u = np.take(v_img, valid).astype(np.int64), np.take(u_img, valid).astype(np.int64)
         return keys, v, u, cam, world, depth_normals(d, rays, valid, K, s) if normals else None
 
     def _rays(self, shape: tuple[int, int], K: np.ndarray):

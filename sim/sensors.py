@@ -263,11 +263,12 @@ class Sensor:
         self._strided: dict[int, object] = {}  # step -> renderer of camera.strided(step)
         self.K = self.config.camera.K
 
-    def _make_renderer(self, camera):
+    def _make_renderer(self, camera, share=None):
+        """share: the renderer whose context a MuJoCo renderer draws with (``MujocoRenderer``)."""
         if self.config.backend == "mujoco":
             from sim.render.mujoco_renderer import MujocoRenderer
 
-            return MujocoRenderer(self.world, camera)
+            return MujocoRenderer(self.world, camera, share=share)
         from sim.render.pyrender_renderer import PyrenderRenderer
 
         return PyrenderRenderer(self.world.scene, camera)
@@ -305,7 +306,8 @@ class Sensor:
             depth = self._process_depth(self._renderer.render_depth(pose))
             return depth[::stride, ::stride].copy() if stride > 1 else depth, self.K.copy(), pose
         if stride not in self._strided:
-            self._strided[stride] = self._make_renderer(self.config.camera.strided(stride))
+            # with the full camera's context: the same depth, without a second upload of the scene
+            self._strided[stride] = self._make_renderer(self.config.camera.strided(stride), self._renderer)
         return self._process_depth(self._strided[stride].render_depth(pose)), self.K.copy(), pose
 
     def _process_depth(self, depth: np.ndarray) -> np.ndarray:
@@ -330,7 +332,7 @@ class Sensor:
         return PrivilegedGroundTruth(semantic, instance, rgb_hr)
 
     def close(self) -> None:
-        for r in (self._renderer, *self._strided.values()):
+        for r in (*self._strided.values(), self._renderer):  # the sharer last
             r.close()
 
     def __enter__(self) -> Sensor:

@@ -26,6 +26,9 @@ import torch
 from perception.models.nets import SegmentationModel, predict_frame
 
 BACKENDS = ("torch", "onnx")
+# the exported graph's own revision, in the cache key: a change to how a model is written out
+# for export (``channel_softmax``, ``token_points``) must not be served an older export
+EXPORT_REVISION = 2
 
 
 def cache_dir() -> Path:
@@ -34,8 +37,8 @@ def cache_dir() -> Path:
 
 
 def weights_digest(model: torch.nn.Module) -> str:
-    """A digest of a model's class and every parameter and buffer, in order."""
-    h = hashlib.sha256(f"{type(model).__name__}|{model.name}|{torch.__version__}".encode())
+    """A digest of a model's class, every parameter and buffer in order, and ``EXPORT_REVISION``."""
+    h = hashlib.sha256(f"{type(model).__name__}|{model.name}|{torch.__version__}|{EXPORT_REVISION}".encode())
     for name, t in model.state_dict().items():
         h.update(name.encode())
         h.update(t.detach().float().contiguous().numpy().tobytes())

@@ -13,6 +13,17 @@ import torch.nn.functional as F
 from torch import nn
 
 
+def channel_softmax(x: torch.Tensor) -> torch.Tensor:
+    """``torch.softmax(x, 1)``. In an ONNX export it is written out as exp(x - max) times the
+    sum's reciprocal: ONNX Runtime's Softmax over a non-last axis transposes around its kernel,
+    4x the time, and the written-out form is its arithmetic, the same floats
+    (``tests/perception/test_backend.py``)."""
+    if not torch.onnx.is_in_onnx_export():
+        return torch.softmax(x, 1)
+    e = torch.exp(x - x.max(1, keepdim=True).values)
+    return e * (1 / e.sum(1, keepdim=True))
+
+
 def conv_bn(cin: int, cout: int, stride: int = 1, k: int = 3) -> nn.Sequential:
     return nn.Sequential(
         nn.Conv2d(cin, cout, k, stride, k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)
@@ -191,7 +202,7 @@ class CrossModalFusion(nn.Module):
         b, c = rgb.shape[:2]
         both = torch.cat([rgb, depth], 1)
         w = torch.sigmoid(self.channel(both.mean((2, 3)))).view(b, 2, c, 1, 1)
-        s = torch.softmax(self.spatial(both), 1).unsqueeze(2)  # per-pixel share of each modality
+        s = channel_softmax(self.spatial(both)).unsqueeze(2)  # per-pixel share of each modality
         return self.out(2 * (w[:, 0] * s[:, 0] * rgb + w[:, 1] * s[:, 1] * depth))
 
 

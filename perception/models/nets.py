@@ -43,8 +43,17 @@ def depth_input(depth: torch.Tensor) -> torch.Tensor:
 def token_points(depth: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     """Camera-frame 3D points (B, 3, h, w) of a coarse grid: mean valid depth per cell times its ray."""
     valid = (depth > 0).to(depth.dtype)
-    mean = F.adaptive_avg_pool2d(depth, size) / F.adaptive_avg_pool2d(valid, size).clamp_min(1e-3)
     h, w = size
+    if torch.onnx.is_in_onnx_export() and depth.shape[-2] % h == 0 and depth.shape[-1] % w == 0:
+        # the cells' sums by a reshape: ONNX Runtime's AveragePool over a 32x32 window is 5x
+        # slower than its ReduceSum over the same window, which adds in the same order (the
+        # same floats, ``tests/perception/test_backend.py``); the division by the cell size is exact
+        b, _, hh, ww = depth.shape
+        cells = torch.cat([depth, valid], 1).reshape(b, 2, h, hh // h, w, ww // w).sum((3, 5))
+        cells = cells / ((hh // h) * (ww // w))
+        mean = cells[:, :1] / cells[:, 1:].clamp_min(1e-3)
+    else:
+        mean = F.adaptive_avg_pool2d(depth, size) / F.adaptive_avg_pool2d(valid, size).clamp_min(1e-3)
     fx, cx, cy = DEFAULT_K[0, 0], DEFAULT_K[0, 2], DEFAULT_K[1, 2]
     v = (torch.arange(h, dtype=depth.dtype) + 0.5) * (480 / h) - 0.5
     u = (torch.arange(w, dtype=depth.dtype) + 0.5) * (640 / w) - 0.5

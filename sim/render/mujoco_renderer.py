@@ -18,20 +18,31 @@ class MujocoRenderer:
     RGB and depth come from one render pass.
     """
 
-    def __init__(self, world: World, camera: CameraConfig | None = None):
+    def __init__(self, world: World, camera: CameraConfig | None = None, share: MujocoRenderer | None = None):
+        """share: a renderer of the same world whose GL context, MuJoCo render context and
+        scene this one draws with, into a viewport of its own size in the model's offscreen
+        buffer (``CameraConfig`` keeps every camera within it): a render context uploads the
+        scene's meshes and textures, an eighth of a second, and the same viewport in the same
+        buffer rasterises the same. The renderer shared stays the owner: close it last."""
         self.world = world
         self.camera = camera or CameraConfig()
         w, h = self.camera.width, self.camera.height
-        self._gl = gl_context_class()(w, h)
-        self._gl.make_current()
         model = world.model
-        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
-        self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
-        self._scn = mujoco.MjvScene(model, maxgeom=model.ngeom + 16)
-        self._opt = mujoco.MjvOption()
-        self._opt.geomgroup[:] = 0
-        self._opt.geomgroup[GROUP_SCENE] = 1
+        self._owner = share is None
+        if share is not None:
+            if share.world is not world:
+                raise ValueError("a renderer can share the context of a renderer of its own world only")
+            self._gl, self._con, self._scn, self._opt = share._gl, share._con, share._scn, share._opt
+        else:
+            self._gl = gl_context_class()(w, h)
+            self._gl.make_current()
+            self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+            self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+            self._scn = mujoco.MjvScene(model, maxgeom=model.ngeom + 16)
+            self._opt = mujoco.MjvOption()
+            self._opt.geomgroup[:] = 0
+            self._opt.geomgroup[GROUP_SCENE] = 1
         self._cam = mujoco.MjvCamera()
         self._rect = mujoco.MjrRect(0, 0, w, h)
         self._rgb = np.empty((h, w, 3), dtype=np.uint8)
@@ -127,6 +138,8 @@ class MujocoRenderer:
         if self._closed:
             return
         self._closed = True
+        if not self._owner:  # the context is the sharer's to free
+            return
         self._gl.make_current()  # free MuJoCo's GL objects in its own context, not another's
         self._con.free()
         self._gl.free()

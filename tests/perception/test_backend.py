@@ -114,3 +114,50 @@ def test_the_export_is_cached_by_weights(cache, held_out_frames):
 @pytest.mark.parametrize("name", sorted(PROTOCOLS))
 def test_every_protocol_agrees_on_onnx(name, cache, held_out_frames):
     _check_agreement(name, held_out_frames)
+
+
+class _ExportForms(torch.nn.Module):
+    """The two ops written out for export: the coarse cells' mean depth and a softmax over
+    channels."""
+
+    def forward(self, depth, logits):
+        from perception.models.blocks import channel_softmax
+        from perception.models.nets import token_points
+
+        return token_points(depth, (15, 20)), channel_softmax(logits)
+
+
+def _exported(args, path, monkeypatch, plain: bool):
+    """(outputs under ONNX Runtime, op types) of ``_ExportForms`` exported to ``path``; with
+    ``plain``, the plain ops, as before they were written out."""
+    import contextlib
+    import io
+
+    import onnx
+    import onnxruntime as ort
+
+    with monkeypatch.context() as m:
+        if plain:
+            m.setattr(torch.onnx, "is_in_onnx_export", lambda: False)
+        with torch.no_grad(), contextlib.redirect_stdout(io.StringIO()):
+            torch.onnx.export(_ExportForms(), args, str(path), dynamo=True, external_data=False)
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = options.inter_op_num_threads = 1
+    session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+    feeds = {i.name: a.numpy() for i, a in zip(session.get_inputs(), args, strict=True)}
+    return session.run(None, feeds), {n.op_type for n in onnx.load(str(path)).graph.node}
+
+
+def test_the_export_forms_give_onnx_runtime_the_plain_ops_floats(tmp_path, monkeypatch, held_out_frames):
+    # ONNX Runtime's AveragePool and its Softmax over channels are several times slower than
+    # the forms written out for export, which must add and divide as they do
+    depth = torch.from_numpy(np.stack([o.depth for o in held_out_frames]).astype(np.float32))[:, None]
+    depth[:, :, :40, :50] = 0  # a hole: cells with few valid pixels, and one with none
+    logits = torch.randn(len(depth), 2, 120, 160, generator=torch.Generator().manual_seed(0)) * 4
+    fast, fast_ops = _exported((depth, logits), tmp_path / "fast.onnx", monkeypatch, plain=False)
+    plain, plain_ops = _exported((depth, logits), tmp_path / "plain.onnx", monkeypatch, plain=True)
+    assert {"AveragePool", "Softmax"} <= plain_ops and not {"AveragePool", "Softmax"} & fast_ops
+    for a, b in zip(fast, plain, strict=True):
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(fast, _ExportForms()(depth, logits), strict=True):  # eager torch: to rounding
+        np.testing.assert_allclose(a, b.numpy(), rtol=1e-5, atol=1e-6)

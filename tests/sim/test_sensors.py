@@ -134,6 +134,29 @@ def test_a_strided_depth_frame_is_every_stride_th_pixel_of_the_full_one():
     np.testing.assert_array_equal(frames[1], frames[0][::4, ::4])
 
 
+def test_a_view_sharing_a_context_renders_what_its_own_context_does(lab_world, lab_scene, lab_poses):
+    """The sensor's strided view draws with the full camera's context: the same depth, bit for
+    bit, as a renderer with a context of its own, interleaved with the full renders."""
+    from sim.render.mujoco_renderer import MujocoRenderer
+
+    camera = CameraConfig().strided(4)
+    full = MujocoRenderer(lab_world)
+    own, shared = MujocoRenderer(lab_world, camera), MujocoRenderer(lab_world, camera, share=full)
+    try:
+        for pose in lab_poses:
+            expected = own.render_depth(pose)
+            np.testing.assert_array_equal(shared.render_depth(pose), expected)
+            full.render_depth(pose)  # the whole buffer drawn over in between
+            np.testing.assert_array_equal(shared.render_depth(pose), expected)
+        with pytest.raises(ValueError, match="its own world"):
+            MujocoRenderer(World(lab_scene), camera, share=full)
+        shared.close()  # not the owner: the context stays usable
+        assert full.render_depth(lab_poses[0]).shape == (480, 640)
+    finally:
+        for r in (shared, own, full):
+            r.close()
+
+
 def test_the_depth_filter_averages_noise_out_keeps_edges_and_fills_small_holes():
     """On a noisy wall at 3 m beside one at 2 m, under a 12-row gap with nothing measured: the
     error falls at least 3x and stays unbiased, the 1 m step stays a step, the edge dropout's
