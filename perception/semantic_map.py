@@ -27,18 +27,18 @@ import torch
 from sim.classes import IGNORE, NUM_CLASSES
 
 _BITS = 21  # per axis: +-2^20 voxels (+-52 km at 5 cm)
-_OFFSET = 1 << (_BITS - 1)
+PACK_LIMIT = 1 << (_BITS - 1)  # |coordinate| below this packs (each axis its own field)
 
 
 def pack(ijk: np.ndarray) -> np.ndarray:
     """(N, 3) integer voxel coordinates -> (N,) int64 keys."""
-    v = ijk.astype(np.int64) + _OFFSET
+    v = ijk.astype(np.int64) + PACK_LIMIT
     return (v[:, 0] << (2 * _BITS)) | (v[:, 1] << _BITS) | v[:, 2]
 
 
 def unpack(keys: np.ndarray) -> np.ndarray:
     mask = (1 << _BITS) - 1
-    return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], 1) - _OFFSET
+    return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], 1) - PACK_LIMIT
 
 
 def depth_normals(depth: np.ndarray, rays: np.ndarray, valid: np.ndarray, K: np.ndarray, step: int = 1):

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from perception.semantic_map import pack, unpack
+from perception.semantic_map import PACK_LIMIT, pack, unpack
 
 
 class SparseIndex:
@@ -37,6 +37,20 @@ class SparseIndex:
         pos = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
         return np.where(self.keys[pos] == keys, self.order[pos], -1)
 
+    def neighbours(self, offset: tuple[int, int, int]) -> np.ndarray:
+        """``lookup(coords + offset)`` for an offset of at most one voxel per axis. Packing adds
+        each axis into a field of its own, so away from the fields' ends a neighbour's key is the
+        site's key plus one constant: the queries are the sorted keys shifted, still sorted,
+        which ``searchsorted`` walks about twice as fast as the same keys in row order."""
+        if len(self.coords) == 0 or np.abs(self.coords).max() >= PACK_LIMIT - 1:
+            return self.lookup(self.coords + np.asarray(offset))  # a field could carry
+        delta = int(pack(np.asarray([offset]))[0] - pack(np.zeros((1, 3), np.int64))[0])
+        queries = self.keys + delta
+        pos = np.minimum(np.searchsorted(self.keys, queries), len(self.keys) - 1)
+        rows = np.empty(len(queries), np.int64)
+        rows[self.order] = np.where(self.keys[pos] == queries, self.order[pos], -1)
+        return rows
+
 
 def kernel_maps(index: SparseIndex, kernel_size: int = 3) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """For each kernel offset (x-major order), the (input rows, output rows) it connects, the
@@ -54,7 +68,7 @@ def kernel_maps(index: SparseIndex, kernel_size: int = 3) -> list[tuple[torch.Te
             order = np.argsort(src)
             maps.append((out[order], src[order]))
             continue
-        src = index.lookup(index.coords + np.asarray(offset))
+        src = index.neighbours(offset)
         out = np.flatnonzero(src >= 0)
         maps.append((src[out], out))
     return [(torch.from_numpy(src), torch.from_numpy(out)) for src, out in maps]

@@ -12,6 +12,7 @@ Runtime ran it 1.6x slower (shape-specialised kernels and folding are lost), so 
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import io
 import logging
@@ -92,25 +93,34 @@ def export_onnx(model: SegmentationModel, path: Path, feed_hr: bool = False) -> 
     return path
 
 
+@functools.lru_cache(maxsize=4)
+def _session(path: str):
+    """ONNX Runtime's session of an exported file, kept for the process: building one (graph
+    optimisation, kernel choice) takes 35-65 ms, which a sweep's worker paid on every mission,
+    and a session runs its graph the same way every time. A file's name holds its weights'
+    digest, so a path never stands for another model."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    # one thread, as torch (perception.threads): parallelism comes from processes
+    options.intra_op_num_threads = options.inter_op_num_threads = 1
+    options.log_severity_level = 3
+    return ort.InferenceSession(path, options, providers=["CPUExecutionProvider"])
+
+
 class OnnxModel:
     """A 2D model run by ONNX Runtime on one thread, with the torch model's interface for
     inference: ``model(depth, rgb_ulr, rgb_hr)`` on batched tensors returns ``logits`` and
     ``features``, and ``predict`` is the same as ``SegmentationModel.predict``."""
 
     def __init__(self, model: SegmentationModel, feed_hr: bool = False):
-        import onnxruntime as ort
-
         self.name, self.num_classes, self.feature_dim = model.name, model.num_classes, model.feature_dim
         self.private, self.feed_hr = model.private, feed_hr
         path = cache_dir() / f"{model.name}-{weights_digest(model)}{'-hr' if feed_hr else ''}-b1.onnx"
         if not path.is_file():
             export_onnx(model, path, feed_hr)
-        options = ort.SessionOptions()
-        # one thread, as torch (perception.threads): parallelism comes from processes
-        options.intra_op_num_threads = options.inter_op_num_threads = 1
-        options.log_severity_level = 3
         self.path = path
-        self._session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self._session = _session(str(path))
         self._inputs = [i.name for i in self._session.get_inputs()]
 
     def __call__(self, depth: torch.Tensor, rgb_ulr: torch.Tensor, rgb_hr: torch.Tensor | None = None):

@@ -114,3 +114,19 @@ def test_the_coarse_level_is_np_uniques_rows_in_its_order():
     ref, parent = np.unique(np.floor_divide(coords, 2), axis=0, return_inverse=True)
     np.testing.assert_array_equal(links.coords, ref)
     np.testing.assert_array_equal(links.parent.numpy(), parent.reshape(-1))
+
+
+def test_neighbours_are_the_lookup_of_the_shifted_sites():
+    import itertools
+
+    from perception.semantic_map import PACK_LIMIT
+
+    rng = np.random.default_rng(3)
+    coords = _active(rng, n=150, size=8) - 4  # negative coordinates too
+    edge = np.array([[PACK_LIMIT - 1, 0, 0], [PACK_LIMIT - 2, 0, 0], [0, 0, PACK_LIMIT - 1], [0, 0, 0]])
+    for c in (coords, edge):  # at the packing's ends the shift would carry: the lookup is used
+        index = SparseIndex(c)
+        for offset in itertools.product((-1, 0, 1), repeat=3):
+            expected = index.lookup(c + np.asarray(offset))
+            np.testing.assert_array_equal(index.neighbours(offset), expected)
+        assert (index.neighbours((0, 0, 0)) == np.arange(len(c))).all()
