@@ -242,7 +242,10 @@ class SemanticMap:
             colour = np.zeros((3, len(starts)), np.float32)
         else:
             by, bx = h // rgb_ulr.shape[0], w // rgb_ulr.shape[1]
-            cell = (v // by) * rgb_ulr.shape[1] + u // bx
+            row, col = v // by, u // bx
+            if row.max() >= rgb_ulr.shape[0] or col.max() >= rgb_ulr.shape[1]:
+                raise ValueError(f"rgb_ulr {rgb_ulr.shape[:2]} does not tile a {h}x{w} depth frame")
+            cell = row * rgb_ulr.shape[1] + col
             colour = seg(np.take(rgb_ulr.reshape(-1, 3), cell, axis=0).T.astype(np.float32) / 255.0)
         cam, normals = np.take(cam, order, axis=0), np.take(normals, order, axis=0)
         ray_len = np.sqrt(np.einsum("ij,ij->i", cam, cam))

@@ -332,7 +332,7 @@ class Sensor:
         return PrivilegedGroundTruth(semantic, instance, rgb_hr)
 
     def close(self) -> None:
-        for r in (*self._strided.values(), self._renderer):  # the sharer last
+        for r in (*self._strided.values(), self._renderer):
             r.close()
 
     def __enter__(self) -> Sensor:

@@ -3,8 +3,9 @@
 ONNX Runtime runs the same network in about 0.6x of eager torch's time on one CPU thread
 (``privnav bench perception --backend``). The model is exported with torch's dynamo exporter
 at first use and cached under ``$PRIVNAV_CACHE`` (default ``~/.cache/privnav``), keyed by a
-digest of its weights, its class and the torch version: a retrained checkpoint is exported
-again, never served stale. The graph is exported for one frame: with a dynamic batch ONNX
+digest of its weights, its class, the torch version and ``EXPORT_REVISION``: a retrained
+checkpoint, or a change to how models are written out for export, is exported again, never
+served stale; a process keeps one session per exported file. The graph is exported for one frame: with a dynamic batch ONNX
 Runtime ran it 1.6x slower (shape-specialised kernels and folding are lost), so a batch
 (``eval2d``) runs frame by frame.
 """

@@ -14,10 +14,11 @@ from torch import nn
 
 
 def channel_softmax(x: torch.Tensor) -> torch.Tensor:
-    """``torch.softmax(x, 1)``. In an ONNX export it is written out as exp(x - max) times the
-    sum's reciprocal: ONNX Runtime's Softmax over a non-last axis transposes around its kernel,
-    4x the time, and the written-out form is its arithmetic, the same floats
-    (``tests/perception/test_backend.py``)."""
+    """``torch.softmax(x, 1)``, for the fusion's two modality shares. In an ONNX export it is
+    written out as exp(x - max) times the sum's reciprocal: ONNX Runtime's Softmax over a
+    non-last axis transposes around its kernel, 4x the time, and for two (or three) channels
+    the written-out form gives its floats (``tests/perception/test_backend.py``, on this
+    machine's AVX-512 kernels); for eight or more its sums are ordered otherwise."""
     if not torch.onnx.is_in_onnx_export():
         return torch.softmax(x, 1)
     e = torch.exp(x - x.max(1, keepdim=True).values)

@@ -23,12 +23,13 @@ class MujocoRenderer:
         scene this one draws with, into a viewport of its own size in the model's offscreen
         buffer (``CameraConfig`` keeps every camera within it): a render context uploads the
         scene's meshes and textures, an eighth of a second, and the same viewport in the same
-        buffer rasterises the same. The renderer shared stays the owner: close it last."""
+        buffer rasterises the same. The renderer shared stays the context's owner: once it is
+        closed, this one refuses to render."""
         self.world = world
         self.camera = camera or CameraConfig()
         w, h = self.camera.width, self.camera.height
         model = world.model
-        self._owner = share is None
+        self._share = share  # held: the context lives as long as its owner is open
         if share is not None:
             if share.world is not world:
                 raise ValueError("a renderer can share the context of a renderer of its own world only")
@@ -62,6 +63,8 @@ class MujocoRenderer:
     def _prepare(self, pose: np.ndarray, segment: bool) -> None:
         if self._closed:
             raise RuntimeError("renderer is closed")
+        if self._share is not None and self._share._closed:
+            raise RuntimeError("the renderer whose context this one shares is closed")
         self._gl.make_current()
         mujoco.mjv_updateScene(
             self.world.model,
@@ -138,7 +141,7 @@ class MujocoRenderer:
         if self._closed:
             return
         self._closed = True
-        if not self._owner:  # the context is the sharer's to free
+        if self._share is not None:  # the context is its owner's to free
             return
         self._gl.make_current()  # free MuJoCo's GL objects in its own context, not another's
         self._con.free()

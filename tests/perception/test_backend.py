@@ -152,7 +152,9 @@ def test_the_export_forms_give_onnx_runtime_the_plain_ops_floats(tmp_path, monke
     # ONNX Runtime's AveragePool and its Softmax over channels are several times slower than
     # the forms written out for export, which must add and divide as they do
     depth = torch.from_numpy(np.stack([o.depth for o in held_out_frames]).astype(np.float32))[:, None]
-    depth[:, :, :40, :50] = 0  # a hole: cells with few valid pixels, and one with none
+    depth[:, :, :40, :50] = 0  # a hole: a cell with no valid pixel, and cells with few
+    depth[:, :, 64:96, 64:96] = 0
+    depth[:, :, 70, 70] = 1.5  # a cell with one: the mean valid share's clamp
     logits = torch.randn(len(depth), 2, 120, 160, generator=torch.Generator().manual_seed(0)) * 4
     fast, fast_ops = _exported((depth, logits), tmp_path / "fast.onnx", monkeypatch, plain=False)
     plain, plain_ops = _exported((depth, logits), tmp_path / "plain.onnx", monkeypatch, plain=True)

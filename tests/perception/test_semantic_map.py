@@ -134,3 +134,13 @@ def test_ply_export_and_tsdf_mesh(tmp_path):
     mesh = tsdf.mesh()
     v = np.asarray(mesh.vertices)
     assert len(v) > 100 and np.abs(v[:, 0] - 3.0).max() < 0.05  # the fused surface is the plane
+
+
+def test_a_colour_image_that_does_not_tile_the_frame_is_refused():
+    pose = camera_pose(BasePose(0.0, 0.0, 0.0), RobotConfig())
+    depth = np.full((480, 656), 2.0, np.float32)  # 656 columns: 41 per colour cell, 16 cells
+    probs = np.full((20, 480, 656), 0.05, np.float32)
+    m = SemanticMap()
+    m.integrate(depth, K, pose, probs, None, np.zeros((12, 16, 3), np.uint8))
+    with pytest.raises(ValueError, match="does not tile"):  # 650 columns: the last 10 in no cell
+        m.integrate(depth[:, :650], K, pose, probs[:, :, :650], None, np.zeros((12, 16, 3), np.uint8))

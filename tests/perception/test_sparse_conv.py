@@ -123,7 +123,8 @@ def test_neighbours_are_the_lookup_of_the_shifted_sites():
 
     rng = np.random.default_rng(3)
     coords = _active(rng, n=150, size=8) - 4  # negative coordinates too
-    edge = np.array([[PACK_LIMIT - 1, 0, 0], [PACK_LIMIT - 2, 0, 0], [0, 0, PACK_LIMIT - 1], [0, 0, 0]])
+    # sites whose neighbours' keys a shift would carry into another axis's field
+    edge = np.array([[0, 1, PACK_LIMIT - 1], [0, 2, -PACK_LIMIT], [PACK_LIMIT - 2, 0, 0], [0, 0, 0]])
     for c in (coords, edge):  # at the packing's ends the shift would carry: the lookup is used
         index = SparseIndex(c)
         for offset in itertools.product((-1, 0, 1), repeat=3):

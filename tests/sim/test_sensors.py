@@ -150,8 +150,13 @@ def test_a_view_sharing_a_context_renders_what_its_own_context_does(lab_world, l
             np.testing.assert_array_equal(shared.render_depth(pose), expected)
         with pytest.raises(ValueError, match="its own world"):
             MujocoRenderer(World(lab_scene), camera, share=full)
-        shared.close()  # not the owner: the context stays usable
-        assert full.render_depth(lab_poses[0]).shape == (480, 640)
+        before = full.render_depth(lab_poses[0])
+        shared.close()  # not the owner: the context stays as it was
+        np.testing.assert_array_equal(full.render_depth(lab_poses[0]), before)
+        again = MujocoRenderer(lab_world, camera, share=full)
+        full.close()  # the owner: a view sharing its context refuses to render
+        with pytest.raises(RuntimeError, match="shares is closed"):
+            again.render_depth(lab_poses[0])
     finally:
         for r in (shared, own, full):
             r.close()
