@@ -6,7 +6,7 @@
 name: multiroom_home
 scenes: {seeds: [8000, 8001, 8002, 8003, 8004, 8005, 8006, 8007, 8008, 8009, 8010, 8011]}
 targets: [chair, sofa, table, bed, toilet, door]
-perception: [oracle, ours, rgbd_fusion, depth_only]
+perception: [oracle, ours, rgbd_fusion, depth_only, ulr_only]
 planners: [rrtconnect]
 exploration: frontier
 depth_noise: [false, true]

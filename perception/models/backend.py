@@ -5,9 +5,9 @@ ONNX Runtime runs the same network in about 0.6x of eager torch's time on one CP
 at first use and cached under ``$PRIVNAV_CACHE`` (default ``~/.cache/privnav``), keyed by a
 digest of its weights, its class, the torch version and ``EXPORT_REVISION``: a retrained
 checkpoint, or a change to how models are written out for export, is exported again, never
-served stale; a process keeps one session per exported file. The graph is exported for one frame: with a dynamic batch ONNX
-Runtime ran it 1.6x slower (shape-specialised kernels and folding are lost), so a batch
-(``eval2d``) runs frame by frame.
+served stale; a process keeps one session per exported file. The graph is exported for one
+frame: with a dynamic batch ONNX Runtime ran it 1.6x slower (shape-specialised kernels and
+folding are lost), so a batch (``eval2d``) runs frame by frame.
 """
 
 from __future__ import annotations
