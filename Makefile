@@ -165,11 +165,13 @@ choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
 	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json
 
-# The home-style set's bars, from its own validation sweep, next to its checkpoints.
+# The home-style set's bars, from its own validation sweep, next to its checkpoints. The
+# sweep's summary is stamped with the code's commit: README cites earlier sweeps by file, so a
+# re-run must not overwrite them.
 choose-confidence-home: setup
 	.venv/bin/privnav run assets/experiments/validation_home.yaml --out out/validation_home --workers 2 --resume
 	.venv/bin/privnav choose-confidence out/validation_home/results.jsonl --out assets/models/home/min_confidence.json
-	cp out/validation_home/summary.json docs/results/validation_home.json
+	cp out/validation_home/summary.json docs/results/validation_home_$$(git rev-parse --short HEAD).json
 
 # The privacy audit (Table III(a)), its resolution sweep (the positive control) and the learned
 # attacker's rows: docs/privacy/privacy.md, privacy.json, report.html, inputs.png and sweep.png,
