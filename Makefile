@@ -160,10 +160,10 @@ tablenav-home: setup
 	cp out/multiroom_home/summary.md docs/results/multiroom_home.md
 
 # The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1023 run with no bar, each
-# mapping's bar (flat, or by cluster size) chosen by F1 (docs/results/min_confidence.json).
+# mapping's bar (flat, or by cluster size) chosen by F1, into the shipped set's assets/models/min_confidence.json.
 choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
-	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json
+	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out assets/models/min_confidence.json
 
 # The home-style set's bars, from its own validation sweep, next to its checkpoints. The
 # sweep's summary is stamped with the code's commit: README cites earlier sweeps by file, so a

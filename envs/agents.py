@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from envs.mission import MIN_CONFIDENCE, bar_for
+from envs.mission import bar_for, confidence_bars
 from envs.objectnav import (
     AGENT_MODE,
     FORWARD_STEP,
@@ -60,13 +60,13 @@ class ModularAgent:
 
     As in a mission (``envs.mission``): it looks around (``headings`` frames, a TURN_LEFT each),
     lifting each frame's 2D predictions into its semantic map; then grounds the goal class
-    under the mission's mapping (``refine3d`` for ``ours``, with its confidence bar,
-    ``MIN_CONFIDENCE``) and heads for the best reachable candidate, or, while there is none,
-    for the nearest reachable frontier of its own nav map, where it looks around again. Depth
-    updates the nav map at every step; a MOVE_FORWARD that does not move marks the cell ahead
-    occupied. Paths are planned with OMPL on the nav map (unknown space free) and followed
-    as TURN_LEFT / TURN_RIGHT / MOVE_FORWARD; it STOPs at the candidate's goal, or when no
-    frontier is left. Everything is in the episode's start frame, from gps and compass.
+    under the mission's mapping (``refine3d`` for ``ours``, with the shipped set's confidence
+    bar, ``envs.mission.confidence_bars``) and heads for the best reachable candidate, or, while
+    there is none, for the nearest reachable frontier of its own nav map, where it looks around
+    again. Depth updates the nav map at every step; a MOVE_FORWARD that does not move marks the
+    cell ahead occupied. Paths are planned with OMPL on the nav map (unknown space free) and
+    followed as TURN_LEFT / TURN_RIGHT / MOVE_FORWARD; it STOPs at the candidate's goal, or when
+    no frontier is left. Everything is in the episode's start frame, from gps and compass.
 
     A goal it makes no headway to (``stall_steps`` actions without getting 0.1 m nearer) is
     given up for the next, or, within ``near`` m of an object goal, stopped at: the base is as
@@ -108,7 +108,7 @@ class ModularAgent:
         # lifting reads every stride-th pixel: predict only those, unless fusion reads the rest
         self._predict = predictor_for(perception, backend, 1 if self.fusion else SemanticMap().stride)
         self._refiner = load_refiners([self.mapping]).get(self.mapping)
-        self.min_confidence = bar_for(MIN_CONFIDENCE, self.mapping, perception)
+        self.min_confidence = bar_for(confidence_bars(), self.mapping, perception)
         self.headings, self.replan_every, self.stop_distance = headings, replan_every, stop_distance
         self.stall_steps, self.near, self.seed = stall_steps, near, seed
         self.tight_margin = tight_margin

@@ -29,9 +29,11 @@ start and scores; no stage reads it.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -54,84 +56,6 @@ SECOND_LOOK_MERGE_M = 0.75
 #: the only fields of a mission's metrics that may differ between two runs of the same mission
 #: (at another machine load, in another process): measured times, never used to decide
 TIMING_FIELDS = ("seconds", "plan_ms_median", "stage_seconds")
-#: per mapping, the mean class probability below which a cluster gives no goal candidate, by
-#: cluster size (``nav.goals.ConfidenceBar``: clusters of at least ``large_size`` voxels are
-#: held to the lower ``large`` bar) and by class (``classes``: a class's own bar), for the
-#: shipped model set. Chosen on validation scenes 1000-1023 with the default (frontier)
-#: exploration and thin-margin fallback by ``privnav choose-confidence`` (best F1 of the
-#: identity-checked grounding precision and recall; docs/results/min_confidence.json): the
-#: paper's refined maps from validation_r25_bar0.yaml then validation_r25_bar0_look.yaml
-#: (round 25, the re-run `ours`: the second look reads the bar, so it is chosen in two passes),
-#: the oracle's lifted ones from assets/experiments/validation_bar0_r20.yaml (round 20), the
-#: baselines' fused maps (pooled over the three plateau-recipe checkpoints) from
-#: validation_bar0_r24_baselines.yaml (round 24), each with bars of a class's own; and each
-#: baseline's own fused bar (``"fused:<model>"``, ``bar_for``), chosen on its missions of that
-#: sweep alone (round 25): the pooled bar cost ``depth_only`` 0.865 against 0.921 validation F1.
-#: ``refine3d_nolift``, which no default runs, keeps ``refine3d``'s bar. Another model set's
-#: bars come from its own folder (``confidence_bars``).
-_REFINE3D = ConfidenceBar(
-    0.95,
-    0.65,
-    100,
-    (
-        ("door", ConfidenceBar(0.8, 0.65, 300)),
-        ("sofa", ConfidenceBar(0.8)),
-        ("table", ConfidenceBar(0.8)),
-        ("toilet", ConfidenceBar(0.0)),
-    ),
-)
-MIN_CONFIDENCE = {
-    "lifted": ConfidenceBar(0.0),
-    "fused": ConfidenceBar(
-        0.75,
-        0.45,
-        200,
-        (
-            ("bed", ConfidenceBar(0.7, 0.5, 500)),
-            ("chair", ConfidenceBar(0.95, 0.5, 100)),
-            ("door", ConfidenceBar(0.8, 0.45, 300)),
-            ("sofa", ConfidenceBar(0.85, 0.6, 500)),
-            ("table", ConfidenceBar(0.7, 0.6, 300)),
-            ("toilet", ConfidenceBar(0.6, 0.5, 300)),
-        ),
-    ),
-    "fused:depth_only": ConfidenceBar(
-        0.75,
-        0.7,
-        200,
-        (
-            ("chair", ConfidenceBar(0.8, 0.55, 100)),
-            ("door", ConfidenceBar(0.8, 0.7, 300)),
-            ("sofa", ConfidenceBar(0.85, 0.75, 500)),
-            ("table", ConfidenceBar(0.7, 0.65, 300)),
-            ("toilet", ConfidenceBar(0.75, 0.6, 100)),
-        ),
-    ),
-    "fused:rgbd_fusion": ConfidenceBar(
-        0.7,
-        0.55,
-        200,
-        (
-            ("chair", ConfidenceBar(0.9, 0.55, 100)),
-            ("door", ConfidenceBar(0.7, 0.55, 300)),
-            ("toilet", ConfidenceBar(0.65)),
-        ),
-    ),
-    "fused:ulr_only": ConfidenceBar(
-        0.7,
-        0.45,
-        100,
-        (
-            ("bed", ConfidenceBar(0.7, 0.5, 500)),
-            ("door", ConfidenceBar(0.75, 0.4, 200)),
-            ("sofa", ConfidenceBar(0.7, 0.6, 500)),
-            ("table", ConfidenceBar(0.75, 0.6, 300)),
-            ("toilet", ConfidenceBar(0.7, 0.5, 300)),
-        ),
-    ),
-    "refine3d": _REFINE3D,
-    "refine3d_nolift": _REFINE3D,
-}
 
 
 @dataclass(frozen=True)
@@ -176,9 +100,8 @@ class MissionConfig:
     94.8% / 96.2%, and ``ours``' noisy row reached 86.8% / 85.6% (README, "Depth noise").
     models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
     ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
-    Confidence bars belong to a model set: a folder's come from its ``min_confidence.json``
-    (``privnav choose-confidence`` on a validation sweep with those models), the shipped set's
-    are ``MIN_CONFIDENCE``.
+    Confidence bars belong to a model set: they come from its folder's ``min_confidence.json``
+    (``privnav choose-confidence`` on a validation sweep with those models; ``confidence_bars``).
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission
     repeats exactly.
     backend: the 2D model's inference backend (``perception.models.backend``: ``torch`` or
@@ -320,27 +243,34 @@ def bar_for(bars: dict[str, ConfidenceBar], mapping: str, perception: str) -> Co
 
 
 def confidence_bars(models: str | None = None) -> dict[str, ConfidenceBar]:
-    """Per mapping, the confidence bar of the model set in the checkpoint folder ``models``:
-    ``MIN_CONFIDENCE`` for the shipped set (None), else the bars ``privnav choose-confidence``
-    wrote to ``<models>/min_confidence.json``; ``ValueError`` when that file is missing or
-    names no bar, since a model set's bars are chosen on its own validation sweep."""
-    import json
-    from pathlib import Path
+    """Per mapping, the mean class probability below which a cluster gives no goal candidate
+    (``nav.goals.ConfidenceBar``: by cluster size and by class), for the model set in the
+    checkpoint folder ``models`` (None: the shipped ``assets/models``): the bars ``privnav
+    choose-confidence`` wrote to its ``min_confidence.json`` from a validation sweep with those
+    models (best F1 of the identity-checked grounding precision and recall; each entry's sweep
+    is in the file's ``sources``). ``ValueError`` when the file is missing or names no bar."""
+    from perception.models import ASSET_DIR
 
-    if models is None:
-        return MIN_CONFIDENCE
-    path = Path(models) / "min_confidence.json"
+    path = (ASSET_DIR if models is None else Path(models)) / "min_confidence.json"
     if not path.is_file():
         raise ValueError(
             f"models: {models} has no min_confidence.json: run its validation sweep and "
             "`privnav choose-confidence --out` there, or give min_confidence"
         )
+    stat = path.stat()
+    return _read_bars(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=16)
+def _read_bars(path: str, mtime_ns: int, size: int) -> dict[str, ConfidenceBar]:
+    """``confidence_bars``' parse, cached by the file's identity: a sweep reads its set's bars
+    once per mission key and once per mission."""
     try:
-        chosen = {k: v["chosen"] for k, v in json.loads(path.read_text())["mappings"].items()}
+        chosen = {k: v["chosen"] for k, v in json.loads(Path(path).read_text())["mappings"].items()}
     except (ValueError, KeyError, TypeError):
         raise ValueError(f"models: {path} is not a choose-confidence result") from None
     bars = {k: confidence_bar(v) for k, v in chosen.items()}
-    # as for the shipped set: refine3d_nolift, which no default runs, keeps refine3d's bar
+    # refine3d_nolift, which no default runs, keeps refine3d's bar
     if "refine3d" in bars:
         bars.setdefault("refine3d_nolift", bars["refine3d"])
     return bars

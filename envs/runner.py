@@ -12,7 +12,7 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     depth_noise: [false, true]  # optional: a row per model with the sensor's depth noise on
     depth_filter: false      # optional: read noisy depth raw, not through the driver's filter
     plan_seed: 0
-    min_confidence: 0.5      # optional: every mapping's cluster bar (default: MIN_CONFIDENCE)
+    min_confidence: 0.5      # optional: every mapping's cluster bar (default: the set's own, confidence_bars)
     backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
     style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
     models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
@@ -253,7 +253,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     from perception.models import ASSET_DIR
 
     if models is not None and Path(models).resolve() == ASSET_DIR.resolve():
-        models = None  # the shipped set, named: its bars are MIN_CONFIDENCE, as by default
+        models = None  # the shipped set, named: the same missions, so the same keys, as by default
     tight = spec.get("tight_margin", Mission.tight_margin)  # null: off
     if tight is not None and not (
         isinstance(tight, int | float) and not isinstance(tight, bool) and 0.0 <= tight <= 0.5

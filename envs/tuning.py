@@ -1,4 +1,5 @@
-"""Choosing ``envs.mission.MIN_CONFIDENCE`` on validation scenes (``privnav choose-confidence``).
+"""Choosing a model set's confidence bars (``envs.mission.confidence_bars``) on validation
+scenes (``privnav choose-confidence``).
 
 The experiment ``assets/experiments/validation.yaml`` runs every model's missions on the
 validation scenes with no confidence bar (``min_confidence: 0``). Each bar is then scored by

@@ -400,11 +400,11 @@ def test_the_agents_mode_passes_both_checkers_silently(env_id):
 
 def test_modular_agent_maps_as_missions_do_looks_around_and_gives_up_a_stalled_goal():
     from envs.agents import ModularAgent
-    from envs.mission import MIN_CONFIDENCE
+    from envs.mission import confidence_bars
     from envs.objectnav import ObjectNavEnv
 
     agent = ModularAgent("ours")
-    assert agent.mapping == "refine3d" and agent.min_confidence == MIN_CONFIDENCE["refine3d"]
+    assert agent.mapping == "refine3d" and agent.min_confidence == confidence_bars()["refine3d"]
     env = agent.make_env(scene_seed=3, max_steps=50)
     assert isinstance(env, ObjectNavEnv) and env.depth_size == (640, 480)
     obs, _ = env.reset(seed=0)

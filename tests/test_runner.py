@@ -404,7 +404,7 @@ def test_a_class_gets_a_bar_of_its_own_only_where_it_scores_strictly_better():
 def test_models_that_share_a_mapping_each_get_a_bar_chosen_on_their_own_missions():
     """The baselines share the fused mapping, and their confidences differ: each gets its own
     bar (``fused:<model>``) beside the pooled one, and a mission reads its own (``bar_for``)."""
-    from envs.mission import MIN_CONFIDENCE, bar_for
+    from envs.mission import bar_for, confidence_bars
     from envs.tuning import choose_min_confidence
     from nav.goals import ConfidenceBar
 
@@ -438,7 +438,8 @@ def test_models_that_share_a_mapping_each_get_a_bar_chosen_on_their_own_missions
     assert bar_for(bars, "fused", "rgbd_fusion") == ConfidenceBar(0.5)
     with pytest.raises(KeyError):
         bar_for(bars, "refine3d", "ours")
-    assert bar_for(MIN_CONFIDENCE, "fused", "depth_only") is MIN_CONFIDENCE["fused:depth_only"]
+    shipped = confidence_bars()
+    assert bar_for(shipped, "fused", "depth_only") is shipped["fused:depth_only"] != shipped["fused"]
 
 
 def test_absent_classes_are_listed_per_scene_and_said_once(tmp_path, monkeypatch, capsys):
@@ -533,7 +534,7 @@ def test_a_missions_key_names_the_bar_it_reads_so_a_rechosen_bar_is_never_resume
     """Grounding at the set's bar, or a second look (which reads it whatever bar the mission
     grounds with), puts the digest of the set's bar for the mission's mapping in the key: a
     folder whose bars differ gives other keys, one whose bars are the same the same keys."""
-    from envs.mission import MIN_CONFIDENCE
+    from envs.mission import confidence_bars
 
     def folder(name, bar):
         path = tmp_path / name
@@ -541,7 +542,7 @@ def test_a_missions_key_names_the_bar_it_reads_so_a_rechosen_bar_is_never_resume
         (path / "min_confidence.json").write_text(json.dumps({"mappings": {"refine3d": {"chosen": bar}}}))
         return str(path)
 
-    same = folder("same", MIN_CONFIDENCE["refine3d"].as_json())
+    same = folder("same", confidence_bars()["refine3d"].as_json())
     other = folder("other", {"small": 0.95, "large": 0.7, "large_size": 200})  # no class bars
 
     def bars(models=None, **kw):
@@ -556,10 +557,10 @@ def test_a_missions_key_names_the_bar_it_reads_so_a_rechosen_bar_is_never_resume
 
 
 def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):
-    from envs.mission import MIN_CONFIDENCE, confidence_bars
+    from envs.mission import confidence_bars
     from nav.goals import ConfidenceBar
 
-    assert confidence_bars(None) is MIN_CONFIDENCE
+    assert confidence_bars(None) is confidence_bars(str(ASSETS / "models"))  # the shipped folder's
     bar = {"small": 0.8, "large": 0.5, "large_size": 200}
     (tmp_path / "min_confidence.json").write_text(
         json.dumps({"mappings": {"refine3d": {"chosen": bar}, "fused": {"chosen": {"small": 0.6}}}})
@@ -583,15 +584,17 @@ def test_the_home_set_ships_its_bars_for_every_mapping_its_models_use():
     assert {(m.style, m.models) for m in missions} == {("home", "assets/models/home")}
 
 
-def test_the_shipped_bars_are_the_ones_chosen_on_validation():
-    """``MIN_CONFIDENCE`` is what ``make choose-confidence`` last wrote: a re-run choice that
-    is not copied into the code fails here."""
-    from envs.mission import MIN_CONFIDENCE
-    from nav.goals import confidence_bar
+def test_the_shipped_set_has_a_bar_for_every_mapping_and_says_where_each_was_chosen():
+    """assets/models/min_confidence.json (``make choose-confidence``) serves every default
+    mapping and every baseline's own fused bar, and names the sweep behind each entry."""
+    from envs.mission import confidence_bars
 
-    chosen = json.loads((ASSETS.parent / "docs" / "results" / "min_confidence.json").read_text())
-    for mapping, result in chosen["mappings"].items():
-        assert MIN_CONFIDENCE[mapping] == confidence_bar(result["chosen"]), mapping
+    bars = confidence_bars()
+    assert {"lifted", "fused", "refine3d", "refine3d_nolift"} <= set(bars)
+    assert {f"fused:{m}" for m in ("depth_only", "rgbd_fusion", "ulr_only")} <= set(bars)
+    assert bars["refine3d_nolift"] is bars["refine3d"]
+    chosen = json.loads((ASSETS / "models" / "min_confidence.json").read_text())
+    assert set(chosen["sources"]) == {"refine3d", "lifted", "fused", "fused:MODEL"}
 
 
 def test_a_fault_inside_a_mission_names_the_mission(monkeypatch):

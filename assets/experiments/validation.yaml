@@ -1,6 +1,6 @@
 # The validation sweep that chooses envs.mission.MIN_CONFIDENCE: every model on validation
 # scenes 1000-1023 (1 to 4 rooms, never a test scene) with no confidence bar, then
-# `privnav choose-confidence out/validation/results.jsonl --out docs/results/min_confidence.json`
+# `privnav choose-confidence out/validation/results.jsonl --out assets/models/min_confidence.json`
 # (`make choose-confidence` runs both). The default exploration (frontiers from a sampled
 # start, no ground truth), as the navigation tables; the oracle shows what exploration and
 # grounding alone miss.

@@ -14,7 +14,7 @@ import gzip
 import json
 from pathlib import Path
 
-from envs.mission import MIN_CONFIDENCE
+from envs.mission import confidence_bars
 from envs.tuning import choose_min_confidence, replay
 
 RECORDS = Path(__file__).resolve().parents[1] / "records"
@@ -30,7 +30,7 @@ def main() -> dict:
     for model in sorted({r["perception"] for r in results}):
         mine = [r for r in results if r["perception"] == model]
         gt = sum(c["gt"] for r in mine for c in r["per_class"].values())
-        counts = [replay(r, MIN_CONFIDENCE["fused"]) for r in mine]
+        counts = [replay(r, confidence_bars()["fused"]) for r in mine]
         gen, valid, claimed = (sum(v) for v in zip(*counts, strict=True))
         p, rec = valid / gen, claimed / gt
         own = choose_min_confidence(mine)["mappings"]["fused"]
