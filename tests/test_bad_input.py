@@ -132,7 +132,7 @@ def files(tmp_path, checkpoint_bytes):
     (f["set_damaged"] / "ours.pt").write_bytes(ours[: len(ours) // 2])
     (f["set_damaged"] / "refine3d.pt").write_bytes(refine3d)
     shutil.copyfile(
-        Path(__file__).parents[1] / "docs" / "results" / "min_confidence.json",
+        Path(__file__).parents[1] / "assets" / "models" / "min_confidence.json",
         f["set_damaged"] / "min_confidence.json",
     )
     for name, text in {"set_nobars": None, "set_badbars": "{", "set_fusedbars": json.dumps(bars)}.items():
