@@ -8,7 +8,7 @@ export PYOPENGL_PLATFORM ?= egl
 export OMP_NUM_THREADS ?= 1
 export OMP_WAIT_POLICY ?= PASSIVE
 
-.PHONY: setup system demo test test-slow lint format clean models models3d models-home models3d-home table2d table2d-home table3d table3d-home tablenav tablenav-home privacy attacker baseline choose-confidence choose-confidence-home agents
+.PHONY: setup system demo test test-slow lint format clean models models3d models-classic models3d-classic table2d table2d-classic table3d table3d-classic tablenav tablenav-classic privacy attacker baseline choose-confidence choose-confidence-classic agents
 
 setup: system $(STAMP)
 
@@ -50,128 +50,120 @@ test: setup lint
 test-slow: setup
 	$(PY) -m pytest -q -m slow || [ $$? -eq 5 ]  # 5: no test is marked slow yet
 
-# The shipped 2D checkpoints (assets/models/*.pt): render the data, train every model on the
-# same plateau recipe (AdamW, a rate cut on each validation plateau, a stop on the third; depth
-# noise on half the frames, class-balanced CE; two queues in parallel, one torch thread each:
-# faster than one queue on 2 cores), strip optimiser state, store fp16. About 2.5 h on round
-# 24's 2-core machine (each run 25-30 epochs of 100-160 s), twice that on round 23's; then
-# models3d (about 25 min: the 3D refinements are trained on the new `ours`). The runs resume.
-DATA  := out/data
-RUNS  := out/runs
-TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 40 --batch-size 8 \
-         --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
-models: setup
-	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --out $(DATA)/train
-	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --out $(DATA)/val
-	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & p1=$$!; \
-	( $(TRAIN) --model depth_only --out $(RUNS)/depth_only && $(TRAIN) --model rgbd_fusion --out $(RUNS)/rgbd_fusion \
-	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
-	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
-	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out assets/models/$$m.pt || exit 1; done
-	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --out $(DATA)/fixture
-	.venv/bin/privnav fixture2d --data $(DATA)/fixture
-	$(MAKE) models3d
-
-# The home-style 2D set (assets/models/home/*.pt), not shipped yet: Table I's new models,
-# trained on `home` scenes with the same budget for every model (a plateau schedule on
-# validation, depth noise on half the frames, class-balanced CE, precise BatchNorm). It
-# replaces the shipped set once the 3D refinement is retrained on its `ours` and the
-# navigation tables are re-run. About 5 h on a 2-core CPU (two queues); the runs resume.
+# The shipped model set (assets/models): every 2D model trained on `home`-style scenes (colours
+# shared across classes, as in real homes) with one budget, the plateau recipe (AdamW, a rate cut
+# on each validation plateau, a stop on the third; depth noise on half the frames, class-balanced
+# CE, precise BatchNorm; two queues in parallel, one torch thread each), stripped of optimiser
+# state, fp16; then the fixture figures the tests check, the 3D refinements (models3d) and the
+# set's confidence bars (choose-confidence). About 5 h on a 2-core CPU; the runs resume.
 H2D       := out/home
 H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --epochs 40 --batch-size 8 \
              --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
-models-home: setup
+models: setup
 	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(H2D)/train
 	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style home --out $(H2D)/val
 	( $(H2DTRAIN) --model ours --out $(H2D)/runs/ours && $(H2DTRAIN) --model ulr_only --out $(H2D)/runs/ulr_only ) & p1=$$!; \
 	( $(H2DTRAIN) --model depth_only --out $(H2D)/runs/depth_only && \
 	  $(H2DTRAIN) --model rgbd_fusion --out $(H2D)/runs/rgbd_fusion && \
 	  $(H2DTRAIN) --model rgbd_hr --out $(H2D)/runs/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
-	mkdir -p assets/models/home
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
-	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/home/$$m.pt || exit 1; done
-	$(MAKE) models3d-home
-	$(MAKE) choose-confidence-home  # the set's confidence bars belong to its checkpoints
+	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/$$m.pt || exit 1; done
+	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --style home --out $(H2D)/fixture
+	.venv/bin/privnav fixture2d --data $(H2D)/fixture
+	$(MAKE) models3d
+	$(MAKE) choose-confidence  # the set's confidence bars belong to its checkpoints
 
-# The 3D refinements of the home-style set, on its `ours`, from home-style scenes (as models3d).
+# The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`: survey
+# and lift 80 home-style scenes the 2D models never saw (cached), then train both variants in
+# parallel. About 25 min on a 2-core CPU (lifting 80 scenes about 10, training about 15).
 H3DTRAIN := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --style home \
-            --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d --epochs 16 --seed 0 --threads 1
-models3d-home: setup
-	.venv/bin/privnav data lift --seeds 3000-3079 --style home --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d
-	.venv/bin/privnav data lift --seeds 1000-1004 --style home --model2d assets/models/home/ours.pt --cache $(H2D)/maps3d
+            --cache $(H2D)/maps3d --epochs 16 --seed 0 --threads 1
+models3d: setup
+	.venv/bin/privnav data lift --seeds 3000-3079 --style home --cache $(H2D)/maps3d
+	.venv/bin/privnav data lift --seeds 1000-1004 --style home --cache $(H2D)/maps3d
 	$(H3DTRAIN) --variant full --out $(H2D)/runs/refine3d & p1=$$!; \
 	  $(H3DTRAIN) --variant nolift --out $(H2D)/runs/refine3d_nolift & p2=$$!; wait $$p1 && wait $$p2
-	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d --out assets/models/home/refine3d.pt
-	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d_nolift --out assets/models/home/refine3d_nolift.pt
+	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d --out assets/models/refine3d.pt
+	.venv/bin/privnav export3d --run $(H2D)/runs/refine3d_nolift --out assets/models/refine3d_nolift.pt
 
-# Table I of the home-style set: the held-out test split (20 scenes) in `home`, and the same
-# viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
-table2d-home: setup
+# The classic set (assets/models/classic, shipped until round 27): the same recipe on
+# `classic`-style scenes, where each class has colours of its own (the class code that 16x12
+# colour then carries is why the home set replaced it). About 2.5 h on round 24's 2-core machine.
+DATA  := out/data
+RUNS  := out/runs
+CLASSIC := assets/models/classic
+TRAIN := .venv/bin/privnav train2d --data $(DATA)/train --val $(DATA)/val --epochs 40 --batch-size 8 \
+         --lr 2e-3 --seed 0 --threads 1 --patience 2 --depth-noise 0.5 --class-balance 0.5
+models-classic: setup
+	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style classic --out $(DATA)/train
+	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style classic --out $(DATA)/val
+	( $(TRAIN) --model ours --out $(RUNS)/ours && $(TRAIN) --model ulr_only --out $(RUNS)/ulr_only ) & p1=$$!; \
+	( $(TRAIN) --model depth_only --out $(RUNS)/depth_only && $(TRAIN) --model rgbd_fusion --out $(RUNS)/rgbd_fusion \
+	  && $(TRAIN) --model rgbd_hr --out $(RUNS)/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
+	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
+	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out $(CLASSIC)/$$m.pt || exit 1; done
+	$(MAKE) models3d-classic
+
+MAPS    := out/maps3d
+TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --style classic \
+           --model2d $(CLASSIC)/ours.pt --cache $(MAPS) --epochs 16 --seed 0 --threads 1
+models3d-classic: setup
+	.venv/bin/privnav data lift --seeds 3000-3079 --style classic --model2d $(CLASSIC)/ours.pt --cache $(MAPS)
+	.venv/bin/privnav data lift --seeds 1000-1004 --style classic --model2d $(CLASSIC)/ours.pt --cache $(MAPS)
+	$(TRAIN3D) --variant full --out $(RUNS)/refine3d & p1=$$!; \
+	  $(TRAIN3D) --variant nolift --out $(RUNS)/refine3d_nolift & p2=$$!; wait $$p1 && wait $$p2
+	.venv/bin/privnav export3d --run $(RUNS)/refine3d --out $(CLASSIC)/refine3d.pt
+	.venv/bin/privnav export3d --run $(RUNS)/refine3d_nolift --out $(CLASSIC)/refine3d_nolift.pt
+
+# The testbed's Table I: every model on the held-out test split (20 scenes) in `home`, and the
+# same viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
+# Result files are named by style: `_home` the shipped set's, no suffix the classic set's.
+table2d: setup
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style home --out $(H2D)/test
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style shifted \
 	  --out $(H2D)/test_shifted
-	.venv/bin/privnav report2d --data $(H2D)/test --zero-shot $(H2D)/test_shifted --models assets/models/home \
+	.venv/bin/privnav report2d --data $(H2D)/test --zero-shot $(H2D)/test_shifted \
 	  --out docs/perception2d_home.md --figures docs/img/perception2d_home
 
-# The shipped 3D refinements (assets/models/refine3d*.pt) on top of the shipped `ours`:
-# survey and lift 80 scenes the 2D models never saw (cached), then train both variants
-# in parallel. About 25 min on a 2-core CPU (lifting 80 scenes about 10, training about 15).
-MAPS    := out/maps3d
-TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --cache $(MAPS) \
-           --epochs 16 --seed 0 --threads 1
-models3d: setup
-	.venv/bin/privnav data lift --seeds 3000-3079 --cache $(MAPS)
-	.venv/bin/privnav data lift --seeds 1000-1004 --cache $(MAPS)
-	$(TRAIN3D) --variant full --out $(RUNS)/refine3d & p1=$$!; \
-	  $(TRAIN3D) --variant nolift --out $(RUNS)/refine3d_nolift & p2=$$!; wait $$p1 && wait $$p2
-	.venv/bin/privnav export3d --run $(RUNS)/refine3d --out assets/models/refine3d.pt
-	.venv/bin/privnav export3d --run $(RUNS)/refine3d_nolift --out assets/models/refine3d_nolift.pt
-
-# The testbed's Table I: every model on the held-out test split (20 scenes), and the same
-# viewpoints in `shifted`, the style no model was trained on (the zero-shot column).
-table2d: setup
-	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --out $(DATA)/test
+table2d-classic: setup
+	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style classic --out $(DATA)/test
 	.venv/bin/privnav data gen --seeds 2000-2019 --frames-per-scene 20 --split test --style shifted \
 	  --out $(DATA)/test_shifted
-	.venv/bin/privnav report2d --data $(DATA)/test --zero-shot $(DATA)/test_shifted --out docs/perception2d.md \
-	  --figures docs/img/perception2d
+	.venv/bin/privnav report2d --data $(DATA)/test --zero-shot $(DATA)/test_shifted --models $(CLASSIC) \
+	  --out docs/perception2d.md --figures docs/img/perception2d
 
 # The testbed's Table II and its ablation: 12 held-out scenes, surveyed and mapped.
 table3d: setup
-	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d.md
+	.venv/bin/privnav report3d --scenes 2000-2011 --out docs/perception3d_home.md
 
-# Table II of the home-style set (assets/models/home), on the same scenes in `home`.
-table3d-home: setup
-	.venv/bin/privnav report3d --scenes 2000-2011 --style home --models assets/models/home \
-	  --out docs/perception3d_home.md
+table3d-classic: setup
+	.venv/bin/privnav report3d --scenes 2000-2011 --style classic --models $(CLASSIC) --out docs/perception3d.md
 
-# README's multi-room navigation table: 12 test apartments (8000-8011) x 5 perception models x depth noise off/on;
-# its summary is committed as docs/results/multiroom.json.
+# README's multi-room navigation table: 12 test apartments (8000-8011) x 5 perception models x
+# depth noise off/on, with the shipped set and its bars; its summary is committed as
+# docs/results/multiroom_home.json (the classic set's, tablenav-classic, as multiroom.json).
 tablenav: setup
-	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2 --resume
-	cp out/multiroom/summary.json docs/results/multiroom.json
-	cp out/multiroom/summary.md docs/results/multiroom.md
-
-# The same table for the home-style set (assets/models/home, its own bars) on the test
-# apartments dressed in `home`.
-tablenav-home: setup
 	.venv/bin/privnav run assets/experiments/multiroom_home.yaml --out out/multiroom_home --workers 2 --resume
 	cp out/multiroom_home/summary.json docs/results/multiroom_home.json
 	cp out/multiroom_home/summary.md docs/results/multiroom_home.md
 
-# The choice of envs.mission.MIN_CONFIDENCE: validation scenes 1000-1023 run with no bar, each
-# mapping's bar (flat, or by cluster size) chosen by F1, into the shipped set's assets/models/min_confidence.json.
-choose-confidence: setup
-	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
-	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out assets/models/min_confidence.json
+tablenav-classic: setup
+	.venv/bin/privnav run assets/experiments/multiroom.yaml --out out/multiroom --workers 2 --resume
+	cp out/multiroom/summary.json docs/results/multiroom.json
+	cp out/multiroom/summary.md docs/results/multiroom.md
 
-# The home-style set's bars, from its own validation sweep, next to its checkpoints. The
-# sweep's summary is stamped with the code's commit: README cites earlier sweeps by file, so a
-# re-run must not overwrite them.
-choose-confidence-home: setup
+# The shipped set's confidence bars: validation scenes 1000-1023 run with no bar, each
+# mapping's bar (flat, by cluster size, by class) chosen by F1 into assets/models/min_confidence.json
+# (envs.mission.confidence_bars). The sweep's summary is stamped with the code's commit: README
+# cites earlier sweeps by file, so a re-run must not overwrite them.
+choose-confidence: setup
 	.venv/bin/privnav run assets/experiments/validation_home.yaml --out out/validation_home --workers 2 --resume
-	.venv/bin/privnav choose-confidence out/validation_home/results.jsonl --out assets/models/home/min_confidence.json
+	.venv/bin/privnav choose-confidence out/validation_home/results.jsonl --out assets/models/min_confidence.json
 	cp out/validation_home/summary.json docs/results/validation_home_$$(git rev-parse --short HEAD).json
+
+choose-confidence-classic: setup
+	.venv/bin/privnav run assets/experiments/validation.yaml --out out/validation --workers 2 --resume
+	.venv/bin/privnav choose-confidence out/validation/results.jsonl --out $(CLASSIC)/min_confidence.json
 
 # The privacy audit (Table III(a)), its resolution sweep (the positive control) and the learned
 # attacker's rows: docs/privacy/privacy.md, privacy.json, report.html, inputs.png and sweep.png,

@@ -14,6 +14,7 @@ from PIL import Image
 
 from perception.datasets import SR_SHAPE, ShardWriter, depth_to_mm
 from sim.scenes import scene_for_seed
+from sim.scenes.config import DEFAULT_STYLE, UNNAMED_STYLE
 from sim.sensors import DepthNoiseConfig, Sensor, SensorConfig
 from sim.world import BasePose, World, camera_pose
 
@@ -79,14 +80,14 @@ def generate_dataset(
     privileged: bool = True,
     depth_noise: bool = False,
     progress: bool = True,
-    style: str = "classic",
+    style: str = DEFAULT_STYLE,
 ) -> dict:
     """Render (or resume) a dataset of scenes in ``style``; returns a summary of what is on
     disk."""
     if frames_per_scene < 1:
         raise ValueError(f"--frames-per-scene must be >= 1, got {frames_per_scene}")
     settings = {"scene_rooms": "1 + seed % 4", "depth_noise": depth_noise, "sr_shape": list(SR_SHAPE)}
-    if style != "classic":  # classic datasets keep the settings they were rendered with
+    if style != UNNAMED_STYLE:  # classic datasets keep the settings they were rendered with
         settings["style"] = style
     writer = ShardWriter(out_dir, split, seeds, frames_per_scene, privileged, settings)
     # a shard of a scene that generates differently now (the generator changed) is stale

@@ -22,6 +22,7 @@ import collections
 from pathlib import Path
 
 from nav.goals import confidence_bar
+from sim.scenes.config import UNNAMED_STYLE
 
 #: the stages an instance can be lost at, in the order they are read
 MISS_REASONS = (
@@ -38,7 +39,9 @@ def record_scene(record: dict):
     """The scene a results record ran in (its style is named in its key, as ``Mission.key``)."""
     from envs.runner import mission_scene
 
-    style = next((p.split("=", 1)[1] for p in record["key"].split("|") if p.startswith("style=")), "classic")
+    style = next(
+        (p.split("=", 1)[1] for p in record["key"].split("|") if p.startswith("style=")), UNNAMED_STYLE
+    )
     return mission_scene(record["scene"], style)
 
 

@@ -99,7 +99,8 @@ class MissionConfig:
     the oracle's noisy row went from 91.3% / 95.7% grounding precision / recall read raw to
     94.8% / 96.2%, and ``ours``' noisy row reached 86.8% / 85.6% (README, "Depth noise").
     models: the folder of the 2D and 3D checkpoints that model names read (None: the shipped
-    ``assets/models``; ``assets/models/home`` is the set trained on ``home``-style scenes).
+    ``assets/models``, trained on ``home``-style scenes; ``assets/models/classic`` is the set
+    trained on ``classic`` ones).
     Confidence bars belong to a model set: they come from its folder's ``min_confidence.json``
     (``privnav choose-confidence`` on a validation sweep with those models; ``confidence_bars``).
     seed: seeds the start, the depth noise and the planners' sampling, so that a mission

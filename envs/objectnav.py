@@ -34,6 +34,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.classes import CLASS_NAMES, NUM_CLASSES
+from sim.scenes.config import DEFAULT_STYLE, STYLES
 
 STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
 FORWARD_STEP = 0.25
@@ -73,6 +74,8 @@ class ObjectNavEnv(gym.Env):
     rgb_format: ``image`` (the sensor's 16x12 uint8 image) or ``vector`` (the same pixels / 255
     as a (576,) float32 vector: Stable-Baselines3's CNN needs at least 36x36). The agents' mode
     is ``depth_size=(160, 120), depth_format="uint8", rgb_format="vector"``.
+    style: the scenes' appearance (``sim.scenes.styles``; a preset's too): ``home`` by default,
+    what the shipped 2D models are trained on; ``shifted`` is the style no training sees.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -96,6 +99,7 @@ class ObjectNavEnv(gym.Env):
         depth_size: tuple[int, int] = (640, 480),
         depth_format: str = "float",
         rgb_format: str = "image",
+        style: str = DEFAULT_STYLE,
     ):
         if depth_format not in DEPTH_FORMATS:
             raise ValueError(f"depth_format must be one of {', '.join(DEPTH_FORMATS)}, got {depth_format!r}")
@@ -103,6 +107,8 @@ class ObjectNavEnv(gym.Env):
             raise ValueError(f"rgb_format must be one of {', '.join(RGB_FORMATS)}, got {rgb_format!r}")
         if depth_format == "uint8" and normalize_depth:
             raise ValueError("normalize_depth applies to float depth; uint8 depth is normalised already")
+        if style not in STYLES:
+            raise ValueError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
         if sum(x is not None for x in (scene_seed, scene_seeds, preset, episodes)) > 1:
             raise ValueError("give at most one of scene_seed, scene_seeds, preset, episodes")
         if scene_seed is not None and not _is_seed(scene_seed):
@@ -148,7 +154,7 @@ class ObjectNavEnv(gym.Env):
         self._scene_uses = 0
         self.targets, self.continuous = tuple(targets), continuous
         self.depth_noise, self.normalize_depth = depth_noise, normalize_depth
-        self.depth_filter = depth_filter
+        self.depth_filter, self.style = depth_filter, style
         self.max_steps, self.render_mode = max_steps, render_mode
         self._episodes = None
         if episodes is not None:
@@ -239,22 +245,29 @@ class ObjectNavEnv(gym.Env):
         return cell is not None and bool(self._region(self.episode["object_category"])[0][cell])
 
     def _episode_scene(self):
+        from dataclasses import replace
+
         from sim.scenes import generate_from_seed, preset, scene_for_seed
 
         if self._episodes is not None:
             ep = self._episodes[self._next_episode % len(self._episodes)]
             self._next_episode += 1
             key = ("episode", ep["scene_seed"])
-            return key, self._scene_for(key, lambda: scene_for_seed(ep["scene_seed"])), ep
+            return key, self._scene_for(key, lambda: scene_for_seed(ep["scene_seed"], self.style)), ep
         if self.preset is not None:
             key = ("preset", self.preset)
             return (
                 key,
-                self._scene_for(key, lambda: generate_from_seed(preset(self.preset), self.preset_seed)),
+                self._scene_for(
+                    key,
+                    lambda: generate_from_seed(
+                        replace(preset(self.preset), style=self.style), self.preset_seed
+                    ),
+                ),
                 None,
             )
         seed = self.scene_seed if self.scene_seed is not None else self._drawn_seed()
-        return ("seed", seed), self._scene_for(("seed", seed), lambda: scene_for_seed(seed)), None
+        return ("seed", seed), self._scene_for(("seed", seed), lambda: scene_for_seed(seed, self.style)), None
 
     def _drawn_seed(self) -> int:
         """The loaded scene's seed while it has served fewer than ``scene_repeat`` episodes,

@@ -14,8 +14,8 @@ closed-loop mission (``envs.mission``) over the experiment's target classes:
     plan_seed: 0
     min_confidence: 0.5      # optional: every mapping's cluster bar (default: the set's own, confidence_bars)
     backend: onnx            # the default, or torch: the 2D models' inference (perception.models.backend)
-    style: home              # optional: the scenes' appearance (default classic; sim.scenes.styles)
-    models: assets/models/home  # optional: the checkpoint folder model names read, and its bars
+    style: classic           # optional: the scenes' appearance (default home; sim.scenes.styles)
+    models: assets/models/classic  # optional: the checkpoint folder model names read, and its bars
     tight_margin: null       # optional: the thin-margin fallback past narrow gaps (default 0.04 m; null: off)
     second_look: null        # optional: the second look's floor (default 0.5; null: off)
     look_back: false         # optional: look at floor only driven through (default true)
@@ -45,6 +45,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from sim.scenes.config import DEFAULT_STYLE, UNNAMED_STYLE
 from sim.scenes.export import atomic_write_bytes
 from sim.scenes.generate import LAYOUT_VERSION
 
@@ -126,7 +127,7 @@ class Mission:
     backend: str = "onnx"  # MissionConfig's
     depth_noise: bool = False
     depth_filter: bool = True  # MissionConfig's: noisy depth through the driver's filter
-    style: str = "classic"  # of the scenes by seed (sim.scenes.styles)
+    style: str = DEFAULT_STYLE  # of the scenes (sim.scenes.styles)
     models: str | None = None  # MissionConfig's: the checkpoint folder (None: shipped)
     tight_margin: float | None = 0.04  # MissionConfig's: the thin-margin fallback (None: off)
     second_look: float | None = 0.5  # MissionConfig's: the floor of the second look (None: off)
@@ -152,7 +153,7 @@ class Mission:
             parts.append(f"backend={self.backend}")
         if self.depth_noise:  # "depth_noise" alone: raw noisy depth, as before the filter
             parts.append("depth_noise|depth_filter" if self.depth_filter else "depth_noise")
-        if self.style != "classic":
+        if self.style != UNNAMED_STYLE:  # keys from before styles existed name none
             parts.append(f"style={self.style}")
         if self.models is not None:
             parts.append(f"models={self.models}")
@@ -364,7 +365,7 @@ class MissionFailed(RuntimeError):
         return MissionFailed, (self.key, self.cause)
 
 
-def mission_scene(scene: str, style: str = "classic"):
+def mission_scene(scene: str, style: str = DEFAULT_STYLE):
     """The scene a mission's ``scene`` names (``seed:N`` or ``preset:NAME``), in ``style``."""
     from dataclasses import replace
 

@@ -27,6 +27,7 @@ from perception.metrics import ConfusionMatrix
 from perception.models import ASSET_DIR, resolve
 from perception.threads import configure_threads
 from sim.classes import CLASS_NAMES
+from sim.scenes.config import DEFAULT_STYLE
 
 MAPPINGS = ("fused", "lifted", "refine3d", "refine3d_nolift")
 REFINERS = {"refine3d": "refine3d.pt", "refine3d_nolift": "refine3d_nolift.pt"}
@@ -81,7 +82,7 @@ class SurveyedScene:
     labels: np.ndarray  # (V,) their classes
 
 
-def survey_scene(seed: int, style: str = "classic") -> SurveyedScene:
+def survey_scene(seed: int, style: str = DEFAULT_STYLE) -> SurveyedScene:
     """Render the survey of the scene of ``seed`` in ``style`` and its observed ground-truth
     vertices."""
     from perception.mapping import observed_vertices, render_survey
@@ -127,7 +128,7 @@ def evaluate_rows(
     seeds: list[int],
     voxel_size: float = 0.05,
     progress: bool = True,
-    style: str = "classic",
+    style: str = DEFAULT_STYLE,
     models_dir: Path | None = None,
 ) -> dict[str, dict]:
     """Score rows ``(name, 2D model, mapping)`` on the surveyed scenes ``seeds`` in ``style``,
@@ -256,7 +257,11 @@ def _pct(x) -> str:
 
 
 def report3d(
-    seeds: list[int], out: Path, progress: bool = True, style: str = "classic", models_dir: Path | None = None
+    seeds: list[int],
+    out: Path,
+    progress: bool = True,
+    style: str = DEFAULT_STYLE,
+    models_dir: Path | None = None,
 ) -> dict:
     """Table II and the ablation as markdown at ``out``, on scenes in ``style`` with the
     checkpoints of ``models_dir`` (default: the shipped ones); returns every row's result."""
@@ -266,7 +271,7 @@ def report3d(
     t0 = time.time()
     results = evaluate_rows(rows, seeds, progress=progress, style=style, models_dir=models_dir)
     span = f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else str(seeds)
-    flags = ("" if style == "classic" else f" --style {style}") + (
+    flags = ("" if style == DEFAULT_STYLE else f" --style {style}") + (
         f" --models {models_dir}" if models_dir else ""
     )
     lines = [

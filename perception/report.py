@@ -8,6 +8,7 @@ import numpy as np
 
 from perception.evaluate import evaluate
 from sim.classes import CLASS_NAMES
+from sim.scenes.config import UNNAMED_STYLE
 from sim.scenes.export import atomic_write_bytes
 
 #: (protocol, input, trained on, privacy-preserving) in the paper's order
@@ -47,7 +48,7 @@ def record_fixture(data: Path, seeds: list[int], frames_per_scene: int) -> dict:
 def _style(data: Path) -> str:
     from perception.datasets import FrameDataset
 
-    return FrameDataset(data).manifest.settings.get("style", "classic")
+    return FrameDataset(data).manifest.settings.get("style", UNNAMED_STYLE)
 
 
 def _split_text(results: dict, data: Path) -> tuple[str, str]:
@@ -91,7 +92,7 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
         if not np.allclose(_poses(shifted), _poses(test), atol=1e-5):
             raise ValueError(f"--zero-shot {zero_shot}: the test split's scenes, but not its viewpoints")
         splits.append(("the zero-shot split", zero_shot, shifted))
-        unseen_style = shifted.manifest.settings.get("style", "classic")
+        unseen_style = shifted.manifest.settings.get("style", UNNAMED_STYLE)
     for ckpt in sorted({c for c, _ in PROTOCOLS.values()}):
         path = Path(models_dir or ASSET_DIR) / f"{ckpt}.pt"
         # the record alone: ``evaluate`` builds each model once, later
@@ -105,7 +106,7 @@ def check_held_out(data: Path, zero_shot: Path | None, models_dir: Path | None) 
                 raise ValueError(
                     f"{path}: trained or chosen on scenes of {what} {folder} (seeds {overlap[:5]})"
                 )
-        trained = seen.get("style", "classic")
+        trained = seen.get("style", UNNAMED_STYLE)
         if zero_shot is not None and unseen_style in (trained, seen.get("val_style") or trained):
             raise ValueError(f"{path}: trained or chosen on the zero-shot split's style {unseen_style!r}")
 

@@ -27,6 +27,7 @@ from perception.metrics import ConfusionMatrix
 from perception.models import CHECKPOINT_FORMAT, TRAINABLE, build
 from perception.models.nets import RGB_MEAN
 from sim.classes import NUM_CLASSES
+from sim.scenes.config import UNNAMED_STYLE
 from sim.scenes.export import atomic_write_bytes
 
 LABEL_STRIDE = 4  # losses at 120x160: labels subsampled (nearest), logits upsampled
@@ -318,7 +319,7 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
     val_ds = FrameDataset(Path(args.val), privileged=needs_hr) if args.val else None
     if val_ds is not None:
         check_disjoint(train_ds, val_ds)
-        styles = [ds.manifest.settings.get("style", "classic") for ds in (train_ds, val_ds)]
+        styles = [ds.manifest.settings.get("style", UNNAMED_STYLE) for ds in (train_ds, val_ds)]
         if styles[0] != styles[1]:  # epochs chosen on another style than trained on: not held out
             raise ValueError(
                 f"--val {args.val} is in style {styles[1]!r}, the training data in {styles[0]!r}"
@@ -433,8 +434,8 @@ def train(args: TrainArgs, progress: bool = True) -> dict:
                 "train_seeds": train_ds.seeds,
                 "val_seeds": val_ds.seeds if val_ds else [],
                 "train_frames": n,
-                "style": train_ds.manifest.settings.get("style", "classic"),
-                "val_style": val_ds.manifest.settings.get("style", "classic") if val_ds else None,
+                "style": train_ds.manifest.settings.get("style", UNNAMED_STYLE),
+                "val_style": val_ds.manifest.settings.get("style", UNNAMED_STYLE) if val_ds else None,
             },
             "code_commit": code_commit(),
         }
@@ -477,7 +478,7 @@ def _train_style(ckpt: dict) -> str | None:
     if "style" in ckpt["data"]:
         return ckpt["data"]["style"]
     try:
-        return FrameDataset(Path(ckpt["args"]["data"])).manifest.settings.get("style", "classic")
+        return FrameDataset(Path(ckpt["args"]["data"])).manifest.settings.get("style", UNNAMED_STYLE)
     except (OSError, ValueError):
         return None
 

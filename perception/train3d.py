@@ -28,12 +28,13 @@ from perception.losses import lovasz_softmax
 from perception.metrics import ConfusionMatrix
 from perception.refine3d import NUM_CLASSES, VARIANTS, Geometry, RefineNet, voxel_inputs
 from sim.classes import IGNORE
+from sim.scenes.config import DEFAULT_STYLE, UNNAMED_STYLE
 from sim.scenes.export import atomic_write_bytes
 
 NORMAL_COLS = slice(NUM_CLASSES + 4, NUM_CLASSES + 7)  # the normal inside voxel_inputs' stats
 
 
-def _cache_dir(cache: Path, model2d: str, style: str = "classic") -> Path:
+def _cache_dir(cache: Path, model2d: str, style: str = DEFAULT_STYLE) -> Path:
     """The cache of one 2D checkpoint and scene style: named by the checkpoint's content, so a
     retrained model never reads maps lifted from its predecessor's predictions."""
     import hashlib
@@ -45,11 +46,11 @@ def _cache_dir(cache: Path, model2d: str, style: str = "classic") -> Path:
         raise FileNotFoundError(f"no 2D checkpoint for {model2d!r} at {ckpt}")
     digest = hashlib.sha256(ckpt.read_bytes()).hexdigest()[:12]
     # classic maps keep the name they had before styles existed
-    return Path(cache) / (f"{ckpt.stem}-{digest}" + ("" if style == "classic" else f"-{style}"))
+    return Path(cache) / (f"{ckpt.stem}-{digest}" + ("" if style == UNNAMED_STYLE else f"-{style}"))
 
 
 def scene_map_inputs(
-    seed: int, model2d: str, cache: Path | None, style: str = "classic"
+    seed: int, model2d: str, cache: Path | None, style: str = DEFAULT_STYLE
 ) -> dict[str, np.ndarray]:
     """Refinement inputs and voxel targets of one surveyed scene in ``style``, from the cache
     if there."""
@@ -75,7 +76,7 @@ def scene_map_inputs(
 
 
 def lift_scenes(
-    seeds: list[int], model2d: str, cache: Path, style: str = "classic", progress: bool = True
+    seeds: list[int], model2d: str, cache: Path, style: str = DEFAULT_STYLE, progress: bool = True
 ) -> dict:
     """Survey and lift scenes in ``style`` into the cache (``privnav data lift``); resumable."""
     from tqdm import tqdm
@@ -138,7 +139,7 @@ class Train3DArgs:
     crop: int = 80
     seed: int = 0
     threads: int = 2
-    style: str = "classic"
+    style: str = DEFAULT_STYLE
 
 
 def _loss(logits: torch.Tensor, target: torch.Tensor, lovasz_weight: float) -> torch.Tensor:
@@ -194,8 +195,9 @@ def train3d(args: Train3DArgs, progress: bool = True) -> dict:
     last = out / "last.pt"
     if last.exists():
         ckpt = read_checkpoint(last, REFINEMENT_3D)
-        # a run from before an argument existed resumes with that argument's default
-        defaults = asdict(Train3DArgs(out=args.out, train_seeds=args.train_seeds))
+        # a run from before an argument existed resumes with that argument's default (and a
+        # run from before styles existed was on classic scenes)
+        defaults = asdict(Train3DArgs(out=args.out, train_seeds=args.train_seeds, style=UNNAMED_STYLE))
         if {**defaults, **ckpt["args"]} != asdict(args):
             raise ValueError(f"{last} was trained with other arguments; use a new --out")
         net.load_state_dict(ckpt["state_dict"])
@@ -282,7 +284,7 @@ def export_refiner(run_dir: Path, dest: Path) -> dict:
         "epochs": ckpt["epoch"] + 1,
         "args": args,
         "train_seeds": f"{min(args['train_seeds'])}-{max(args['train_seeds'])}",
-        "style": args.get("style", "classic"),
+        "style": args.get("style", UNNAMED_STYLE),
         "val_miou": last.get("val_miou"),
         "val_miou_input": last.get("val_miou_input"),
         "train_minutes": round(sum(h["seconds"] for h in ckpt["history"]) / 60, 1),

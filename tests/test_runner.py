@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 from pathlib import Path
@@ -110,7 +111,8 @@ def test_depth_noise_rows_are_missions_of_their_own(tmp_path):
     assert all("depth_noise" not in m.key for m in quiet)  # earlier results keep their keys
     noisy = [m for m in missions if m.depth_noise]
     assert all(
-        "depth_noise|depth_filter|tight_margin=0.04|second_look=0.5|look_back|go_again|bars=" in m.key
+        "depth_noise|depth_filter|style=home|tight_margin=0.04|second_look=0.5|look_back|go_again|bars="
+        in m.key
         and m.key.endswith("|layout=2")
         for m in noisy
     )
@@ -401,6 +403,33 @@ def test_a_class_gets_a_bar_of_its_own_only_where_it_scores_strictly_better():
     assert choice["chosen"] == 0.0 and "classes" not in str(choice["chosen"])
 
 
+def test_choose_confidence_writes_the_bars_and_the_sweep_they_came_from(tmp_path):
+    """The file a model set's bars are read from names, per entry, the results and the
+    experiment that chose it; only the missions of the run's last experiment count."""
+    from envs.cli.runs import cmd_choose_confidence
+    from envs.mission import confidence_bars
+
+    def record(key, conf):
+        cands = [_candidate("chair", conf, "valid", 1), _candidate("chair", 0.5, "wrong_object", None)]
+        return {"key": key, "scene": "seed:1000", "perception": "ours", "min_confidence": 0.0,
+                "per_class": {"chair": {"gt": 1}}, "candidates": cands}  # fmt: skip
+
+    run = tmp_path / "val"
+    run.mkdir()
+    lines = [record("a", 0.9), record("stale", 0.4)]  # a result of an earlier, edited sweep
+    (run / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    (run / "run.json").write_text(json.dumps({"experiment": "exp.yaml", "missions": ["a"]}))
+    out = tmp_path / "set" / "min_confidence.json"
+    out.parent.mkdir()
+    cmd_choose_confidence(argparse.Namespace(results=str(run / "results.jsonl"), out=str(out)))
+    written = json.loads(out.read_text())
+    assert written["sources"] == {
+        "refine3d": f"privnav choose-confidence {run / 'results.jsonl'}, the missions of exp.yaml"
+    }
+    bar = confidence_bars(str(out.parent))["refine3d"]
+    assert 0.5 < bar.small <= 0.9  # the wrong cluster at 0.5 is cut, the stale 0.4 is not counted
+
+
 def test_models_that_share_a_mapping_each_get_a_bar_chosen_on_their_own_missions():
     """The baselines share the fused mapping, and their confidences differ: each gets its own
     bar (``fused:<model>``) beside the pooled one, and a mission reads its own (``bar_for``)."""
@@ -501,7 +530,9 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     keys = ("style=home", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
     assert all(k in mission.key for k in keys)
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
-    assert all(k not in plain.key for k in ("style=", "models="))  # older results keep their keys
+    assert "style=home" in plain.key and "models=" not in plain.key  # the default dress, named
+    classic = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0, style="classic")
+    assert "style=" not in classic.key  # results from before styles existed keep their keys
     # the fallback and the second look are on by default, and named in the key so that no
     # result from before either matches
     assert "tight_margin=0.04" in plain.key and "second_look=0.5" in plain.key and "look_back" in plain.key
@@ -570,18 +601,22 @@ def test_a_model_sets_bars_come_from_its_own_choose_confidence_file(tmp_path):
     assert bars["fused"] == ConfidenceBar(0.6) and "lifted" not in bars
 
 
-def test_the_home_set_ships_its_bars_for_every_mapping_its_models_use():
-    """assets/models/home is a model set a mission can run: every model of its experiments
-    has its checkpoint and its mapping's bar there (``make choose-confidence-home``)."""
+def test_the_classic_set_ships_its_bars_for_every_mapping_its_models_use():
+    """assets/models/classic is a model set a mission can run: every model of its experiments
+    has its checkpoint and its mapping's bar there (``make choose-confidence-classic``), and
+    its navigation table runs it on classic scenes; the shipped table runs home scenes with
+    the shipped set."""
     from envs.mission import MissionConfig, confidence_bars
 
-    home = str(ASSETS / "models" / "home")
-    bars = confidence_bars(home)
+    classic = str(ASSETS / "models" / "classic")
+    bars = confidence_bars(classic)
     assert {"lifted", "fused", "refine3d"} <= set(bars)
     for model in ("oracle", "ours", "depth_only", "rgbd_fusion"):
-        assert MissionConfig(perception=model, models=home).models == home
+        assert MissionConfig(perception=model, models=classic).models == classic
+    _, missions = runner.load_experiment(ASSETS / "experiments" / "multiroom.yaml")
+    assert {(m.style, m.models) for m in missions} == {("classic", "assets/models/classic")}
     _, missions = runner.load_experiment(ASSETS / "experiments" / "multiroom_home.yaml")
-    assert {(m.style, m.models) for m in missions} == {("home", "assets/models/home")}
+    assert {(m.style, m.models) for m in missions} == {("home", None)}
 
 
 def test_the_shipped_set_has_a_bar_for_every_mapping_and_says_where_each_was_chosen():
@@ -593,8 +628,10 @@ def test_the_shipped_set_has_a_bar_for_every_mapping_and_says_where_each_was_cho
     assert {"lifted", "fused", "refine3d", "refine3d_nolift"} <= set(bars)
     assert {f"fused:{m}" for m in ("depth_only", "rgbd_fusion", "ulr_only")} <= set(bars)
     assert bars["refine3d_nolift"] is bars["refine3d"]
-    chosen = json.loads((ASSETS / "models" / "min_confidence.json").read_text())
-    assert set(chosen["sources"]) == {"refine3d", "lifted", "fused", "fused:MODEL"}
+    for folder in (ASSETS / "models", ASSETS / "models" / "classic"):
+        chosen = json.loads((folder / "min_confidence.json").read_text())
+        for mapping in chosen["mappings"]:  # the classic file names the per-model sweep once
+            assert mapping in chosen["sources"] or (":" in mapping and "fused:MODEL" in chosen["sources"])
 
 
 def test_a_fault_inside_a_mission_names_the_mission(monkeypatch):
@@ -674,7 +711,7 @@ def test_resume_refuses_results_of_a_checkpoint_retrained_since(tmp_path, monkey
     recorded = json.loads((tmp_path / "out" / "run.json").read_text())["checkpoints"]
     assert set(recorded) == {f"{folder}|oracle", f"{folder}|depth_only"}
     run_experiment(exp, tmp_path / "out", resume=True, progress=False)  # the same weights: resumes
-    shutil.copy(ASSETS / "models" / "home" / "depth_only.pt", folder / "depth_only.pt")  # retrained
+    shutil.copy(ASSETS / "models" / "classic" / "depth_only.pt", folder / "depth_only.pt")  # retrained
     with pytest.raises(ValueError, match="checkpoints of depth_only .* changed.*new --out"):
         run_experiment(exp, tmp_path / "out", resume=True, progress=False)
     assert json.loads((tmp_path / "out" / "run.json").read_text())["checkpoints"] == recorded  # untouched

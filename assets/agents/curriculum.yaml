@@ -9,6 +9,7 @@ env:
   max_steps: 100
   max_geodesic: 3.0
   scene_repeat: 16       # episodes per drawn scene (a new scene costs a world build, ~0.3 s)
+  style: classic         # the dress the committed PPO figures were trained and tested in
 scenes:
   seeds: 40000-43999
   rooms: 1

@@ -7,4 +7,3 @@ planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
 style: home
-models: assets/models/home

@@ -8,3 +8,5 @@ perception: [ours, oracle]
 planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
+style: classic
+models: assets/models/classic

@@ -11,3 +11,5 @@ planners: [rrtconnect]
 exploration: frontier
 depth_noise: [false, true]
 plan_seed: 0
+style: classic
+models: assets/models/classic

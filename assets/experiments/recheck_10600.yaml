@@ -7,3 +7,5 @@ perception: [ours]
 planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
+style: classic
+models: assets/models/classic

@@ -9,3 +9,5 @@ perception: [ours, oracle]
 planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
+style: classic
+models: assets/models/classic

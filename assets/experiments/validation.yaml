@@ -1,7 +1,7 @@
-# The validation sweep that chooses envs.mission.MIN_CONFIDENCE: every model on validation
-# scenes 1000-1023 (1 to 4 rooms, never a test scene) with no confidence bar, then
-# `privnav choose-confidence out/validation/results.jsonl --out assets/models/min_confidence.json`
-# (`make choose-confidence` runs both). The default exploration (frontiers from a sampled
+# The validation sweep that chooses the classic set's bars: every model on validation scenes
+# 1000-1023 (1 to 4 rooms, never a test scene) in the `classic` style with no confidence bar,
+# then `privnav choose-confidence out/validation/results.jsonl --out
+# assets/models/classic/min_confidence.json` (`make choose-confidence-classic` runs both). The default exploration (frontiers from a sampled
 # start, no ground truth), as the navigation tables; the oracle shows what exploration and
 # grounding alone miss.
 name: validation
@@ -12,3 +12,5 @@ planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
 min_confidence: 0.0
+style: classic
+models: assets/models/classic

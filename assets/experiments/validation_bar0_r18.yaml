@@ -11,3 +11,5 @@ exploration: frontier
 plan_seed: 0
 min_confidence: 0.0
 second_look: 0.5
+style: classic
+models: assets/models/classic

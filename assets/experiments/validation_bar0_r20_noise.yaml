@@ -10,3 +10,5 @@ exploration: frontier
 depth_noise: [true]
 plan_seed: 0
 min_confidence: 0.0
+style: classic
+models: assets/models/classic

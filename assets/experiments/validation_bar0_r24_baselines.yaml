@@ -12,3 +12,5 @@ planners: [rrtconnect]
 exploration: frontier
 plan_seed: 0
 min_confidence: 0.0
+style: classic
+models: assets/models/classic

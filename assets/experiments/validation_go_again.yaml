@@ -14,3 +14,5 @@ exploration: frontier
 depth_noise: [false, true]
 plan_seed: 0
 min_confidence: 0.0
+style: classic
+models: assets/models/classic

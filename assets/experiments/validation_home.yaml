@@ -1,7 +1,7 @@
-# The validation sweep of the home-style set (issue 17's assets/models/home, trained on
-# home-style scenes with depth noise): validation scenes 1000-1023 in the `home` style, no
-# confidence bar, then `privnav choose-confidence out/validation_home/results.jsonl --out
-# assets/models/home/min_confidence.json` chooses the set's bars (envs.mission.confidence_bars).
+# The validation sweep of the shipped set (`make choose-confidence`; trained on home-style
+# scenes with depth noise): validation scenes 1000-1023 in the `home` style, no confidence bar,
+# then `privnav choose-confidence out/validation_home/results.jsonl --out
+# assets/models/min_confidence.json` chooses the set's bars (envs.mission.confidence_bars).
 # rgbd_hr (HR RGB, not private) takes no part in missions. The default (frontier) exploration, with the
 # default thin-margin fallback (0.04 m; the same sweep with `tight_margin: null` is
 # docs/results/validation_home_no_tight.json).
@@ -14,4 +14,3 @@ exploration: frontier
 plan_seed: 0
 min_confidence: 0.0
 style: home
-models: assets/models/home

@@ -11,4 +11,3 @@ exploration: frontier
 depth_noise: [true]
 plan_seed: 0
 style: home
-models: assets/models/home

@@ -9,3 +9,5 @@ exploration: frontier
 depth_noise: [true]
 depth_filter: false
 plan_seed: 0
+style: classic
+models: assets/models/classic

@@ -11,3 +11,4 @@ depth_noise: [false, true]
 second_look: 0.5
 plan_seed: 0
 models: out/cand_plateau
+style: classic

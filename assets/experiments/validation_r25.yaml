@@ -12,3 +12,5 @@ exploration: frontier
 depth_noise: [false, true]
 second_look: 0.5
 plan_seed: 0
+style: classic
+models: assets/models/classic

@@ -13,3 +13,4 @@ plan_seed: 0
 min_confidence: 0.0
 second_look: null
 models: out/cand_r25
+style: classic

@@ -12,3 +12,4 @@ plan_seed: 0
 min_confidence: 0.0
 second_look: 0.5
 models: out/cand_r25
+style: classic

@@ -5,3 +5,6 @@ layout: lab
 num_rooms: 1
 clutter: 1
 sensitive: [poster, poster, document, id_card, passport, monitor]
+# The audit's attackers (assets/models/attacker_*.pt, `make attacker`) were trained on classic
+# privacy scenes, so the audit keeps them in that dress until both are made again on home.
+style: classic

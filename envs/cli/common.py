@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim.scenes.config import STYLES
+from sim.scenes.config import DEFAULT_STYLE, STYLES
 
 #: the --mapping choices every command that maps a scene offers (perception.evaluate3d.MAPPINGS,
 #: kept here so --help needs no torch; a test holds the two lists together)
@@ -32,9 +32,9 @@ def add_style(parser: argparse.ArgumentParser, what: str = "scene appearance") -
     parser.add_argument(
         "--style",
         choices=STYLES,
-        default="classic",
-        help=f"{what} (sim.scenes.styles): classic, home, or shifted, the zero-shot style "
-        "training never sees",
+        default=DEFAULT_STYLE,
+        help=f"{what} (sim.scenes.styles): home (what the shipped models are trained on), classic "
+        "(the earlier set's class-coded colours), or shifted, the zero-shot style training never sees",
     )
 
 

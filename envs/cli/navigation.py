@@ -127,7 +127,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     nv.add_argument(
         "--models",
         help="the checkpoint folder model names read, with its min_confidence.json, e.g. "
-        "assets/models/home for --style home (default: the shipped assets/models)",
+        "assets/models/classic for --style classic (default: the shipped assets/models)",
     )
     nv.add_argument("--mapping", choices=MAPPINGS, help=MAPPING_HELP)
     nv.add_argument("--planner", default="rrtconnect", help="rrtconnect, rrtstar, bitstar, informedrrtstar")

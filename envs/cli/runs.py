@@ -49,14 +49,19 @@ def cmd_choose_confidence(args: argparse.Namespace) -> dict:
     # as the summary: the missions of the experiment the run last ran (run.json beside the
     # file; a resumed, edited run keeps older results), each once
     run = Path(args.results).with_name("run.json")
+    source = f"privnav choose-confidence {args.results}"
     if run.is_file():
         try:
-            current = set(json.loads(run.read_text())["missions"])
+            recorded = json.loads(run.read_text())
+            current = set(recorded["missions"])
         except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError):
             raise ValueError(f"{run} is not the run.json `privnav run` writes") from None
         results = [r for r in results if r.get("key") in current]
+        source += f", the missions of {recorded.get('experiment')}"
     results = list({r.get("key", id(r)): r for r in results}.values())
     result = choose_min_confidence(results)
+    # where each bar was chosen: a set's file may gather entries from several sweeps
+    result["sources"] = {mapping: source for mapping in result["mappings"]}
     if args.out:
         atomic_write_bytes(Path(args.out), (json.dumps(result, indent=1) + "\n").encode())
     return result

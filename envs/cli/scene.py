@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from envs.cli.common import at_least, out_dir
-from sim.scenes.config import STYLES
+from sim.scenes.config import DEFAULT_STYLE, STYLES
 
 
 def _scene_config(args: argparse.Namespace):
@@ -45,8 +45,8 @@ def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--style",
         choices=STYLES,
-        help="appearance (sim.scenes.styles): classic, home, or shifted (the zero-shot style "
-        "training never sees); overrides the preset (default: the preset's, classic)",
+        help="appearance (sim.scenes.styles): home, classic, or shifted (the zero-shot style "
+        f"training never sees); overrides the preset (default: the preset's, else {DEFAULT_STYLE})",
     )
 
 

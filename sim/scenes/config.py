@@ -10,6 +10,13 @@ from sim.sensitive import SENSITIVE_OBJECTS
 LAYOUTS = ("apartment", "lab")
 #: appearance styles (``sim.scenes.styles``; named here so that the config imports no scene code)
 STYLES = ("classic", "home", "shifted")
+#: the style a scene, dataset, experiment or env gets unless it names one: colours shared
+#: across classes as in real homes, which the shipped 2D models are trained on
+DEFAULT_STYLE = "home"
+#: the style of a dataset, checkpoint or record that names none: those were written before
+#: styles existed, in the catalog's own dress (and a mission key names its style unless it is
+#: this one, so that such keys still match)
+UNNAMED_STYLE = "classic"
 #: what every way between rooms, a doorway or a gap between furniture, leaves beyond the base's
 #: width: 5 cm a side, so that a robot whose map is made of 5 cm cells can still find the way
 PASSAGE_SLACK = 0.1
@@ -36,10 +43,11 @@ class SceneConfig:
         hold them all is regenerated.
     grid_resolution: cell size of the navigability grid used to validate scenes.
     max_attempts: generation retries before giving up with the last reason.
-    style: the appearance (``sim.scenes.styles``): ``classic`` (each class in its own colours,
-        what the shipped 2D models were trained on), ``home`` (colours shared across classes,
-        varied lighting) or ``shifted`` (palettes, textures, shape details and lighting that
-        training never sees: the zero-shot split). The layout of a seed is the same in each.
+    style: the appearance (``sim.scenes.styles``): ``home`` (the default: colours shared across
+        classes, varied lighting; what the shipped 2D models are trained on), ``classic`` (the
+        catalog's own dress, each class in its own colours: the earlier model set's) or
+        ``shifted`` (palettes, textures, shape details and lighting that training never sees:
+        the zero-shot split). The layout of a seed is the same in each.
     """
 
     layout: str = "apartment"
@@ -56,7 +64,7 @@ class SceneConfig:
     sensitive: tuple[str, ...] = ()
     grid_resolution: float = 0.05
     max_attempts: int = 30
-    style: str = "classic"
+    style: str = DEFAULT_STYLE
 
     def __post_init__(self) -> None:
         require(self.style in STYLES, "style", f"{self.style!r} not in {STYLES}")

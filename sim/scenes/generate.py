@@ -13,7 +13,7 @@ import numpy as np
 from shapely.geometry import box as shapely_box
 
 from sim.scenes import catalog
-from sim.scenes.config import SceneConfig
+from sim.scenes.config import DEFAULT_STYLE, SceneConfig
 from sim.scenes.navigability import ROBOT_HEIGHT
 from sim.scenes.objects import SceneObject, footprints_overlap
 from sim.scenes.scene import Doorway, Light, Lighting, Room, Scene, SceneValidationError
@@ -55,7 +55,7 @@ def generate_from_seed(config: SceneConfig, seed: int) -> Scene:
 LAYOUT_VERSION = 2
 
 
-def scene_for_seed(seed: int, style: str = "classic") -> Scene:
+def scene_for_seed(seed: int, style: str = DEFAULT_STYLE) -> Scene:
     """The scene a dataset or experiment seed stands for: 1 to 4 rooms, by seed, in ``style``."""
     return generate_from_seed(SceneConfig(num_rooms=rooms_for_seed(seed), style=style), seed)
 

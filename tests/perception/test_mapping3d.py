@@ -118,7 +118,7 @@ def test_refinement_rows_need_ours_and_known_mappings():
 def test_a_survey_in_another_style_has_the_same_layout_and_other_colours():
     from perception.evaluate3d import survey_scene
 
-    classic, home = survey_scene(2001), survey_scene(2001, "home")
+    classic, home = survey_scene(2001, "classic"), survey_scene(2001)  # home: the default
     assert np.array_equal(classic.vertices, home.vertices) and np.array_equal(classic.labels, home.labels)
     assert len(classic.frames) == len(home.frames)
     pairs = zip(classic.frames, home.frames, strict=True)

@@ -177,14 +177,16 @@ def test_a_plateau_run_stops_ships_its_best_epoch_and_resumes_as_stopped(tmp_pat
     log = (tmp_path / "run" / "log.csv").read_text().splitlines()
     assert len(log) == 5 and "lr" in log[0]
     record = export_checkpoint(tmp_path / "run", tmp_path / "m.pt")
-    assert record["epochs"] == 1 and record["epochs_trained"] == 4 and record["train_style"] == "classic"
+    assert record["epochs"] == 1 and record["epochs_trained"] == 4 and record["train_style"] == "home"
     assert train(args, progress=False)["epoch"] == 4  # resuming a stopped run trains nothing
     ck = torch.load(tmp_path / "run" / "last.pt", weights_only=False)
-    assert ck["data"]["val_style"] == "classic" and record["code_commit"] == ck["code_commit"]
+    assert ck["data"]["val_style"] == "home" and record["code_commit"] == ck["code_commit"]
     assert ck["code_commit"] is None or len(ck["code_commit"].split("+")[0]) == 40
-    home_val = generate_dataset(tmp_path / "home_val", [511], 2, "val", style="home", progress=False)["out"]
-    with pytest.raises(ValueError, match="style 'home', the training data in 'classic'"):
-        train(dataclasses.replace(args, val=home_val, out=str(tmp_path / "mixed")), progress=False)
+    classic_val = generate_dataset(
+        tmp_path / "classic_val", [511], 2, "val", style="classic", progress=False
+    )["out"]
+    with pytest.raises(ValueError, match="style 'classic', the training data in 'home'"):
+        train(dataclasses.replace(args, val=classic_val, out=str(tmp_path / "mixed")), progress=False)
     # a run not yet stopped (killed, or still training) is refused, and so is a best.pt of another run
     running = tmp_path / "running"
     running.mkdir()
@@ -308,7 +310,7 @@ def test_table_one_has_a_zero_shot_column_from_the_shifted_split(tmp_path, tiny_
     # the ours row ran the folder's checkpoint, not the shipped one of its name
     assert summary["ours"]["miou"] == evaluate(str(models / "ours.pt"), tiny_dataset)["miou"]
     assert summary["ours"]["miou"] != evaluate("ours", tiny_dataset)["miou"]
-    assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `classic`" in text
+    assert "zero-shot mIoU" in text and "style `shifted`" in text and "style `home`" in text
     assert f"--zero-shot {shifted}" in text and "--style shifted" in text
     for name, *_ in ROWS:
         r = summary[name]
@@ -333,7 +335,7 @@ def test_table_one_refuses_splits_it_would_not_measure_held_out(tmp_path, tiny_d
     with pytest.raises(ValueError, match=r"ours.pt: trained or chosen on scenes of the test split .*\[501\]"):
         report2d(tiny_dataset, tmp_path / "t.md", models_dir=seen)
     shipped = _model_set(tmp_path / "shipped")
-    with pytest.raises(ValueError, match="trained or chosen on the zero-shot split's style 'classic'"):
+    with pytest.raises(ValueError, match="trained or chosen on the zero-shot split's style 'home'"):
         report2d(tiny_dataset, tmp_path / "t.md", zero_shot=tiny_dataset, models_dir=shipped)
     fewer = tmp_path / "fewer"
     from envs.datagen import generate_dataset

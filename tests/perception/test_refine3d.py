@@ -84,7 +84,11 @@ def _write_cache(root, seeds, style="classic"):
 def test_training_learns_resumes_and_exports(tmp_path):
     # home-style maps only: a run that read another style's cache would survey the scenes
     _write_cache(tmp_path / "cache", [1, 2, 3], style="home")
-    assert _cache_dir(tmp_path / "cache", "ours", "home") != _cache_dir(tmp_path / "cache", "ours")
+    assert _cache_dir(tmp_path / "cache", "ours") == _cache_dir(
+        tmp_path / "cache", "ours", "home"
+    )  # the default
+    classic = _cache_dir(tmp_path / "cache", "ours", "classic")  # named as before styles existed
+    assert classic != _cache_dir(tmp_path / "cache", "ours") and "-" not in classic.name.split("ours-", 1)[1]
     args = dict(
         out=str(tmp_path / "run"),
         train_seeds=(1, 2),

@@ -12,8 +12,9 @@ from sim.scenes.styles import KEPT_ROLES, SHIFTED_SHAPES, restyle
 
 @pytest.mark.parametrize("style", ["home", "shifted"])
 def test_a_style_keeps_the_layout_and_redresses_the_rest(style):
-    classic, styled = scene_for_seed(7), scene_for_seed(7, style)
+    classic, styled = scene_for_seed(7, "classic"), scene_for_seed(7, style)
     assert styled.config.style == style and classic.config.style == "classic"
+    assert scene_for_seed(7).config.style == "home"  # the default dress
     assert [r.kind for r in styled.rooms] == [r.kind for r in classic.rooms]
     changed = 0
     for a, b in zip(classic.objects, styled.objects, strict=True):

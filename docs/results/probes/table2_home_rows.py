@@ -12,7 +12,7 @@ from perception.evaluate3d import ABLATION_ROWS, TABLE_ROWS, evaluate_rows
 rows = [r for r in dict.fromkeys(TABLE_ROWS + ABLATION_ROWS) if r[1] != "rgbd_fusion_hr"]
 t = time.time()
 out = evaluate_rows(
-    rows, list(range(2000, 2012)), style="home", models_dir=Path("assets/models/home"), progress=False
+    rows, list(range(2000, 2012)), style="home", models_dir=Path("assets/models"), progress=False
 )
 json.dump({"seconds": round(time.time() - t), "rows": out}, open(sys.argv[1], "w"), indent=1, default=float)
 print("done", round(time.time() - t))
