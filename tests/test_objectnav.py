@@ -64,6 +64,25 @@ def test_noisy_depth_goes_through_the_drivers_filter_unless_turned_off():
     assert not np.array_equal(frames[True], frames[False])
 
 
+def test_the_style_redresses_the_scene_and_keeps_the_episode():
+    """``style`` dresses the scene (home by default, as the shipped models' training scenes):
+    the same episode, the same depth, another 16x12 colour; an unknown style is refused."""
+    obs, infos = {}, {}
+    for style in ("home", "classic"):
+        env = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=(160, 120), style=style)
+        obs[style], infos[style] = env.reset(seed=4)
+        assert env.unwrapped._scene.config.style == style
+        env.close()
+    default = gym.make("privnav/ObjectNav-v0", scene_seed=3, depth_size=(160, 120))
+    assert np.array_equal(default.reset(seed=4)[0]["rgb"], obs["home"]["rgb"])
+    default.close()
+    assert infos["home"]["object_category"] == infos["classic"]["object_category"]
+    assert np.array_equal(obs["home"]["depth"], obs["classic"]["depth"])
+    assert not np.array_equal(obs["home"]["rgb"], obs["classic"]["rgb"])
+    with pytest.raises(ValueError, match="style must be one of classic, home, shifted"):
+        gym.make("privnav/ObjectNav-v0", style="sepia")
+
+
 def test_same_seed_same_rollout_and_a_new_seed_a_new_episode():
     a, b = _rollout(7), _rollout(7)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
