@@ -192,7 +192,7 @@ agents: setup
 	.venv/bin/privnav eval-agent --agent random --episodes assets/agents/curriculum_test.json.gz \
 	  --max-steps 100 --json > docs/results/agents_random.json
 	.venv/bin/privnav eval-agent --agent modular --episodes assets/agents/modular_test.json.gz \
-	  --json > docs/results/agents_modular.json
+	  --json > docs/results/agents_modular_home.json
 
 # Re-record the regression baseline (assets/baselines/small.json) after a deliberate change.
 baseline: setup
