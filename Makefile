@@ -103,6 +103,7 @@ models-classic: setup
 	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(RUNS)/$$m --out $(CLASSIC)/$$m.pt || exit 1; done
 	$(MAKE) models3d-classic
+	$(MAKE) choose-confidence-classic
 
 MAPS    := out/maps3d
 TRAIN3D := .venv/bin/privnav train3d --train-seeds 3000-3079 --val-seeds 1000-1004 --style classic \

@@ -11,6 +11,8 @@ import time
 import gymnasium as gym
 import numpy as np
 
+from sim.scenes.config import DEFAULT_STYLE
+
 
 def _make(depth_size: tuple[int, int] = (640, 480)):
     import envs  # noqa: F401  (registers the ids)
@@ -130,11 +132,11 @@ def busy_load(processes: int):
 MISSION_SEEDS = (1, 2, 3)
 
 
-def _mission_run(seed: int, config) -> dict:
+def _mission_run(seed: int, config, style: str) -> dict:
     from envs.mission import run_mission
     from sim.scenes import scene_for_seed
 
-    return run_mission(scene_for_seed(seed), config, progress=False).metrics
+    return run_mission(scene_for_seed(seed, style), config, progress=False).metrics
 
 
 #: the machine reference of ``bench mission`` on round 23's machine (``machine_reference``;
@@ -156,7 +158,7 @@ def machine_reference(frames: int = 10) -> dict[str, float]:
     from sim.world import BasePose, World
 
     torch_ms = reference_predict_ms(frames)
-    scene = scene_for_seed(MISSION_SEEDS[0])
+    scene = scene_for_seed(MISSION_SEEDS[0], "classic")  # the scene the reference was measured on
     world = World(scene)
     x, y = scene.sample_free_position(np.random.default_rng(0))
     world.reset(BasePose(x, y, 0.0))
@@ -166,12 +168,17 @@ def machine_reference(frames: int = 10) -> dict[str, float]:
 
 
 def bench_mission(
-    seeds=MISSION_SEEDS, load: int = 0, backend: str = "onnx", models: str | None = None
+    seeds=MISSION_SEEDS,
+    load: int = 0,
+    backend: str = "onnx",
+    models: str | None = None,
+    style: str = DEFAULT_STYLE,
 ) -> dict:
     """Median wall time of the fixed missions and where it goes (``envs.timing.STAGES``, summed
     over the missions); with ``load``, the same missions again beside that many busy-looping
     processes: ``loaded_ratio`` of the medians, and whether the results were the same.
-    ``models``: the checkpoint folder of the model set to time (default: the shipped one)."""
+    ``models``: the checkpoint folder of the model set to time (default: the shipped one), on
+    scenes in ``style`` (its training dress: ``classic`` for ``assets/models/classic``)."""
     from envs.mission import TIMING_FIELDS, MissionConfig
     from envs.timing import STAGES
 
@@ -183,7 +190,7 @@ def bench_mission(
         seconds, stages, results = [], dict.fromkeys(STAGES, 0.0), []
         for s in seeds:
             t = time.perf_counter()
-            m = _mission_run(s, config)
+            m = _mission_run(s, config, style)
             seconds.append(time.perf_counter() - t)
             for k, v in m["stage_seconds"].items():
                 stages[k] += v

@@ -129,9 +129,10 @@ class ObjectNavEnv(gym.Env):
         if not _is_seed(preset_seed):
             raise ValueError(f"preset_seed must be a non-negative integer, got {preset_seed!r}")
         if preset is not None:
-            from sim.scenes import preset as load_preset
+            from sim.scenes import dressed_preset
 
-            load_preset(preset)  # names the known presets now, not at the first reset
+            # names the known presets (and a preset's own dress) now, not at the first reset
+            dressed_preset(preset, style)
         if isinstance(targets, str):  # a bare "chair" would be read letter by letter
             raise TypeError(f"targets must be a sequence of class names, got the string {targets!r}")
         if not targets:
@@ -245,9 +246,7 @@ class ObjectNavEnv(gym.Env):
         return cell is not None and bool(self._region(self.episode["object_category"])[0][cell])
 
     def _episode_scene(self):
-        from dataclasses import replace
-
-        from sim.scenes import generate_from_seed, preset, scene_for_seed
+        from sim.scenes import dressed_preset, generate_from_seed, scene_for_seed
 
         if self._episodes is not None:
             ep = self._episodes[self._next_episode % len(self._episodes)]
@@ -260,9 +259,7 @@ class ObjectNavEnv(gym.Env):
                 key,
                 self._scene_for(
                     key,
-                    lambda: generate_from_seed(
-                        replace(preset(self.preset), style=self.style), self.preset_seed
-                    ),
+                    lambda: generate_from_seed(dressed_preset(self.preset, self.style), self.preset_seed),
                 ),
                 None,
             )

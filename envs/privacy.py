@@ -242,7 +242,7 @@ def render_inputs(n: int = 10, seed: int = 0, attacker=None) -> list[dict]:
     ``attacker``, a 16x12 attacker model, its rectified sheet) and the ground-truth lines."""
     import torch
 
-    from perception.models import resolve
+    from perception.models import ASSET_DIR, resolve
     from sim.scenes import generate_from_seed, preset
     from sim.sensitive import sensitive_lines
     from sim.sensors import Sensor
@@ -272,7 +272,9 @@ def render_inputs(n: int = 10, seed: int = 0, attacker=None) -> list[dict]:
                     "_corners": sheet_corners(pose, item),
                 }
             )
-    model, _, _ = resolve("ours")
+    # the audit's scenes keep the classic dress (assets/presets/privacy.yaml), so its SR rows
+    # run the classic set's ours, trained on that dress
+    model, _, _ = resolve(str(ASSET_DIR / "classic" / "ours.pt"))
     model.eval()
     order = np.roll(np.arange(len(views)), 1)  # each view gets its neighbour's 16x12 image
     with torch.no_grad():

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.scenes.config import DEFAULT_STYLE, UNNAMED_STYLE
+
 ALGOS = ("ppo",)
 CONFIG_KEYS = {"env", "scenes", "n_envs", "algo", "ppo", "save_every"}
 # chosen by the recipe, not by a config: the scenes come from ``scenes``, the agent's
@@ -207,7 +209,10 @@ def train_agent(
         except (AssertionError, ValueError, TypeError) as e:
             raise ValueError(f"{config_path}: PPO refuses this run: {e}") from None
         out.mkdir(parents=True, exist_ok=True)
-        (out / "config.yaml").write_text(Path(config_path).read_text())
+        # the run's own copy names the scenes' dress, which a config may leave to the default
+        raw = yaml.safe_load(Path(config_path).read_text())
+        raw["env"] = {**(raw.get("env") or {}), "style": cfg["env"].get("style", DEFAULT_STYLE)}
+        (out / "config.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
         if resume:
             for name in ("progress", "monitor"):
                 _keep_segment(out, name, done)
@@ -318,7 +323,8 @@ class SB3Agent:
         run_dir = Path(run_dir)
         if not (run_dir / "model.zip").is_file() or not (run_dir / "config.yaml").is_file():
             raise FileNotFoundError(f"{run_dir}: no model.zip and config.yaml of `privnav train-agent`")
-        self.env_kwargs = load_agent_config(run_dir / "config.yaml")["env"]
+        # a run folder from before styles existed trained on classic scenes
+        self.env_kwargs = {"style": UNNAMED_STYLE, **load_agent_config(run_dir / "config.yaml")["env"]}
         self.model = PPO.load(run_dir / "model.zip", device="cpu")
         self.model.set_random_seed(seed)
         self.deterministic = deterministic

@@ -248,6 +248,13 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     style = spec.get("style", Mission.style)
     if style not in STYLES:
         raise ValueError(f"{path}: style must be one of {', '.join(STYLES)}, got {style!r}")
+    from sim.scenes import dressed_preset
+
+    for name in presets:
+        try:
+            dressed_preset(name, style)
+        except ValueError as e:
+            raise ValueError(f"{path}: scenes: {e}") from None
     models = spec.get("models")
     if models is not None and not (isinstance(models, str) and Path(models).is_dir()):
         raise ValueError(f"{path}: models must be a checkpoint folder, got {models!r}")
@@ -367,13 +374,11 @@ class MissionFailed(RuntimeError):
 
 def mission_scene(scene: str, style: str = DEFAULT_STYLE):
     """The scene a mission's ``scene`` names (``seed:N`` or ``preset:NAME``), in ``style``."""
-    from dataclasses import replace
-
-    from sim.scenes import generate_from_seed, preset, scene_for_seed
+    from sim.scenes import dressed_preset, generate_from_seed, scene_for_seed
 
     kind, value = scene.split(":", 1)
     if kind == "preset":
-        return generate_from_seed(replace(preset(value), style=style), 0)
+        return generate_from_seed(dressed_preset(value, style), 0)
     return scene_for_seed(int(value), style)
 
 

@@ -113,6 +113,22 @@ def test_train_agent_writes_its_run_folder(tiny_run):
         "ppo_128_steps.zip",
         "ppo_64_steps.zip",
     ]
+    # the run's copy names the dress its scenes had (the default here), and a run folder from
+    # before styles existed acts in classic scenes, as it was trained
+    import yaml
+
+    from envs.rl import SB3Agent
+
+    assert yaml.safe_load((run / "config.yaml").read_text())["env"]["style"] == "home"
+    assert SB3Agent(run).env_kwargs["style"] == "home"
+    raw = yaml.safe_load((run / "config.yaml").read_text())
+    del raw["env"]["style"]
+    (run / "config.yaml").write_text(yaml.safe_dump(raw))
+    try:
+        assert SB3Agent(run).env_kwargs["style"] == "classic"
+    finally:
+        raw["env"]["style"] = "home"
+        (run / "config.yaml").write_text(yaml.safe_dump(raw))
 
 
 def test_train_agent_refuses_a_trained_folder_and_resumes_from_its_last_checkpoint(tiny_run, tmp_path):

@@ -521,13 +521,13 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     (folder / "min_confidence.json").write_text(json.dumps(bars))
     exp = tmp_path / "exp.yaml"
     exp.write_text(
-        f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: home\nmodels: {folder}\n"
+        f"scenes: {{seeds: [1]}}\nperception: [ours]\nmin_confidence: 0\nstyle: shifted\nmodels: {folder}\n"
         "tight_margin: 0.02\nsecond_look: 0.6\nlook_back: false\n"
     )
     _, (mission,) = runner.load_experiment(exp)
-    assert (mission.style, mission.models, mission.tight_margin) == ("home", str(folder), 0.02)
+    assert (mission.style, mission.models, mission.tight_margin) == ("shifted", str(folder), 0.02)
     assert mission.second_look == 0.6 and not mission.look_back and "look_back" not in mission.key
-    keys = ("style=home", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
+    keys = ("style=shifted", f"models={folder}", "tight_margin=0.02", "second_look=0.6")
     assert all(k in mission.key for k in keys)
     plain = runner.Mission("seed:1", "ours", "rrtconnect", ("chair",), "frontier", 0, 0.0)
     assert "style=home" in plain.key and "models=" not in plain.key  # the default dress, named
@@ -558,7 +558,7 @@ def test_an_experiments_style_model_set_and_thin_margin_reach_the_mission_and_it
     monkeypatch.setattr(envs.mission, "run_mission", fake_run_mission)
     with pytest.raises(RuntimeError, match="Stop"):
         runner.run_one(mission)
-    assert seen == {"style": "home", "models": str(folder), "tight": 0.02, "look": 0.6, "look_back": False}
+    assert seen == {"style": "shifted", "models": str(folder), "tight": 0.02, "look": 0.6, "look_back": False}
 
 
 def test_a_missions_key_names_the_bar_it_reads_so_a_rechosen_bar_is_never_resumed(tmp_path):

@@ -1,6 +1,7 @@
 # Validation scenes 1000-1023 (never a test scene): the three baselines with no confidence bar,
 # noise-free, the default exploration, on round 24's baseline checkpoints (the plateau recipe
-# `ours` ships with): the sweep the fused bar (envs.mission.MIN_CONFIDENCE, pooled over the
+# `ours` ships with): the sweep the fused bar (then envs.mission.MIN_CONFIDENCE, now the classic set's
+# assets/models/classic/min_confidence.json; pooled over the
 # three, with bars of a class's own) is chosen on:
 # `privnav run assets/experiments/validation_bar0_r24_baselines.yaml --out out/val_bar0_r24_baselines --workers 2`, then
 # `privnav choose-confidence out/val_bar0_r24_baselines/results.jsonl --out docs/results/min_confidence_r24_fused.json`.

@@ -28,14 +28,12 @@ def _or_off(what: str, high: float, unit: str = ""):
 
 
 def _mission_scene(args: argparse.Namespace):
-    from sim.scenes import generate_from_seed, preset
+    from sim.scenes import dressed_preset, generate_from_seed
 
     if (args.scene_seed is None) == (args.preset is None):
         raise ValueError("give exactly one of --scene-seed S or --preset NAME")
     if args.preset:
-        from dataclasses import replace
-
-        return generate_from_seed(replace(preset(args.preset), style=args.style), args.seed)
+        return generate_from_seed(dressed_preset(args.preset, args.style), args.seed)
     from sim.scenes import scene_for_seed
 
     return scene_for_seed(args.scene_seed, args.style)

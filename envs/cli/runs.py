@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from envs.cli.common import add_backend, at_least, out_dir
+from envs.cli.common import add_backend, add_style, at_least, out_dir
 
 
 def cmd_run(args: argparse.Namespace) -> dict:
@@ -116,7 +116,7 @@ def cmd_bench_mission(args: argparse.Namespace) -> dict:
     """`privnav bench mission`: median seconds of fixed multi-room missions and their stages."""
     from envs.bench import bench_mission
 
-    return bench_mission(load=args.load, backend=args.backend, models=args.models)
+    return bench_mission(load=args.load, backend=args.backend, models=args.models, style=args.style)
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -183,5 +183,6 @@ def add_bench(bench: argparse._SubParsersAction) -> None:
         help="the checkpoint folder of the model set to time, with its min_confidence.json "
         "(default: the shipped assets/models)",
     )
+    add_style(bm, "the missions' scene appearance, the model set's training dress")
     bm.add_argument("--json", action="store_true", help="print the JSON result (always printed)")
     bm.set_defaults(func=cmd_bench_mission)

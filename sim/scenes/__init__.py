@@ -9,7 +9,7 @@ from sim.scenes.generate import (
     scene_for_seed,
 )
 from sim.scenes.objects import SceneObject
-from sim.scenes.presets import PRESETS, preset
+from sim.scenes.presets import PRESETS, dressed_preset, preset
 from sim.scenes.scene import Doorway, Lighting, Room, Scene, SceneValidationError
 
 __all__ = [
@@ -26,5 +26,6 @@ __all__ = [
     "generate_from_seed",
     "rooms_for_seed",
     "scene_for_seed",
+    "dressed_preset",
     "preset",
 ]

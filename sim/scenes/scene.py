@@ -13,7 +13,7 @@ from shapely.geometry import box as shapely_box
 from shapely.ops import unary_union
 
 from sim.config import from_dict, to_dict
-from sim.scenes.config import PASSAGE_SLACK, SceneConfig
+from sim.scenes.config import PASSAGE_SLACK, UNNAMED_STYLE, SceneConfig
 from sim.scenes.meshes import Part
 from sim.scenes.navigability import (
     ROBOT_HEIGHT,
@@ -175,7 +175,8 @@ class Scene:
         if d.get("format") != FORMAT_VERSION:
             raise ValueError(f"scene format {d.get('format')!r} is not {FORMAT_VERSION}")
         return cls(
-            config=from_dict(SceneConfig, d["config"]),
+            # a scene written before styles existed was in the catalog's own dress
+            config=from_dict(SceneConfig, {"style": UNNAMED_STYLE, **d["config"]}),
             seed=d["seed"],
             wall_height=float(d["wall_height"]),
             rooms=[Room(**r) for r in d["rooms"]],

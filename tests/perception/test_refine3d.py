@@ -82,8 +82,9 @@ def _write_cache(root, seeds, style="classic"):
 
 
 def test_training_learns_resumes_and_exports(tmp_path):
-    # home-style maps only: a run that read another style's cache would survey the scenes
-    _write_cache(tmp_path / "cache", [1, 2, 3], style="home")
+    # shifted-style maps only (not the default): a run that read another style's cache would
+    # survey the scenes
+    _write_cache(tmp_path / "cache", [1, 2, 3], style="shifted")
     assert _cache_dir(tmp_path / "cache", "ours") == _cache_dir(
         tmp_path / "cache", "ours", "home"
     )  # the default
@@ -97,7 +98,7 @@ def test_training_learns_resumes_and_exports(tmp_path):
         epochs=6,
         lr=5e-3,
         width=8,
-        style="home",
+        style="shifted",
     )
     result = train3d(Train3DArgs(**args), progress=False)
     last = result["last"]
@@ -114,10 +115,10 @@ def test_training_learns_resumes_and_exports(tmp_path):
     del ckpt["args"]["style"]  # as written before styles existed: resumes as classic
     torch.save(ckpt, tmp_path / "run" / "last.pt")
     assert train3d(Train3DArgs(**(args | {"style": "classic"})), progress=False)["last"] == last
-    ckpt["args"]["style"] = "home"
+    ckpt["args"]["style"] = "shifted"
     torch.save(ckpt, tmp_path / "run" / "last.pt")
     info = export_refiner(tmp_path / "run", tmp_path / "refine3d.pt")
-    assert info["epochs"] == 6 and info["train_seeds"] == "1-2" and info["style"] == "home"
+    assert info["epochs"] == 6 and info["train_seeds"] == "1-2" and info["style"] == "shifted"
     net, meta = load_refiner(tmp_path / "refine3d.pt")
     assert meta["net"]["width"] == 8 and not net.training
 

@@ -84,3 +84,24 @@ def test_home_colours_are_shared_across_classes():
         return np.std([colorsys.rgb_to_hsv(*c)[0] for c in colours])
 
     assert hue_spread(top_colours("home", "table")) > 2 * hue_spread(top_colours("classic", "table"))
+
+
+def test_a_preset_that_names_its_dress_is_not_redressed_silently(tmp_path):
+    """The privacy preset keeps its attackers' dress: a mission, the env or ``navigate`` that
+    asks for another style is refused before any work; a preset that names none takes any."""
+    import gymnasium as gym
+
+    from envs import runner
+    from sim.scenes import dressed_preset, preset
+
+    assert preset("privacy").style == "classic" and dressed_preset("privacy", "classic").style == "classic"
+    assert dressed_preset("lab", "shifted").style == "shifted" and preset("lab").style == "home"
+    with pytest.raises(ValueError, match="preset privacy is dressed 'classic'.*ask for style classic"):
+        dressed_preset("privacy", "home")
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("scenes: {presets: [privacy]}\nperception: [oracle]\n")
+    with pytest.raises(ValueError, match="scenes: preset privacy is dressed 'classic'"):
+        runner.load_experiment(exp)
+    with pytest.raises(ValueError, match="preset privacy is dressed 'classic'"):
+        gym.make("privnav/ObjectNav-v0", preset="privacy")
+    assert runner.mission_scene("preset:privacy", "classic").config.style == "classic"

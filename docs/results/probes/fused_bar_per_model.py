@@ -30,7 +30,7 @@ def main() -> dict:
     for model in sorted({r["perception"] for r in results}):
         mine = [r for r in results if r["perception"] == model]
         gt = sum(c["gt"] for r in mine for c in r["per_class"].values())
-        counts = [replay(r, confidence_bars()["fused"]) for r in mine]
+        counts = [replay(r, confidence_bars("assets/models/classic")["fused"]) for r in mine]
         gen, valid, claimed = (sum(v) for v in zip(*counts, strict=True))
         p, rec = valid / gen, claimed / gt
         own = choose_min_confidence(mine)["mappings"]["fused"]
