@@ -47,3 +47,23 @@ def test_stated_miou_on_the_fixture(name, fixture_set):
     assert name in PROTOCOLS
     result = evaluate(name, fixture_set)
     assert result["miou"] >= FIXTURE["miou"][name] - 0.01, result["miou"]
+
+
+def test_the_classic_set_is_whole_and_every_checkpoint_fits_the_budget():
+    """The set shipped until round 27 (assets/models/classic) keeps its own checkpoints, trained
+    on classic scenes, its refinements and bars; both sets and the attackers stay under 30 MB."""
+    from perception.train3d import load_refiner
+
+    classic = ASSET_DIR / "classic"
+    records = json.loads((classic / "manifest.json").read_text())["models"]
+    assert set(records) == set(MANIFEST["models"])
+    for name, record in records.items():
+        _, meta = load_checkpoint(classic / record["file"])
+        assert meta["data"].get("style", "classic") == "classic", name
+        shipped = load_checkpoint(ASSET_DIR / MANIFEST["models"][name]["file"])[1]
+        assert shipped["data"]["style"] == "home", name
+    for name in ("refine3d", "refine3d_nolift"):
+        load_refiner(classic / f"{name}.pt")
+    assert (classic / "min_confidence.json").is_file()
+    total = sum(p.stat().st_size for p in ASSET_DIR.rglob("*.pt"))
+    assert total <= 30 * 2**20, total
