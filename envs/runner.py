@@ -219,14 +219,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
     seeds = _names(path, scenes_spec, "seeds", [], kind=int)
     if any(isinstance(s, bool) or s < 0 for s in seeds):
         raise ValueError(f"{path}: scenes: seeds must be non-negative integers, got {seeds}")
-    presets = _names(path, scenes_spec, "presets", [])
-    from sim.scenes import preset as load_preset
-
-    for name in presets:
-        try:
-            load_preset(name)
-        except ValueError as e:
-            raise ValueError(f"{path}: scenes: {e}") from None
+    presets = _names(path, scenes_spec, "presets", [])  # checked with the style, below
     scenes = [f"seed:{s}" for s in seeds] + [f"preset:{p}" for p in presets]
     if not scenes:
         raise ValueError(f"{path}: scenes: give seeds and/or presets")
@@ -250,7 +243,7 @@ def load_experiment(path: Path) -> tuple[str, list[Mission]]:
         raise ValueError(f"{path}: style must be one of {', '.join(STYLES)}, got {style!r}")
     from sim.scenes import dressed_preset
 
-    for name in presets:
+    for name in presets:  # a known name, and a dress the preset allows
         try:
             dressed_preset(name, style)
         except ValueError as e:
