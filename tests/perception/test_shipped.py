@@ -11,18 +11,34 @@ from perception.models import ASSET_DIR, PROTOCOLS, load_checkpoint
 
 MANIFEST = json.loads((ASSET_DIR / "manifest.json").read_text())
 FIXTURE = MANIFEST["fixture"]
+# Every set in assets/models states its figures on a fixture of its own style: the shipped one and
+# the classic set it replaced (round 27), whose checkpoints experiments still name.
+SETS = {"shipped": ASSET_DIR, "classic": ASSET_DIR / "classic"}
+
+
+def _fixture(folder):
+    return json.loads((folder / "manifest.json").read_text())["fixture"]
 
 
 @pytest.fixture(scope="module")
-def fixture_set(tmp_path_factory):
+def fixture_sets(tmp_path_factory):
+    """One generated fixture per set, made on first use."""
     from envs.datagen import generate_dataset
 
-    out = tmp_path_factory.mktemp("fixture")
-    style = FIXTURE.get("style", "classic")  # the style the stated figures were measured in
-    generate_dataset(
-        out, FIXTURE["seeds"], FIXTURE["frames_per_scene"], "fixture", progress=False, style=style
-    )
-    return out
+    made = {}
+
+    def get(set_name):
+        if set_name not in made:
+            fixture = _fixture(SETS[set_name])
+            out = tmp_path_factory.mktemp(f"fixture_{set_name}")
+            style = fixture.get("style", "classic")  # the style the stated figures were measured in
+            generate_dataset(
+                out, fixture["seeds"], fixture["frames_per_scene"], "fixture", progress=False, style=style
+            )
+            made[set_name] = out
+        return made[set_name]
+
+    return get
 
 
 @pytest.mark.parametrize("name", sorted(MANIFEST["models"]))
@@ -40,13 +56,23 @@ def test_shipped_checkpoints_fit_the_budget():
     assert total <= 30 * 2**20
 
 
-@pytest.mark.parametrize("name", sorted(FIXTURE["miou"]))
-def test_stated_miou_on_the_fixture(name, fixture_set):
+@pytest.mark.parametrize(
+    "set_name,name", [(s, n) for s, folder in SETS.items() for n in sorted(_fixture(folder)["miou"])]
+)
+def test_stated_miou_on_the_fixture(set_name, name, fixture_sets):
     from perception.evaluate import evaluate
 
     assert name in PROTOCOLS
-    result = evaluate(name, fixture_set)
-    assert result["miou"] >= FIXTURE["miou"][name] - 0.01, result["miou"]
+    stated = _fixture(SETS[set_name])["miou"][name]
+    result = evaluate(name, fixture_sets(set_name), models_dir=SETS[set_name])
+    assert result["miou"] >= stated - 0.01, result["miou"]
+
+
+def test_each_fixture_is_in_its_sets_style():
+    """A fixture measured in another style than its set's training data would state figures on
+    out-of-distribution scenes: the shipped fixture is home, the classic one classic."""
+    assert _fixture(ASSET_DIR)["style"] == "home"
+    assert _fixture(ASSET_DIR / "classic")["style"] == "classic"
 
 
 def test_the_classic_set_is_whole_and_every_checkpoint_fits_the_budget():
