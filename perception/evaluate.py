@@ -158,14 +158,25 @@ def _bench_frame() -> tuple[np.ndarray, np.ndarray]:
     return depth, rgb
 
 
+def _reference_net():
+    """The benchmarks' yardstick: ``ours``' full architecture (the shipped ``ours`` of rounds
+    13-27), with random weights seeded 0 (its time does not depend on them). Every benchmark
+    ratio divides by its eager time, so a ratio keeps its unit when the shipped ``ours``
+    changes architecture."""
+    from perception.models import build
+
+    torch.manual_seed(0)
+    return build("ours", separable=False).eval()
+
+
 def reference_predict_ms(frames: int = 10) -> float:
-    """Median ms of eager-torch ``ours`` predicting the full 480x640 benchmark frame on this
-    machine, one thread (``bench perception``'s reference, after one warm-up call): a yardstick
-    of the CPU that other benchmarks divide by."""
+    """Median ms of the yardstick network (``_reference_net``) predicting the full 480x640
+    benchmark frame in eager torch on this machine, one thread, after one warm-up call: a
+    measure of the CPU that other benchmarks divide by."""
     configure_threads()
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
-    model, _ = _bench_model("ours")
+    model = _reference_net()
     depth, rgb = _bench_frame()
     model.predict(depth, rgb)
     times = []
@@ -180,9 +191,10 @@ def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool
     """Median wall time of ``predict`` on this CPU, per backend (``perception.models.backend``)
     and output resolution: the full 480x640 frame (eval2d, fused maps) and every third pixel
     (what lifting reads: missions with ``refine3d`` or ``lifted``), all measured in one run in
-    alternating rounds, with ``ratio`` to eager torch at full resolution. ``separable``: also
-    ``ours``' separable variant (``Ours(separable=True)``, random weights: the time does not
-    depend on them), as ``separable_*`` variants of the same rounds."""
+    alternating rounds with the yardstick network (``_reference_net``, eager torch at full
+    resolution), whose median is ``reference_ms`` and which every ``ratio`` divides by.
+    ``separable``: also ``ours``' separable variant (``Ours(separable=True)``, random weights:
+    the time does not depend on them), as ``separable_*`` variants of the same rounds."""
     from perception.models import build
     from perception.models.backend import BACKENDS, with_backend
 
@@ -199,16 +211,18 @@ def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool
         nets["separable_"] = build("ours", separable=True).eval()
     backends = {(n, b): with_backend(net, b) for n, net in nets.items() for b in BACKENDS}  # a session each
     runs = {(n, b, s): backends[(n, b)] for n in nets for b in BACKENDS for s in (1, 3)}
+    runs["reference"] = _reference_net()
+    stride = {k: 1 if k == "reference" else k[2] for k in runs}
     times: dict = {k: [] for k in runs}
     for k, m in runs.items():  # warm-up (and the ONNX export, once)
-        m.predict(depth, rgb, stride=k[2])
+        m.predict(depth, rgb, stride=stride[k])
     for _ in range(frames):  # alternating, so that load affects every variant alike
         for k, m in runs.items():
             t = time.perf_counter()
-            m.predict(depth, rgb, stride=k[2])
+            m.predict(depth, rgb, stride=stride[k])
             times[k].append(time.perf_counter() - t)
     ms = {k: 1000 * float(np.median(v)) for k, v in times.items()}
-    reference = ms[("", "torch", 1)]
+    reference = ms.pop("reference")
     return {
         "benchmark": "perception",
         "model": model_name,
@@ -223,6 +237,7 @@ def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool
             }
             for (n, b, s), v in ms.items()
         },
-        "ms_per_frame": round(reference, 2),
+        "reference_ms": round(reference, 2),
+        "reference": "ours' full architecture (shipped in rounds 13-27), random weights, eager, 480x640",
         "target_ms": {"onnx": 25},
     }

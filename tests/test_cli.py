@@ -169,10 +169,26 @@ def test_data_train_eval_round_trip(tmp_path, capsys):
 def test_bench_perception_prints_json(capsys):
     assert main(["bench", "perception", "--frames", "3", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["ms_per_frame"] > 0
+    assert result["reference_ms"] > 0
     variants = result["variants"]
     assert set(variants) == {"torch_stride1", "torch_stride3", "onnx_stride1", "onnx_stride3"}
-    assert variants["torch_stride1"]["ratio"] == 1.0 and all(v["ms_per_frame"] > 0 for v in variants.values())
+    for v in variants.values():  # every ratio is to the yardstick timed in the same rounds
+        assert v["ms_per_frame"] > 0
+        assert v["ratio"] == pytest.approx(v["ms_per_frame"] / result["reference_ms"], rel=0.02)
+
+
+def test_the_benchmark_yardstick_is_the_full_ours_whatever_ships():
+    """The unit every benchmark ratio is in: the full ``ours`` architecture with seeded random
+    weights, never the shipped checkpoint (whose architecture may change)."""
+    from perception.evaluate import _reference_net
+    from perception.models import build
+
+    def count(m):
+        return sum(p.numel() for p in m.parameters())
+
+    a, b = _reference_net(), _reference_net()
+    assert count(a) == count(build("ours", separable=False)) != count(build("ours", separable=True))
+    assert all((x == y).all() for x, y in zip(a.state_dict().values(), b.state_dict().values(), strict=True))
 
 
 def test_bench_perception_times_the_separable_variant_in_the_same_rounds(capsys, monkeypatch, tmp_path):
