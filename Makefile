@@ -53,8 +53,8 @@ test-slow: setup
 # The shipped model set (assets/models): every 2D model trained on `home`-style scenes (colours
 # shared across classes, as in real homes) with one budget, the plateau recipe (AdamW, a rate cut
 # on each validation plateau, a stop on the third; depth noise on half the frames, class-balanced
-# CE, precise BatchNorm; two queues in parallel, one torch thread each), stripped of optimiser
-# state, fp16; then the fixture figures the tests check, the 3D refinements (models3d) and the
+# CE, precise BatchNorm; two queues in parallel, one torch thread each; `ours` in its separable
+# variant since round 28, issue 13's cheaper network), stripped of optimiser state, fp16; then the fixture figures the tests check, the 3D refinements (models3d) and the
 # set's confidence bars (choose-confidence). About 5 h on a 2-core CPU; the runs resume.
 H2D       := out/home
 H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --epochs 40 --batch-size 8 \
@@ -62,11 +62,13 @@ H2DTRAIN  := .venv/bin/privnav train2d --data $(H2D)/train --val $(H2D)/val --ep
 models: setup
 	.venv/bin/privnav data gen --seeds 0-59 --frames-per-scene 25 --split train --style home --out $(H2D)/train
 	.venv/bin/privnav data gen --seeds 1000-1009 --frames-per-scene 20 --split val --style home --out $(H2D)/val
-	( $(H2DTRAIN) --model ours --out $(H2D)/runs/ours && $(H2DTRAIN) --model ulr_only --out $(H2D)/runs/ulr_only ) & p1=$$!; \
+	( $(H2DTRAIN) --model ours --separable --out $(H2D)/runs/ours_separable && \
+	  $(H2DTRAIN) --model ulr_only --out $(H2D)/runs/ulr_only ) & p1=$$!; \
 	( $(H2DTRAIN) --model depth_only --out $(H2D)/runs/depth_only && \
 	  $(H2DTRAIN) --model rgbd_fusion --out $(H2D)/runs/rgbd_fusion && \
 	  $(H2DTRAIN) --model rgbd_hr --out $(H2D)/runs/rgbd_hr ) & p2=$$!; wait $$p1 && wait $$p2
-	for m in ours ulr_only depth_only rgbd_fusion rgbd_hr; do \
+	.venv/bin/privnav export2d --run $(H2D)/runs/ours_separable --out assets/models/ours.pt
+	for m in ulr_only depth_only rgbd_fusion rgbd_hr; do \
 	  .venv/bin/privnav export2d --run $(H2D)/runs/$$m --out assets/models/$$m.pt || exit 1; done
 	.venv/bin/privnav data gen --seeds 2000-2001 --frames-per-scene 8 --split fixture --style home --out $(H2D)/fixture
 	.venv/bin/privnav fixture2d --data $(H2D)/fixture
