@@ -1,10 +1,13 @@
 """A reviewer's own scorer for docs/results/review_r27_fresh (round 27), sharing no code with
 envs.scoring: a candidate is right if its stop lies within 1.0 m of the footprint of an
 unclaimed object of its class (the nearest one is claimed); recall is instances claimed over
-the targeted instances present. `python docs/results/review_r27_fresh/score.py` from the repo."""
+the targeted instances present. `python docs/results/review_r27_fresh/score.py [RECORDS]` from
+the repo (default: round 27's records beside this file; round 28's fresh check passes
+docs/results/review_r28_fresh/*.results.jsonl.gz)."""
 
 import gzip
 import json
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -13,7 +16,7 @@ from shapely.geometry import Point
 from sim.scenes import scene_for_seed
 
 TARGETS = ("chair", "sofa", "table", "bed", "toilet", "door")
-RECORDS = Path(__file__).with_name("results.jsonl.gz")
+RECORDS = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_name("results.jsonl.gz")
 
 
 def main() -> None:
