@@ -211,18 +211,18 @@ def bench_perception(frames: int = 50, model_name: str = "ours", separable: bool
         nets["separable_"] = build("ours", separable=True).eval()
     backends = {(n, b): with_backend(net, b) for n, net in nets.items() for b in BACKENDS}  # a session each
     runs = {(n, b, s): backends[(n, b)] for n in nets for b in BACKENDS for s in (1, 3)}
-    runs["reference"] = _reference_net()
-    stride = {k: 1 if k == "reference" else k[2] for k in runs}
+    yardstick = ("reference", "torch", 1)
+    runs[yardstick] = _reference_net()
     times: dict = {k: [] for k in runs}
     for k, m in runs.items():  # warm-up (and the ONNX export, once)
-        m.predict(depth, rgb, stride=stride[k])
+        m.predict(depth, rgb, stride=k[2])
     for _ in range(frames):  # alternating, so that load affects every variant alike
         for k, m in runs.items():
             t = time.perf_counter()
-            m.predict(depth, rgb, stride=stride[k])
+            m.predict(depth, rgb, stride=k[2])
             times[k].append(time.perf_counter() - t)
     ms = {k: 1000 * float(np.median(v)) for k, v in times.items()}
-    reference = ms.pop("reference")
+    reference = ms.pop(yardstick)
     return {
         "benchmark": "perception",
         "model": model_name,
